@@ -1,0 +1,216 @@
+//! Linear float RGBA frames and their output as PNG (8-bit sRGB, clamped) and OpenEXR
+//! (32-bit float, linear, unclamped). Files are written atomically: to a temporary file in the
+//! destination folder, then renamed, so a failure never leaves a partial file behind.
+#![forbid(unsafe_code)]
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec4;
+
+/// A linear RGBA float image, row-major, row 0 at the top. Alpha is coverage:
+/// 1 where geometry was drawn, 0 for background pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Vec4>,
+}
+
+/// Writing a frame failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FrameError {
+    #[error("{path}: cannot write: {reason} (check that the folder exists and is writable)")]
+    Write { path: PathBuf, reason: String },
+    #[error("{path}: cannot read image: {reason}")]
+    Read { path: PathBuf, reason: String },
+    #[error("{path}: unsupported output extension (use .png or .exr)")]
+    Extension { path: PathBuf },
+}
+
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value clamped to [0, 1].
+pub fn linear_to_srgb(v: f32) -> f32 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The inverse of [`linear_to_srgb`].
+pub fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.040_45 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Quantizes an encoded value in [0, 1] to 8 bits, rounding to nearest.
+pub fn quantize_u8(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+impl Frame {
+    /// A frame filled with one value.
+    pub fn filled(width: u32, height: u32, value: Vec4) -> Frame {
+        Frame {
+            width,
+            height,
+            pixels: vec![value; width as usize * height as usize],
+        }
+    }
+
+    /// The pixel at column `x`, row `y` (row 0 at the top).
+    pub fn at(&self, x: u32, y: u32) -> Vec4 {
+        self.pixels[(y * self.width + x) as usize]
+    }
+
+    /// Display encoding: clamp to [0, 1], sRGB transfer, 8-bit, RGB.
+    pub fn to_srgb8(&self) -> Vec<[u8; 3]> {
+        self.pixels
+            .iter()
+            .map(|p| [p.x, p.y, p.z].map(|c| quantize_u8(linear_to_srgb(c))))
+            .collect()
+    }
+
+    /// Writes a PNG (`.png`) or OpenEXR (`.exr`) file, chosen by extension.
+    pub fn save(&self, path: &Path) -> Result<(), FrameError> {
+        match extension(path).as_deref() {
+            Some("png") => self.save_png(path),
+            Some("exr") => self.save_exr(path),
+            _ => Err(FrameError::Extension {
+                path: path.to_owned(),
+            }),
+        }
+    }
+
+    /// 8-bit sRGB PNG, clamped.
+    pub fn save_png(&self, path: &Path) -> Result<(), FrameError> {
+        let bytes: Vec<u8> = self.to_srgb8().into_iter().flatten().collect();
+        let img = image::RgbImage::from_raw(self.width, self.height, bytes)
+            .expect("buffer size matches the frame");
+        write_atomically(path, |tmp| {
+            img.save_with_format(tmp, image::ImageFormat::Png)
+                .map_err(|e| e.to_string())
+        })
+    }
+
+    /// 32-bit float RGBA OpenEXR, linear, unclamped.
+    pub fn save_exr(&self, path: &Path) -> Result<(), FrameError> {
+        let data: Vec<f32> = self.pixels.iter().flat_map(|p| p.to_array()).collect();
+        let img = image::Rgba32FImage::from_raw(self.width, self.height, data)
+            .expect("buffer size matches the frame");
+        write_atomically(path, |tmp| {
+            image::DynamicImage::ImageRgba32F(img)
+                .save_with_format(tmp, image::ImageFormat::OpenExr)
+                .map_err(|e| e.to_string())
+        })
+    }
+
+    /// Reads a PNG (decoded from sRGB to linear) or an EXR (linear) back into a frame.
+    pub fn load(path: &Path) -> Result<Frame, FrameError> {
+        let err = |reason: String| FrameError::Read {
+            path: path.to_owned(),
+            reason,
+        };
+        let img = image::open(path).map_err(|e| err(e.to_string()))?;
+        let (width, height) = (img.width(), img.height());
+        let pixels = match extension(path).as_deref() {
+            Some("exr") | Some("hdr") => img
+                .to_rgba32f()
+                .pixels()
+                .map(|p| Vec4::from_array(p.0))
+                .collect(),
+            _ => img
+                .to_rgba8()
+                .pixels()
+                .map(|p| {
+                    let c = p.0.map(|v| v as f32 / 255.0);
+                    Vec4::new(
+                        srgb_to_linear(c[0]),
+                        srgb_to_linear(c[1]),
+                        srgb_to_linear(c[2]),
+                        c[3],
+                    )
+                })
+                .collect(),
+        };
+        Ok(Frame {
+            width,
+            height,
+            pixels,
+        })
+    }
+}
+
+fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+}
+
+/// Writes through `write` into a temporary sibling of `path`, then renames it into place.
+/// On any failure the temporary file is removed and `path` is left untouched.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), FrameError> {
+    let fail = |reason: String| FrameError::Write {
+        path: path.to_owned(),
+        reason,
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| fail("not a file name".into()))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".{}.tmp", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    // Probe writability first so the error names the real cause rather than the encoder's.
+    std::fs::File::create(&tmp).map_err(|e| fail(e.to_string()))?;
+    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(fail)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_round_trips_and_hits_the_standard_breakpoints() {
+        assert_eq!(quantize_u8(linear_to_srgb(0.0)), 0);
+        assert_eq!(quantize_u8(linear_to_srgb(1.0)), 255);
+        assert_eq!(quantize_u8(linear_to_srgb(2.0)), 255);
+        // 18% grey encodes to 118 (0.4613 · 255 = 117.6).
+        assert_eq!(quantize_u8(linear_to_srgb(0.18)), 118);
+        for i in 0..=255u8 {
+            let v = i as f32 / 255.0;
+            assert_eq!(quantize_u8(linear_to_srgb(srgb_to_linear(v))), i);
+        }
+    }
+
+    #[test]
+    fn unwritable_path_leaves_nothing_behind() {
+        let dir = std::env::temp_dir().join(format!("ambit-frame-{}", std::process::id()));
+        let f = Frame::filled(3, 2, Vec4::ONE);
+        let missing = dir.join("no/such/folder/x.png");
+        assert!(matches!(f.save(&missing), Err(FrameError::Write { .. })));
+        assert!(!missing.exists());
+    }
+
+    #[test]
+    fn exr_round_trips_unclamped_values() {
+        let dir = std::env::temp_dir();
+        let path = dir.join(format!("ambit-frame-{}.exr", std::process::id()));
+        let mut f = Frame::filled(5, 3, Vec4::new(2.5, -0.25, 1e-3, 1.0));
+        f.pixels[7] = Vec4::new(100.0, 0.5, 0.0, 0.0);
+        f.save(&path).unwrap();
+        let g = Frame::load(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(f, g);
+    }
+}

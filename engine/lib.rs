@@ -1,0 +1,19 @@
+//! # ambit
+//!
+//! An explicit Vulkan engine (on `ash`) for rendering and measuring approximate ambient
+//! lighting, with an independent CPU reference renderer that every frame is checked against.
+//!
+//! Layers, from the bottom:
+//! - [`vk`]: the only `unsafe` code: instance, device, memory, resources, commands, sync.
+//! - [`scene`], [`lighting`]: pure data and math (no `ash`, no `unsafe`).
+//! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
+//! - [`reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
+//! - [`compare`], [`image_io`]: metrics, difference images, PNG/EXR output.
+//!
+//! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
+#![deny(unsafe_op_in_unsafe_fn)]
+
+pub mod lighting;
+pub mod scene;
+pub mod frame;
+pub mod testdata;

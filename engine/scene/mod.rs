@@ -1,0 +1,117 @@
+//! Scenes as plain data: camera, meshes, materials, lights and the ambient model.
+//!
+//! Conventions (conventions.md): right-handed, +Y up, metres; linear RGB; the camera looks down
+//! its local −Z; Vulkan clip space (y down in the framebuffer, depth in [0, 1]).
+#![forbid(unsafe_code)]
+
+pub mod camera;
+pub mod mesh;
+
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+
+pub use camera::{Camera, Projection};
+pub use mesh::Mesh;
+
+use crate::lighting::AmbientModel;
+
+/// The most lights of all types together that one scene may hold (the uniform block's array).
+pub const MAX_LIGHTS: usize = 32;
+
+/// Surface parameters of the lecture's equation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// `m_D`, Lambert diffuse colour.
+    pub diffuse: Vec3,
+    /// `m_S`, Phong specular colour.
+    pub specular: Vec3,
+    /// `γ`, the Phong exponent (> 0).
+    pub shininess: f32,
+    /// `m_E`, emitted radiance.
+    pub emission: Vec3,
+    /// `m_A`; `None` means "use `m_D`".
+    pub ambient: Option<Vec3>,
+}
+
+impl Material {
+    /// `m_A` with the default applied.
+    pub fn ambient_color(&self) -> Vec3 {
+        self.ambient.unwrap_or(self.diffuse)
+    }
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            diffuse: Vec3::splat(0.8),
+            specular: Vec3::ZERO,
+            shininess: 32.0,
+            emission: Vec3::ZERO,
+            ambient: None,
+        }
+    }
+}
+
+/// A light of the course's models (conventions.md, "Lights").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Light {
+    /// `direction`: unit vector from the surface toward the light.
+    Directional { color: Vec3, direction: Vec3 },
+    /// `l(x) = color · (distance / |p − x|)^decay`.
+    Point {
+        color: Vec3,
+        position: Vec3,
+        distance: f32,
+        decay: f32,
+    },
+    /// As point, times `clamp((dot(−d, direction) − cos_outer) / (cos_inner − cos_outer))`;
+    /// `direction` is the unit axis from the light into the scene; `cos_outer < cos_inner`.
+    Spot {
+        color: Vec3,
+        position: Vec3,
+        direction: Vec3,
+        distance: f32,
+        decay: f32,
+        cos_inner: f32,
+        cos_outer: f32,
+    },
+}
+
+/// The scene's ambient term: a model with explicit parameters, or an irradiance cubemap still
+/// to be filtered from an environment (the GPU renderer filters it with a compute shader, the
+/// CPU reference with its own implementation of the same filter).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ambient {
+    Model(AmbientModel),
+    FilteredCubemap {
+        /// Environment radiance as a cubemap.
+        environment: Arc<crate::lighting::cubemap::Cubemap>,
+        /// Face size of the irradiance cubemap, in texels.
+        resolution: u32,
+    },
+}
+
+/// One drawable: a mesh, its model-to-world transform and its material.
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub name: String,
+    pub mesh: Arc<Mesh>,
+    pub transform: Mat4,
+    pub material: Material,
+}
+
+/// A complete scene, ready to render.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Output width in pixels.
+    pub width: u32,
+    /// Output height in pixels.
+    pub height: u32,
+    pub camera: Camera,
+    pub objects: Vec<Object>,
+    pub lights: Vec<Light>,
+    pub ambient: Ambient,
+    /// Linear colour of pixels no object covers.
+    pub background: Vec3,
+}
