@@ -17,3 +17,7 @@ pub mod lighting;
 pub mod scene;
 pub mod frame;
 pub mod testdata;
+pub mod render;
+pub mod reference;
+pub mod compare;
+pub mod vk;

@@ -1,8 +1,25 @@
 //! Ambient lighting: the models, environments, SH projection, cubemap filtering and fitting.
 //! Pure CPU code: no `ash`, no `unsafe`.
+//!
+//! - [`ambient`]: the lecture's models `l_A(n)` and their evaluation.
+//! - [`cubemap`], [`equirect`]: environment images, their mappings and sampling.
+//! - [`ktx`]: KTX 1/2 cubemap readers; [`environment`]: loading, procedural environments and
+//!   the sample-set form every projection works on.
+//! - [`sh`]: real SH l ≤ 2, projection, windows, the lecture's coefficients.
+//! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference).
+//! - [`nnls`], [`fit`]: fitting each model to an environment, and fit reports.
 #![forbid(unsafe_code)]
 
 pub mod ambient;
 pub mod cubemap;
+pub mod environment;
+pub mod equirect;
+pub mod fit;
+pub mod irradiance;
+pub mod ktx;
+pub mod nnls;
+pub mod sh;
 
 pub use ambient::{AmbientKind, AmbientModel};
+pub use environment::{Environment, EnvironmentError, Procedural};
+pub use fit::{fit, FitError, FitOptions, FitReport, FitResult};

@@ -5,6 +5,9 @@
 #![forbid(unsafe_code)]
 
 pub mod camera;
+pub mod error;
+pub mod file;
+pub mod gltf_import;
 pub mod mesh;
 
 use std::sync::Arc;
@@ -12,6 +15,8 @@ use std::sync::Arc;
 use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, Projection};
+pub use error::SceneError;
+pub use file::{default_scene, load_scene, parse_scene};
 pub use mesh::Mesh;
 
 use crate::lighting::AmbientModel;

@@ -1,0 +1,401 @@
+//! Environments: distant radiance as a set of samples `(direction, solid angle, radiance)`,
+//! the form every projection, fit and exact-irradiance routine works on; loading them from
+//! files (equirect `.hdr`/`.exr`, six face images, KTX 1/2 cubemaps); procedural ones.
+//!
+//! Radiance is linear RGB (conventions.md); solid angles are exact per texel (cubemap:
+//! area-element formula; equirect: `(cos(θ−Δθ/2) − cos(θ+Δθ/2))·Δφ`) and sum to 4π.
+//! Conversions:
+//! - equirect → cubemap ([`crate::lighting::equirect::Equirect::to_cubemap`]): each cube texel
+//!   is the solid-angle-weighted mean of `k × k` bilinear samples of the equirect at sub-texel
+//!   centres ([`box_filtered_cubemap`]).
+//! - equirect → environment ([`Environment::from_equirect`]): the equirect pixels themselves,
+//!   no resampling. Prefer this for projections and fits.
+#![forbid(unsafe_code)]
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec3};
+
+use crate::lighting::cubemap::{self, Cubemap};
+use crate::lighting::equirect::{self, Equirect};
+use crate::lighting::ktx;
+
+/// Loading an environment failed. Every message names the file and the reason.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvironmentError {
+    #[error("{path}: cannot read environment: {reason}")]
+    Read { path: PathBuf, reason: String },
+    #[error("{path}: invalid environment: {reason}")]
+    Format { path: PathBuf, reason: String },
+    #[error("{path}: non-finite radiance {value} at {location} (environments must be finite)")]
+    NonFinite {
+        path: PathBuf,
+        location: String,
+        value: String,
+    },
+    #[error("{path}: unsupported environment extension (use .hdr, .exr, .ktx or .ktx2)")]
+    Extension { path: PathBuf },
+}
+
+/// One sample of distant radiance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Unit direction toward the radiance (from the scene outward).
+    pub dir: DVec3,
+    /// Solid angle the sample stands for, steradians.
+    pub solid_angle: f64,
+    /// Linear RGB radiance.
+    pub radiance: DVec3,
+}
+
+/// Distant radiance as a set of samples whose solid angles partition the sphere (sum 4π).
+/// A sample's radiance may be negative only where samples overlap on purpose (the sun disc
+/// of [`Procedural::Sun`] is added on top of the sky as `sun − sky`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Environment {
+    pub samples: Vec<Sample>,
+}
+
+/// An environment image as loaded from a file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EnvironmentImage {
+    Equirect(Equirect),
+    Cubemap(Cubemap),
+}
+
+impl Environment {
+    /// The pixels of an equirect image, each with its exact solid angle.
+    pub fn from_equirect(img: &Equirect) -> Environment {
+        let mut samples = Vec::with_capacity(img.pixels.len());
+        for j in 0..img.height {
+            let sa = equirect::row_solid_angle(img.width, img.height, j);
+            for i in 0..img.width {
+                samples.push(Sample {
+                    dir: img.pixel_dir(i, j),
+                    solid_angle: sa,
+                    radiance: img.pixel(i, j).as_dvec3(),
+                });
+            }
+        }
+        Environment { samples }
+    }
+
+    /// The texels of a cubemap, each with its exact solid angle.
+    pub fn from_cubemap(cube: &Cubemap) -> Environment {
+        Environment {
+            samples: cube
+                .texels()
+                .map(|t| Sample {
+                    dir: t.dir,
+                    solid_angle: t.solid_angle,
+                    radiance: t.value.as_dvec3(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Sum of the samples' solid angles (4π for a complete environment).
+    pub fn total_solid_angle(&self) -> f64 {
+        self.samples.iter().map(|s| s.solid_angle).sum()
+    }
+
+    /// Mean radiance over the sphere, `Σ L dΩ / 4π`.
+    pub fn mean_radiance(&self) -> DVec3 {
+        self.samples
+            .iter()
+            .map(|s| s.radiance * s.solid_angle)
+            .sum::<DVec3>()
+            / (4.0 * PI)
+    }
+}
+
+impl EnvironmentImage {
+    /// The image's pixels or texels as an environment.
+    pub fn environment(&self) -> Environment {
+        match self {
+            EnvironmentImage::Equirect(e) => Environment::from_equirect(e),
+            EnvironmentImage::Cubemap(c) => Environment::from_cubemap(c),
+        }
+    }
+
+    /// As a cubemap of face size `size`: an equirect is resampled (box filter of 4 × 4
+    /// bilinear samples per texel), a cubemap of another size is resampled the same way.
+    pub fn to_cubemap(&self, size: u32) -> Cubemap {
+        match self {
+            EnvironmentImage::Equirect(e) => e.to_cubemap(size, 4),
+            EnvironmentImage::Cubemap(c) if c.size == size => c.clone(),
+            EnvironmentImage::Cubemap(c) => box_filtered_cubemap(size, 4, |d| c.sample_f64(d)),
+        }
+    }
+}
+
+/// A cubemap of face size `size` whose texels are the solid-angle-weighted mean of
+/// `radiance` at the centres of a `k × k` grid of sub-texels (`k = supersample.max(1)`),
+/// each weighted by its exact solid angle.
+pub fn box_filtered_cubemap(
+    size: u32,
+    supersample: u32,
+    radiance: impl Fn(DVec3) -> DVec3,
+) -> Cubemap {
+    let k = supersample.max(1);
+    let sub = (size * k) as f64;
+    let mut cube = Cubemap::filled(size, Vec3::ZERO);
+    for (face, texels) in cube.faces.iter_mut().enumerate() {
+        for j in 0..size {
+            for i in 0..size {
+                let (mut acc, mut w) = (DVec3::ZERO, 0.0);
+                for b in 0..k {
+                    for a in 0..k {
+                        let x0 = 2.0 * (i * k + a) as f64 / sub - 1.0;
+                        let y0 = 2.0 * (j * k + b) as f64 / sub - 1.0;
+                        let h = 2.0 / sub;
+                        let sa = cubemap::rect_solid_angle(x0, y0, x0 + h, y0 + h);
+                        let d = cubemap::face_dir(face, x0 + h / 2.0, y0 + h / 2.0).normalize();
+                        acc += radiance(d) * sa;
+                        w += sa;
+                    }
+                }
+                texels[(j * size + i) as usize] = (acc / w).as_vec3();
+            }
+        }
+    }
+    cube
+}
+
+fn read_err(path: &Path, reason: impl ToString) -> EnvironmentError {
+    EnvironmentError::Read {
+        path: path.to_owned(),
+        reason: reason.to_string(),
+    }
+}
+
+fn format_err(path: &Path, reason: impl ToString) -> EnvironmentError {
+    EnvironmentError::Format {
+        path: path.to_owned(),
+        reason: reason.to_string(),
+    }
+}
+
+fn non_finite(path: &Path, location: String, value: Vec3) -> EnvironmentError {
+    EnvironmentError::NonFinite {
+        path: path.to_owned(),
+        location,
+        value: format!("({}, {}, {})", value.x, value.y, value.z),
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+/// Loads an environment by extension: `.hdr`/`.exr` as equirect, `.ktx`/`.ktx2` as cubemap.
+pub fn load(path: &Path) -> Result<EnvironmentImage, EnvironmentError> {
+    match extension(path).as_str() {
+        "hdr" | "exr" => load_equirect(path).map(EnvironmentImage::Equirect),
+        "ktx" | "ktx2" => load_ktx(path).map(EnvironmentImage::Cubemap),
+        _ => Err(EnvironmentError::Extension {
+            path: path.to_owned(),
+        }),
+    }
+}
+
+/// Reads any image `image` can decode as linear RGB: float formats (`.hdr`, `.exr`) as stored,
+/// 8/16-bit formats decoded from sRGB.
+fn read_rgb(path: &Path) -> Result<(u32, u32, Vec<Vec3>), EnvironmentError> {
+    let img = image::open(path).map_err(|e| read_err(path, e))?;
+    let float = matches!(
+        img.color(),
+        image::ColorType::Rgb32F | image::ColorType::Rgba32F
+    ) || matches!(extension(path).as_str(), "hdr" | "exr");
+    let (w, h) = (img.width(), img.height());
+    let rgb = img.to_rgb32f();
+    let pixels = rgb
+        .pixels()
+        .map(|p| {
+            let v = Vec3::from_array(p.0);
+            if float {
+                v
+            } else {
+                v.map(crate::frame::srgb_to_linear)
+            }
+        })
+        .collect();
+    Ok((w, h, pixels))
+}
+
+/// Loads an equirect `.hdr`/`.exr` (width = 2 × height is not required, any size ≥ 1).
+pub fn load_equirect(path: &Path) -> Result<Equirect, EnvironmentError> {
+    let (width, height, pixels) = read_rgb(path)?;
+    if width == 0 || height == 0 {
+        return Err(format_err(path, "empty image"));
+    }
+    let img = Equirect {
+        width,
+        height,
+        pixels,
+    };
+    if let Some((i, j)) = img.first_non_finite() {
+        return Err(non_finite(
+            path,
+            format!("pixel ({i}, {j})"),
+            img.pixel(i, j),
+        ));
+    }
+    Ok(img)
+}
+
+/// Loads six square face images of equal size, in the order `+X, −X, +Y, −Y, +Z, −Z`,
+/// each with row 0 = `t = 0`.
+pub fn load_faces(paths: [&Path; 6]) -> Result<Cubemap, EnvironmentError> {
+    let mut size = None;
+    let mut cube = Cubemap::filled(0, Vec3::ZERO);
+    for (face, path) in paths.into_iter().enumerate() {
+        let (w, h, pixels) = read_rgb(path)?;
+        if w != h || w == 0 {
+            return Err(format_err(path, format!("face is {w}x{h}, must be square")));
+        }
+        match size {
+            None => size = Some(w),
+            Some(s) if s != w => {
+                return Err(format_err(
+                    path,
+                    format!("face is {w}x{w}, the +X face is {s}x{s}"),
+                ))
+            }
+            _ => {}
+        }
+        if let Some(k) = pixels.iter().position(|v| !v.is_finite()) {
+            let loc = format!(
+                "face {} pixel ({}, {})",
+                cubemap::FACE_NAMES[face],
+                k as u32 % w,
+                k as u32 / w
+            );
+            return Err(non_finite(path, loc, pixels[k]));
+        }
+        cube.size = w;
+        cube.faces[face] = pixels;
+    }
+    Ok(cube)
+}
+
+/// Loads mip 0 of a KTX 1 (`GL_R11F_G11F_B10F`) or KTX 2 (float formats) cubemap,
+/// recognised by its identifier.
+pub fn load_ktx(path: &Path) -> Result<Cubemap, EnvironmentError> {
+    let bytes = std::fs::read(path).map_err(|e| read_err(path, e))?;
+    let cube = if ktx::is_ktx1(&bytes) {
+        ktx::read_ktx1(&bytes)
+    } else if ktx::is_ktx2(&bytes) {
+        ktx::read_ktx2(&bytes)
+    } else {
+        Err("not a KTX file (bad identifier)".to_string())
+    }
+    .map_err(|e| format_err(path, e))?;
+    if let Some((f, i, j)) = cube.first_non_finite() {
+        let loc = format!("face {} texel ({i}, {j})", cubemap::FACE_NAMES[f]);
+        return Err(non_finite(path, loc, cube.texel(f, i, j)));
+    }
+    Ok(cube)
+}
+
+/// Procedural environments with closed-form irradiance, for tests and defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Procedural {
+    /// The same radiance in every direction.
+    Constant { radiance: Vec3 },
+    /// `sky` where `dir·up > 0`, `ground` below (`up` need not be unit).
+    SkyGround { sky: Vec3, ground: Vec3, up: Vec3 },
+    /// A disc of radiance `sun` and angular radius `angular_radius` (radians) about
+    /// `direction`, on a constant `sky`.
+    Sun {
+        sky: Vec3,
+        sun: Vec3,
+        direction: Vec3,
+        angular_radius: f64,
+    },
+}
+
+impl Procedural {
+    /// Radiance seen in direction `dir` (need not be unit).
+    pub fn radiance(&self, dir: DVec3) -> DVec3 {
+        let d = dir.normalize_or_zero();
+        match *self {
+            Procedural::Constant { radiance } => radiance.as_dvec3(),
+            Procedural::SkyGround { sky, ground, up } => {
+                if d.dot(up.as_dvec3()) > 0.0 {
+                    sky.as_dvec3()
+                } else {
+                    ground.as_dvec3()
+                }
+            }
+            Procedural::Sun {
+                sky,
+                sun,
+                direction,
+                angular_radius,
+            } => {
+                if d.dot(direction.as_dvec3().normalize()) >= angular_radius.cos() {
+                    sun.as_dvec3()
+                } else {
+                    sky.as_dvec3()
+                }
+            }
+        }
+    }
+
+    /// A box-filtered cubemap of face size `size` ([`box_filtered_cubemap`]).
+    pub fn cubemap(&self, size: u32, supersample: u32) -> Cubemap {
+        box_filtered_cubemap(size, supersample, |d| self.radiance(d))
+    }
+
+    /// Samples for projections and fits. Constant and sky/ground: the texels of a cube of face
+    /// size `size`, box-filtered from 4 × 4 sub-texels ([`box_filtered_cubemap`]); when `up`
+    /// is an axis and `size` is even the horizon falls on texel edges and the split is exact.
+    /// Sun: the sky as a cube of face size `size` plus the disc itself as 8 rings × 32 sectors
+    /// of exact solid angle carrying `sun − sky` (at each cell's `cos θ` centroid), so the
+    /// disc's power is exact for any radius.
+    pub fn environment(&self, size: u32) -> Environment {
+        let cube = box_filtered_cubemap(size, 4, |d| self.radiance_outside_disc(d));
+        let mut env = Environment::from_cubemap(&cube);
+        if let Procedural::Sun {
+            sky,
+            sun,
+            direction,
+            angular_radius,
+        } = *self
+        {
+            let excess = (sun - sky).as_dvec3();
+            let axis = direction.as_dvec3().normalize();
+            let (t1, t2) = axis.any_orthonormal_pair();
+            let (rings, sectors) = (8, 32);
+            for r in 0..rings {
+                let a0 = angular_radius * r as f64 / rings as f64;
+                let a1 = angular_radius * (r + 1) as f64 / rings as f64;
+                let sa = (a0.cos() - a1.cos()) * 2.0 * PI / sectors as f64;
+                // The ring's centroid in cos θ, so first moments are exact too.
+                let theta = (0.5 * (a0.cos() + a1.cos())).acos();
+                for s in 0..sectors {
+                    let phi = 2.0 * PI * (s as f64 + 0.5) / sectors as f64;
+                    let dir = axis * theta.cos() + (t1 * phi.cos() + t2 * phi.sin()) * theta.sin();
+                    env.samples.push(Sample {
+                        dir,
+                        solid_angle: sa,
+                        radiance: excess,
+                    });
+                }
+            }
+        }
+        env
+    }
+
+    fn radiance_outside_disc(&self, dir: DVec3) -> DVec3 {
+        match *self {
+            Procedural::Sun { sky, .. } => sky.as_dvec3(),
+            _ => self.radiance(dir),
+        }
+    }
+}

@@ -1,0 +1,112 @@
+//! Exact irradiance by brute-force quadrature, and the irradiance cubemap filter (CPU
+//! reference of the GPU compute shader).
+//!
+//! The formula, shared with the GPU filter: for an output texel with centre direction `n`
+//! (unit, [`crate::lighting::cubemap::texel_dir`]),
+//!
+//! ```text
+//! l_A(n) = E(n)/π = (1/π) · Σ_samples L(ω) · max(0, n·ω) · dΩ(ω)
+//! ```
+//!
+//! summed over every environment sample (for a cubemap environment: every texel, with `ω` its
+//! centre direction and `dΩ` its exact solid angle), accumulated in f64. Cost: one
+//! multiply-add per (output texel, environment sample): `6·N²·M` for output face size `N` and
+//! `M` samples (a 32² environment cube into 8² outputs: 2.4 M; a 256×128 probe into 16²:
+//! 50 M). Work is split over rows of outputs across `std::thread::available_parallelism`
+//! threads.
+#![forbid(unsafe_code)]
+
+use std::f64::consts::PI;
+
+use glam::{DVec3, Vec3};
+
+use crate::lighting::cubemap::{self, Cubemap};
+use crate::lighting::environment::Environment;
+use crate::lighting::sh;
+
+/// `E(n)/π` at unit normal `n`: the exact quadrature over the environment's samples (f64).
+pub fn exact_irradiance(env: &Environment, n: DVec3) -> DVec3 {
+    let mut acc = DVec3::ZERO;
+    for s in &env.samples {
+        let c = n.dot(s.dir);
+        if c > 0.0 {
+            acc += s.radiance * (c * s.solid_angle);
+        }
+    }
+    acc / PI
+}
+
+/// [`exact_irradiance`] at many normals, in parallel.
+pub fn exact_irradiance_many(env: &Environment, normals: &[DVec3]) -> Vec<DVec3> {
+    // Premultiply radiance by solid angle once.
+    let weighted: Vec<(DVec3, DVec3)> = env
+        .samples
+        .iter()
+        .map(|s| (s.dir, s.radiance * s.solid_angle))
+        .collect();
+    parallel_map(normals, |&n| {
+        let mut acc = DVec3::ZERO;
+        for &(d, w) in &weighted {
+            let c = n.dot(d);
+            if c > 0.0 {
+                acc += w * c;
+            }
+        }
+        acc / PI
+    })
+}
+
+/// Maps `f` over `items` on up to `available_parallelism` scoped threads, keeping order.
+pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len().max(1));
+    if threads <= 1 {
+        return items.iter().map(&f).collect();
+    }
+    let chunk = items.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = items
+            .chunks(chunk)
+            .map(|part| {
+                let f = &f;
+                scope.spawn(move || part.iter().map(f).collect::<Vec<R>>())
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| match h.join() {
+                Ok(v) => v,
+                Err(panic) => std::panic::resume_unwind(panic),
+            })
+            .collect()
+    })
+}
+
+/// The exact irradiance cubemap (`E/π` per texel, module formula) of face size `resolution`.
+pub fn irradiance_cubemap(env: &Environment, resolution: u32) -> Cubemap {
+    let dirs: Vec<DVec3> = (0..6)
+        .flat_map(|f| {
+            (0..resolution).flat_map(move |j| {
+                (0..resolution).map(move |i| cubemap::texel_dir(resolution, f, i, j))
+            })
+        })
+        .collect();
+    from_values(resolution, exact_irradiance_many(env, &dirs))
+}
+
+/// The cheap route: the irradiance cubemap of radiance SH coefficients `l` (l ≤ 2),
+/// `E/π` evaluated at each texel centre, unclamped (the engine's sampling clamps at 0 only
+/// through [`crate::lighting::AmbientModel::eval`]).
+pub fn irradiance_cubemap_from_sh9(l: &sh::ShCoeffs, resolution: u32) -> Cubemap {
+    Cubemap::from_fn(resolution, |n| sh::irradiance_over_pi(l, n).as_vec3())
+}
+
+fn from_values(resolution: u32, values: Vec<DVec3>) -> Cubemap {
+    let per_face = resolution as usize * resolution as usize;
+    let mut cube = Cubemap::filled(resolution, Vec3::ZERO);
+    for (k, v) in values.into_iter().enumerate() {
+        cube.faces[k / per_face][k % per_face] = v.as_vec3();
+    }
+    cube
+}

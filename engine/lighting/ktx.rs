@@ -1,0 +1,272 @@
+//! Minimal readers for float cubemaps in KTX containers (mip level 0 only).
+//!
+//! - KTX 2.0 (<https://registry.khronos.org/KTX/specs/2.0/ktxspec.v2.html>): `faceCount = 6`,
+//!   no supercompression, `vkFormat` one of `R16G16B16A16_SFLOAT` (97), `R16G16B16_SFLOAT` (90),
+//!   `R32G32B32A32_SFLOAT` (109), `R32G32B32_SFLOAT` (106), `B10G11R11_UFLOAT_PACK32` (122).
+//!   The DFD and key/value data are ignored; rows are tightly packed, row 0 first.
+//! - KTX 1.1 (<https://registry.khronos.org/KTX/specs/1.0/ktxspec.v1.html>): cubemaps with
+//!   `glInternalFormat = GL_R11F_G11F_B10F` (0x8C3A), as Filament's `cmgen` writes them. Faces
+//!   `+X..−Z`, top row first, each face and row padded to 4 bytes.
+//!
+//! Parsers take the file's bytes and return the reason of a failure as text; the caller adds
+//! the file name ([`crate::lighting::environment::EnvironmentError`]). Alpha is dropped.
+#![forbid(unsafe_code)]
+
+use glam::Vec3;
+
+use crate::lighting::cubemap::Cubemap;
+
+const KTX1_ID: [u8; 12] = [
+    0xAB, 0x4B, 0x54, 0x58, 0x20, 0x31, 0x31, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A,
+];
+const KTX2_ID: [u8; 12] = [
+    0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A,
+];
+const GL_R11F_G11F_B10F: u32 = 0x8C3A;
+
+/// Whether `bytes` start with the KTX 1 identifier.
+pub fn is_ktx1(bytes: &[u8]) -> bool {
+    bytes.starts_with(&KTX1_ID)
+}
+
+/// Whether `bytes` start with the KTX 2 identifier.
+pub fn is_ktx2(bytes: &[u8]) -> bool {
+    bytes.starts_with(&KTX2_ID)
+}
+
+/// Little-endian field reader with bounds checks.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    big_endian: bool,
+}
+
+impl Reader<'_> {
+    fn slice(&self, at: usize, len: usize) -> Result<&[u8], String> {
+        at.checked_add(len)
+            .and_then(|end| self.bytes.get(at..end))
+            .ok_or_else(|| {
+                format!(
+                    "truncated: needs bytes {at}..{} of {}",
+                    at.saturating_add(len),
+                    self.bytes.len()
+                )
+            })
+    }
+    fn u32(&self, at: usize) -> Result<u32, String> {
+        let b: [u8; 4] = self.slice(at, 4)?.try_into().map_err(|_| "bad slice")?;
+        Ok(if self.big_endian {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        })
+    }
+    fn u64(&self, at: usize) -> Result<u64, String> {
+        let b: [u8; 8] = self.slice(at, 8)?.try_into().map_err(|_| "bad slice")?;
+        Ok(u64::from_le_bytes(b))
+    }
+}
+
+/// Decodes an IEEE binary16 value.
+pub fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = ((h >> 10) & 0x1F) as i32;
+    let man = (h & 0x3FF) as f32;
+    sign * match exp {
+        0 => man * 2f32.powi(-24),
+        31 if man == 0.0 => f32::INFINITY,
+        31 => f32::NAN,
+        _ => (1.0 + man / 1024.0) * 2f32.powi(exp - 15),
+    }
+}
+
+/// Decodes an unsigned small float with 5 exponent bits and `mbits` mantissa bits
+/// (the 11- and 10-bit components of `B10G11R11_UFLOAT`).
+fn ufloat(bits: u32, mbits: u32) -> f32 {
+    let exp = (bits >> mbits) as i32;
+    let scale = (1u32 << mbits) as f32;
+    let man = (bits & ((1 << mbits) - 1)) as f32;
+    match exp {
+        0 => man / scale * 2f32.powi(-14),
+        31 if man == 0.0 => f32::INFINITY,
+        31 => f32::NAN,
+        _ => (1.0 + man / scale) * 2f32.powi(exp - 15),
+    }
+}
+
+/// Decodes a packed `B10G11R11_UFLOAT` texel (R in bits 0..11, G 11..22, B 22..32).
+pub fn r11g11b10_to_rgb(p: u32) -> Vec3 {
+    Vec3::new(
+        ufloat(p & 0x7FF, 6),
+        ufloat((p >> 11) & 0x7FF, 6),
+        ufloat(p >> 22, 5),
+    )
+}
+
+/// Reads mip 0 of a KTX 1.1 `GL_R11F_G11F_B10F` cubemap.
+pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
+    if !is_ktx1(bytes) {
+        return Err("not a KTX 1 file (bad identifier)".into());
+    }
+    let mut r = Reader {
+        bytes,
+        big_endian: false,
+    };
+    match r.u32(12)? {
+        0x0403_0201 => {}
+        0x0102_0304 => r.big_endian = true,
+        e => return Err(format!("bad endianness field {e:#010x}")),
+    }
+    let field = |k: usize| r.u32(16 + 4 * k);
+    let internal = field(3)?;
+    let (width, height, depth) = (field(5)?, field(6)?, field(7)?);
+    let (layers, faces, kv_bytes) = (field(8)?, field(9)?, field(11)?);
+    if internal != GL_R11F_G11F_B10F {
+        return Err(format!(
+            "unsupported glInternalFormat {internal:#06x} (only GL_R11F_G11F_B10F, 0x8C3A)"
+        ));
+    }
+    if faces != 6 || layers > 1 || depth > 1 || width != height || width == 0 {
+        return Err(format!(
+            "not a square cubemap ({width}x{height}x{depth}, {faces} faces, {layers} layers)"
+        ));
+    }
+    let mut at = 64 + kv_bytes as usize;
+    let _image_size = r.u32(at)?;
+    at += 4;
+    let n = width as usize;
+    let face_bytes = n * n * 4;
+    let mut cube = Cubemap::filled(width, Vec3::ZERO);
+    for face in 0..6 {
+        let data = r.slice(at, face_bytes)?;
+        for (k, px) in data.chunks_exact(4).enumerate() {
+            let b: [u8; 4] = [px[0], px[1], px[2], px[3]];
+            let p = if r.big_endian {
+                u32::from_be_bytes(b)
+            } else {
+                u32::from_le_bytes(b)
+            };
+            cube.faces[face][k] = r11g11b10_to_rgb(p);
+        }
+        at += face_bytes; // 4-byte texels: face and row padding are zero.
+    }
+    Ok(cube)
+}
+
+/// Reads mip 0 of a KTX 2.0 float cubemap (formats in the module docs).
+pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, String> {
+    if !is_ktx2(bytes) {
+        return Err("not a KTX 2 file (bad identifier)".into());
+    }
+    let r = Reader {
+        bytes,
+        big_endian: false,
+    };
+    let field = |k: usize| r.u32(12 + 4 * k);
+    let vk_format = field(0)?;
+    let (width, height, depth) = (field(2)?, field(3)?, field(4)?);
+    let (layers, faces, supercompression) = (field(5)?, field(6)?, field(8)?);
+    if supercompression != 0 {
+        return Err(format!(
+            "supercompression scheme {supercompression} is not supported (only none)"
+        ));
+    }
+    if faces != 6 || layers > 1 || depth > 1 || width != height || width == 0 {
+        return Err(format!(
+            "not a square cubemap ({width}x{height}x{depth}, {faces} faces, {layers} layers)"
+        ));
+    }
+    // Level index starts after the 48-byte header and the 32-byte index.
+    let level0_offset = r.u64(80)?;
+    let level0_length = r.u64(88)?;
+    let texel_bytes: usize = match vk_format {
+        97 => 8,
+        90 => 6,
+        109 => 16,
+        106 => 12,
+        122 => 4,
+        f => {
+            return Err(format!(
+                "unsupported vkFormat {f} (use R16G16B16A16_SFLOAT, R32G32B32A32_SFLOAT, \
+                 B10G11R11_UFLOAT_PACK32 or their RGB variants)"
+            ))
+        }
+    };
+    let n = width as usize;
+    let face_bytes = n * n * texel_bytes;
+    if level0_length < 6 * face_bytes as u64 {
+        return Err(format!(
+            "level 0 holds {level0_length} bytes, a {n}x{n} cube needs {}",
+            6 * face_bytes
+        ));
+    }
+    let base = usize::try_from(level0_offset).map_err(|_| "level offset too large")?;
+    let data = r.slice(base, 6 * face_bytes)?;
+    let f32_at = |b: &[u8], k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+    let f16_at = |b: &[u8], k: usize| f16_to_f32(u16::from_le_bytes([b[k], b[k + 1]]));
+    let mut cube = Cubemap::filled(width, Vec3::ZERO);
+    for face in 0..6 {
+        let fd = &data[face * face_bytes..(face + 1) * face_bytes];
+        for (k, t) in fd.chunks_exact(texel_bytes).enumerate() {
+            cube.faces[face][k] = match vk_format {
+                97 | 90 => Vec3::new(f16_at(t, 0), f16_at(t, 2), f16_at(t, 4)),
+                109 | 106 => Vec3::new(f32_at(t, 0), f32_at(t, 4), f32_at(t, 8)),
+                _ => r11g11b10_to_rgb(u32::from_le_bytes([t[0], t[1], t[2], t[3]])),
+            };
+        }
+    }
+    Ok(cube)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A KTX 2 file with one level of an RGBA32F cube (DFD omitted: the reader ignores it).
+    fn ktx2_rgba32f(cube: &Cubemap) -> Vec<u8> {
+        let mut b = KTX2_ID.to_vec();
+        let n = cube.size;
+        for v in [109u32, 4, n, n, 0, 0, 6, 1, 0] {
+            b.extend(v.to_le_bytes());
+        }
+        b.extend([0u8; 32]); // dfd, kvd, sgd offsets/lengths
+        let data_offset = 80u64 + 24;
+        let len = 6 * (n as u64 * n as u64) * 16;
+        for v in [data_offset, len, len] {
+            b.extend(v.to_le_bytes());
+        }
+        for f in &cube.faces {
+            for t in f {
+                for c in [t.x, t.y, t.z, 1.0] {
+                    b.extend(c.to_le_bytes());
+                }
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn ktx2_round_trips_and_rejects_bad_input() {
+        let cube = Cubemap::from_fn(3, |d| d.as_vec3() * 2.0 + Vec3::ONE);
+        let bytes = ktx2_rgba32f(&cube);
+        assert_eq!(read_ktx2(&bytes).unwrap(), cube);
+        assert!(read_ktx2(&bytes[..bytes.len() - 1])
+            .unwrap_err()
+            .contains("truncated"));
+        let mut bad = bytes.clone();
+        bad[12] = 37; // R8G8B8A8_UNORM
+        assert!(read_ktx2(&bad).unwrap_err().contains("vkFormat 37"));
+        assert!(read_ktx1(&bytes).is_err());
+    }
+
+    #[test]
+    fn small_floats_decode() {
+        assert_eq!(f16_to_f32(0x3C00), 1.0);
+        assert_eq!(f16_to_f32(0xC000), -2.0);
+        assert_eq!(f16_to_f32(0x0001), 2f32.powi(-24));
+        // 1.0 in the 11-bit float: exponent 15, mantissa 0.
+        let one11 = 15u32 << 6;
+        let one10 = 15u32 << 5;
+        let p = one11 | (one11 << 11) | ((one10 + 16) << 22);
+        assert_eq!(r11g11b10_to_rgb(p), Vec3::new(1.0, 1.0, 1.5));
+    }
+}

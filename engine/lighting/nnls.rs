@@ -1,0 +1,134 @@
+//! Non-negative least squares (Lawson & Hanson 1974, "Solving Least Squares Problems",
+//! ch. 23) for small problems: `min ‖A x − b‖²` subject to `x ≥ 0`, solved through the normal
+//! equations `G = AᵀA`, `h = Aᵀb` (fine for the handful of well-conditioned unknowns the
+//! ambient fits have). f64 throughout.
+#![forbid(unsafe_code)]
+
+/// The NNLS problem was degenerate.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NnlsError {
+    #[error("NNLS: singular normal matrix on the passive set (columns are linearly dependent)")]
+    Singular,
+    #[error("NNLS: no convergence after {0} iterations")]
+    NoConvergence(usize),
+    #[error("NNLS: dimensions disagree ({0})")]
+    Shape(String),
+}
+
+/// Solves `min ‖A x − b‖², x ≥ 0` with `A` given as rows (`a[i]` is row `i`).
+pub fn nnls(a: &[Vec<f64>], b: &[f64]) -> Result<Vec<f64>, NnlsError> {
+    if a.len() != b.len() {
+        return Err(NnlsError::Shape(format!(
+            "{} rows, {} targets",
+            a.len(),
+            b.len()
+        )));
+    }
+    let n = a.first().map_or(0, |r| r.len());
+    if a.iter().any(|r| r.len() != n) {
+        return Err(NnlsError::Shape("ragged rows".into()));
+    }
+    let mut g = vec![vec![0.0; n]; n];
+    let mut h = vec![0.0; n];
+    for (row, &bi) in a.iter().zip(b) {
+        for p in 0..n {
+            h[p] += row[p] * bi;
+            for q in 0..n {
+                g[p][q] += row[p] * row[q];
+            }
+        }
+    }
+    nnls_normal(&g, &h)
+}
+
+/// Solves `min xᵀG x − 2hᵀx, x ≥ 0` for symmetric positive (semi)definite `G`: NNLS in
+/// normal-equation form (Lawson–Hanson active set).
+pub fn nnls_normal(g: &[Vec<f64>], h: &[f64]) -> Result<Vec<f64>, NnlsError> {
+    let n = h.len();
+    if g.len() != n || g.iter().any(|r| r.len() != n) {
+        return Err(NnlsError::Shape(format!("G is not {n}x{n}")));
+    }
+    let scale = (0..n).map(|i| g[i][i]).fold(0.0, f64::max).max(1e-300);
+    let tol = 1e-12 * scale * h.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let mut x = vec![0.0; n];
+    let mut passive = vec![false; n];
+    let gradient = |x: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| h[i] - (0..n).map(|j| g[i][j] * x[j]).sum::<f64>())
+            .collect()
+    };
+    let max_iter = 30 * n.max(1);
+    let mut iter = 0;
+    loop {
+        let w = gradient(&x);
+        let candidate = (0..n)
+            .filter(|&j| !passive[j] && w[j] > tol)
+            .max_by(|&p, &q| w[p].total_cmp(&w[q]));
+        let Some(j) = candidate else {
+            return Ok(x);
+        };
+        passive[j] = true;
+        loop {
+            iter += 1;
+            if iter > max_iter {
+                return Err(NnlsError::NoConvergence(max_iter));
+            }
+            let z = solve_passive(g, h, &passive)?;
+            if (0..n).all(|i| !passive[i] || z[i] > 0.0) {
+                x = z;
+                break;
+            }
+            let alpha = (0..n)
+                .filter(|&i| passive[i] && z[i] <= 0.0)
+                .map(|i| x[i] / (x[i] - z[i]))
+                .fold(f64::INFINITY, f64::min);
+            for i in 0..n {
+                x[i] += alpha * (z[i] - x[i]);
+                if passive[i] && x[i] <= 1e-15 * scale {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+        }
+    }
+}
+
+/// Solves `G_PP z_P = h_P` (Gaussian elimination with partial pivoting), `z = 0` off `P`.
+fn solve_passive(g: &[Vec<f64>], h: &[f64], passive: &[bool]) -> Result<Vec<f64>, NnlsError> {
+    let idx: Vec<usize> = (0..h.len()).filter(|&i| passive[i]).collect();
+    let m = idx.len();
+    let mut a: Vec<Vec<f64>> = idx
+        .iter()
+        .map(|&r| {
+            let mut row: Vec<f64> = idx.iter().map(|&c| g[r][c]).collect();
+            row.push(h[r]);
+            row
+        })
+        .collect();
+    let scale = idx.iter().map(|&i| g[i][i].abs()).fold(0.0, f64::max);
+    for col in 0..m {
+        let piv = (col..m)
+            .max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))
+            .unwrap_or(col);
+        if a[piv][col].abs() <= 1e-13 * scale {
+            return Err(NnlsError::Singular);
+        }
+        a.swap(col, piv);
+        for r in col + 1..m {
+            let f = a[r][col] / a[col][col];
+            for c in col..=m {
+                a[r][c] -= f * a[col][c];
+            }
+        }
+    }
+    let mut zp = vec![0.0; m];
+    for r in (0..m).rev() {
+        let s: f64 = (r + 1..m).map(|c| a[r][c] * zp[c]).sum();
+        zp[r] = (a[r][m] - s) / a[r][r];
+    }
+    let mut z = vec![0.0; h.len()];
+    for (k, &i) in idx.iter().enumerate() {
+        z[i] = zp[k];
+    }
+    Ok(z)
+}

@@ -1,0 +1,222 @@
+//! The GPU-visible data layouts, defined once here and mirrored in
+//! `shaders/include/layout.glsl`: the per-draw push constants and the per-frame uniform block
+//! (std140). Offsets are checked at compile time here and against the layouts reflected from
+//! the SPIR-V in `tests/gpu_layout.rs`.
+//!
+//! The ambient model is selected by `FrameUniforms::ambient_model` (an [`AmbientKind`] id) and
+//! its parameters travel in `FrameUniforms::ambient`; the irradiance cubemap is the sampled
+//! image at set 0, binding 1.
+#![forbid(unsafe_code)]
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+
+use crate::lighting::{AmbientKind, AmbientModel};
+use crate::scene::{Camera, Light, Material, Projection, MAX_LIGHTS};
+
+/// `Light::kind` values (`LIGHT_*` in layout.glsl).
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+pub const LIGHT_SPOT: u32 = 2;
+
+/// `FrameUniforms::projection_kind` values (`PROJECTION_*` in layout.glsl).
+pub const PROJECTION_PERSPECTIVE: u32 = 0;
+pub const PROJECTION_ORTHOGRAPHIC: u32 = 1;
+
+/// Per-draw push constants (128 bytes: lavapipe's and the spec's guaranteed minimum).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct DrawPush {
+    /// Model → world, column-major.
+    pub model: [[f32; 4]; 4],
+    /// `m_D` in xyz, `γ` in w.
+    pub diffuse_shininess: [f32; 4],
+    /// `m_S` in xyz.
+    pub specular: [f32; 4],
+    /// `m_E` in xyz.
+    pub emission: [f32; 4],
+    /// `m_A` (already defaulted to `m_D`) in xyz.
+    pub ambient: [f32; 4],
+}
+
+/// One light in the uniform block (std140, 64 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuLight {
+    /// Point/spot position (world).
+    pub position: [f32; 3],
+    /// `LIGHT_*`.
+    pub kind: u32,
+    /// Light colour `l`.
+    pub color: [f32; 3],
+    /// Reference distance `g`.
+    pub distance: f32,
+    /// Directional: unit vector toward the light; spot: unit axis into the scene.
+    pub direction: [f32; 3],
+    /// Decay exponent `β`.
+    pub decay: f32,
+    pub cos_inner: f32,
+    pub cos_outer: f32,
+    pub _pad: [f32; 2],
+}
+
+/// Per-frame uniform block (set 0, binding 0, std140).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct FrameUniforms {
+    /// World → Vulkan clip, column-major.
+    pub view_proj: [[f32; 4]; 4],
+    pub camera_position: [f32; 3],
+    /// `PROJECTION_*`.
+    pub projection_kind: u32,
+    /// Unit view direction (used for `ω_r` with an orthographic camera).
+    pub camera_forward: [f32; 3],
+    pub light_count: u32,
+    /// [`AmbientKind`] id.
+    pub ambient_model: u32,
+    pub _pad0: [u32; 3],
+    /// Ambient parameters, `.xyz` of each entry: constant `[0] = l_A`; hemispheric
+    /// `[0] = l_U, [1] = l_D, [2] = d`; SH `[0..4]` / `[0..9]` in the lecture's order;
+    /// six-direction `[0..6] = +x, −x, +y, −y, +z, −z`.
+    pub ambient: [[f32; 4]; 9],
+    pub lights: [GpuLight; MAX_LIGHTS],
+}
+
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<DrawPush>() == 128);
+    assert!(offset_of!(DrawPush, diffuse_shininess) == 64);
+    assert!(offset_of!(DrawPush, ambient) == 112);
+    assert!(size_of::<GpuLight>() == 64);
+    assert!(offset_of!(GpuLight, color) == 16);
+    assert!(offset_of!(GpuLight, direction) == 32);
+    assert!(offset_of!(GpuLight, cos_inner) == 48);
+    assert!(offset_of!(FrameUniforms, camera_position) == 64);
+    assert!(offset_of!(FrameUniforms, projection_kind) == 76);
+    assert!(offset_of!(FrameUniforms, camera_forward) == 80);
+    assert!(offset_of!(FrameUniforms, light_count) == 92);
+    assert!(offset_of!(FrameUniforms, ambient_model) == 96);
+    assert!(offset_of!(FrameUniforms, ambient) == 112);
+    assert!(offset_of!(FrameUniforms, lights) == 256);
+    assert!(size_of::<FrameUniforms>() == 256 + 64 * MAX_LIGHTS);
+};
+
+fn v4(v: Vec3, w: f32) -> [f32; 4] {
+    [v.x, v.y, v.z, w]
+}
+
+impl DrawPush {
+    /// Packs one object's transform and material.
+    pub fn new(model: Mat4, material: &Material) -> DrawPush {
+        DrawPush {
+            model: model.to_cols_array_2d(),
+            diffuse_shininess: v4(material.diffuse, material.shininess),
+            specular: v4(material.specular, 0.0),
+            emission: v4(material.emission, 0.0),
+            ambient: v4(material.ambient_color(), 0.0),
+        }
+    }
+}
+
+impl GpuLight {
+    /// Packs one light of the course's models.
+    pub fn new(light: &Light) -> GpuLight {
+        let mut g = GpuLight::zeroed();
+        match *light {
+            Light::Directional { color, direction } => {
+                g.kind = LIGHT_DIRECTIONAL;
+                g.color = color.to_array();
+                g.direction = direction.to_array();
+            }
+            Light::Point {
+                color,
+                position,
+                distance,
+                decay,
+            } => {
+                g.kind = LIGHT_POINT;
+                g.color = color.to_array();
+                g.position = position.to_array();
+                g.distance = distance;
+                g.decay = decay;
+            }
+            Light::Spot {
+                color,
+                position,
+                direction,
+                distance,
+                decay,
+                cos_inner,
+                cos_outer,
+            } => {
+                g.kind = LIGHT_SPOT;
+                g.color = color.to_array();
+                g.position = position.to_array();
+                g.direction = direction.to_array();
+                g.distance = distance;
+                g.decay = decay;
+                g.cos_inner = cos_inner;
+                g.cos_outer = cos_outer;
+            }
+        }
+        g
+    }
+}
+
+/// Packs an ambient model's parameters into the uniform block's `ambient` array.
+/// The cubemap model carries no parameters here (its map is a bound image).
+pub fn pack_ambient(model: &AmbientModel) -> (AmbientKind, [[f32; 4]; 9]) {
+    let mut a = [[0.0; 4]; 9];
+    let mut put = |values: &[Vec3]| {
+        for (slot, v) in a.iter_mut().zip(values) {
+            *slot = v4(*v, 0.0);
+        }
+    };
+    match model {
+        AmbientModel::None | AmbientModel::Cubemap(_) => {}
+        AmbientModel::Constant { color } => put(&[*color]),
+        AmbientModel::Hemispheric {
+            sky,
+            ground,
+            direction,
+        } => put(&[*sky, *ground, *direction]),
+        AmbientModel::Sh4(c) => put(c),
+        AmbientModel::Sh9(c) => put(c),
+        AmbientModel::SixDirection(c) => put(c),
+    }
+    (model.kind(), a)
+}
+
+impl FrameUniforms {
+    /// Packs the camera, lights and ambient model of a frame of size `width × height`.
+    ///
+    /// # Panics
+    /// If there are more than [`MAX_LIGHTS`] lights (scene loading rejects that earlier).
+    pub fn new(
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        lights: &[Light],
+        ambient: &AmbientModel,
+    ) -> FrameUniforms {
+        assert!(lights.len() <= MAX_LIGHTS, "too many lights");
+        let mut u = FrameUniforms::zeroed();
+        u.view_proj = camera
+            .view_projection(width as f32 / height as f32)
+            .to_cols_array_2d();
+        u.camera_position = camera.position.to_array();
+        u.projection_kind = match camera.projection {
+            Projection::Perspective { .. } => PROJECTION_PERSPECTIVE,
+            Projection::Orthographic { .. } => PROJECTION_ORTHOGRAPHIC,
+        };
+        u.camera_forward = camera.forward().to_array();
+        u.light_count = lights.len() as u32;
+        for (slot, l) in u.lights.iter_mut().zip(lights) {
+            *slot = GpuLight::new(l);
+        }
+        let (kind, params) = pack_ambient(ambient);
+        u.ambient_model = kind as u32;
+        u.ambient = params;
+        u
+    }
+}

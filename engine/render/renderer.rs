@@ -1,0 +1,398 @@
+//! The renderer: uploads a scene, draws it with the forward pass into an HDR target and reads
+//! the frame back. Pipelines, meshes and targets are prepared lazily (on first use) and cached.
+#![forbid(unsafe_code)]
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::gpu_layout::{DrawPush, FrameUniforms};
+use super::shaders;
+use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
+use crate::frame::Frame;
+use crate::lighting::cubemap::Cubemap;
+use crate::lighting::{AmbientKind, AmbientModel};
+use crate::scene::{Ambient, Mesh, Scene, MAX_LIGHTS};
+use crate::vk::sync::{BufferState, ImageState};
+use crate::vk::{
+    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, GraphicsDesc, Gpu, Image, ImageDesc,
+    MemoryLocation, Program, RowPitch, Sampler, TimestampPool, VertexLayout, VkError,
+};
+
+/// A failure while rendering.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Vk(#[from] VkError),
+    #[error("scene has {0} lights; at most {MAX_LIGHTS} are supported")]
+    TooManyLights(usize),
+    #[error("object \"{object}\": index {index} out of range for {vertices} vertices")]
+    BadIndex {
+        object: String,
+        index: u32,
+        vertices: usize,
+    },
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// How the forward pass picks its fragment shader.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShaderSelection {
+    /// One variant per ambient model, compiled with only that model (`AMBIENT_MODEL` define).
+    Specialized,
+    /// The generic variant that switches on the uniform block's `ambient_model`.
+    Generic,
+}
+
+/// GPU time of each pass of the last frame, in milliseconds.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PassTimes {
+    pub passes: Vec<(&'static str, f64)>,
+}
+
+struct GpuMesh {
+    vertices: Buffer,
+    indices: Buffer,
+    count: u32,
+}
+
+/// Renders scenes offscreen on one [`Gpu`].
+pub struct Renderer {
+    gpu: Gpu,
+    selection: ShaderSelection,
+    programs: HashMap<Option<AmbientKind>, Program>,
+    meshes: HashMap<*const Mesh, (Arc<Mesh>, GpuMesh)>,
+    targets: Option<Targets>,
+    sampler: Sampler,
+    /// 1×1 black cube bound when the ambient model samples no cubemap.
+    empty_cube: Image,
+    timestamps: Option<TimestampPool>,
+    last_times: PassTimes,
+}
+
+const VERTEX_STRIDE: u32 = 24;
+
+fn vertex_layout() -> VertexLayout {
+    VertexLayout {
+        stride: VERTEX_STRIDE,
+        attributes: vec![
+            (0, vk::Format::R32G32B32_SFLOAT, 0),
+            (1, vk::Format::R32G32B32_SFLOAT, 12),
+        ],
+    }
+}
+
+/// Uploads a CPU cubemap into a sampled RGBA32F cube image (left in `ShaderRead`).
+pub fn upload_cubemap(gpu: &Gpu, name: &str, map: &Cubemap) -> Result<Image, VkError> {
+    let image = Image::new(
+        gpu,
+        &ImageDesc::new_cube(
+            name,
+            vk::Format::R32G32B32A32_SFLOAT,
+            map.size,
+            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        ),
+    )?;
+    let texels: Vec<[f32; 4]> = map
+        .faces
+        .iter()
+        .flat_map(|f| f.iter().map(|c| [c.x, c.y, c.z, 1.0]))
+        .collect();
+    let staging = Buffer::with_data(
+        gpu,
+        "cubemap staging",
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        bytemuck::cast_slice(&texels),
+    )?;
+    let pitch = RowPitch {
+        bytes: map.size * 16,
+    };
+    gpu.submit("upload cubemap", |rec| {
+        rec.barrier(&[(&image, ImageState::Undefined, ImageState::TransferDst)], &[]);
+        rec.copy_buffer_to_image(&staging, &image, pitch);
+        rec.barrier(&[(&image, ImageState::TransferDst, ImageState::ShaderRead)], &[]);
+        Ok(())
+    })?;
+    Ok(image)
+}
+
+impl Renderer {
+    /// A renderer on `gpu` using specialized shaders.
+    pub fn new(gpu: &Gpu) -> Result<Renderer, RenderError> {
+        Self::with_selection(gpu, ShaderSelection::Specialized)
+    }
+
+    /// A renderer with an explicit shader selection.
+    pub fn with_selection(gpu: &Gpu, selection: ShaderSelection) -> Result<Renderer, RenderError> {
+        let black = Cubemap {
+            size: 1,
+            faces: std::array::from_fn(|_| vec![glam::Vec3::ZERO]),
+        };
+        Ok(Renderer {
+            gpu: gpu.clone(),
+            selection,
+            programs: HashMap::new(),
+            meshes: HashMap::new(),
+            targets: None,
+            sampler: Sampler::linear_clamp(gpu, "irradiance sampler")?,
+            empty_cube: upload_cubemap(gpu, "empty cube", &black)?,
+            timestamps: TimestampPool::new(gpu, 3)?,
+            last_times: PassTimes::default(),
+        })
+    }
+
+    /// The GPU this renderer draws on.
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
+    }
+
+    /// GPU times of the passes of the last rendered frame.
+    pub fn last_pass_times(&self) -> &PassTimes {
+        &self.last_times
+    }
+
+    fn program(&mut self, kind: AmbientKind) -> Result<&Program, RenderError> {
+        let key = match self.selection {
+            ShaderSelection::Specialized => Some(kind),
+            ShaderSelection::Generic => None,
+        };
+        if !self.programs.contains_key(&key) {
+            let variant = match key {
+                Some(k) => format!("ambient_{}", k.name()),
+                None => "default".to_string(),
+            };
+            let program = Program::graphics(
+                &self.gpu,
+                &GraphicsDesc {
+                    name: "forward",
+                    vertex: shaders::module("forward.vert", "default"),
+                    fragment: shaders::module("forward.frag", &variant),
+                    vertex_layout: vertex_layout(),
+                    color_format: COLOR_FORMAT,
+                    depth_format: Some(DEPTH_FORMAT),
+                },
+            )?;
+            self.programs.insert(key, program);
+        }
+        Ok(&self.programs[&key])
+    }
+
+    fn upload_mesh(&mut self, name: &str, mesh: &Arc<Mesh>) -> Result<(), RenderError> {
+        let key = Arc::as_ptr(mesh);
+        if self.meshes.contains_key(&key) {
+            return Ok(());
+        }
+        if let Some(&bad) = mesh.indices.iter().find(|&&i| i as usize >= mesh.positions.len()) {
+            return Err(RenderError::BadIndex {
+                object: name.to_string(),
+                index: bad,
+                vertices: mesh.positions.len(),
+            });
+        }
+        let interleaved: Vec<[f32; 6]> = mesh
+            .positions
+            .iter()
+            .zip(&mesh.normals)
+            .map(|(p, n)| [p.x, p.y, p.z, n.x, n.y, n.z])
+            .collect();
+        let gpu_mesh = GpuMesh {
+            vertices: Buffer::with_data(
+                &self.gpu,
+                &format!("{name} vertices"),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                bytemuck::cast_slice(&interleaved),
+            )?,
+            indices: Buffer::with_data(
+                &self.gpu,
+                &format!("{name} indices"),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                bytemuck::cast_slice(&mesh.indices),
+            )?,
+            count: mesh.indices.len() as u32,
+        };
+        self.meshes.insert(key, (mesh.clone(), gpu_mesh));
+        Ok(())
+    }
+
+    fn targets(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
+        let fits = self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.width() == width && t.height() == height);
+        if !fits {
+            self.targets = None;
+            self.targets = Some(Targets::new(&self.gpu, width, height)?);
+        }
+        Ok(())
+    }
+
+    /// Renders `scene` and returns the linear HDR frame (alpha = coverage).
+    pub fn render(&mut self, scene: &Scene) -> Result<Frame, RenderError> {
+        if scene.lights.len() > MAX_LIGHTS {
+            return Err(RenderError::TooManyLights(scene.lights.len()));
+        }
+        let model = match &scene.ambient {
+            Ambient::Model(m) => m.clone(),
+            Ambient::FilteredCubemap { .. } => {
+                return Err(RenderError::Unsupported(
+                    "ambient cubemap filtering from an environment is not available in this renderer yet"
+                        .into(),
+                ))
+            }
+        };
+        let cube_image = match &model {
+            AmbientModel::Cubemap(map) => Some(upload_cubemap(&self.gpu, "irradiance", map)?),
+            _ => None,
+        };
+        self.targets(scene.width, scene.height)?;
+        for o in &scene.objects {
+            self.upload_mesh(&o.name, &o.mesh)?;
+        }
+        self.program(model.kind())?;
+
+        let uniforms = FrameUniforms::new(
+            &scene.camera,
+            scene.width,
+            scene.height,
+            &scene.lights,
+            &model,
+        );
+        let uniform_buffer = Buffer::with_data(
+            &self.gpu,
+            "frame uniforms",
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            bytemuck::bytes_of(&uniforms),
+        )?;
+        let key = match self.selection {
+            ShaderSelection::Specialized => Some(model.kind()),
+            ShaderSelection::Generic => None,
+        };
+        let program = &self.programs[&key];
+        let cube = cube_image.as_ref().unwrap_or(&self.empty_cube);
+        let set = DescriptorSet::new(
+            &self.gpu,
+            program,
+            &[
+                (0, DescriptorWrite::UniformBuffer(&uniform_buffer)),
+                (1, DescriptorWrite::SampledImage(cube)),
+                (2, DescriptorWrite::Sampler(&self.sampler)),
+            ],
+        )?;
+        let targets = self.targets.as_ref().expect("targets prepared above");
+        let draws: Vec<(&GpuMesh, DrawPush)> = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let (_, m) = &self.meshes[&Arc::as_ptr(&o.mesh)];
+                (m, DrawPush::new(o.transform, &o.material))
+            })
+            .collect();
+        let clear = [scene.background.x, scene.background.y, scene.background.z, 0.0];
+        let timestamps = self.timestamps.as_ref();
+        self.gpu.submit("forward frame", |rec| {
+            if let Some(ts) = timestamps {
+                rec.reset_timestamps(ts);
+                rec.write_timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
+            }
+            targets.begin(rec);
+            rec.begin_rendering(&targets.color, clear, Some(&targets.depth));
+            rec.bind_program(program);
+            rec.bind_set(&set);
+            for (mesh, push) in &draws {
+                rec.push_constants(push);
+                rec.bind_mesh(&mesh.vertices, &mesh.indices);
+                rec.draw_indexed(mesh.count);
+            }
+            rec.end_rendering();
+            if let Some(ts) = timestamps {
+                rec.write_timestamp(ts, 1, vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT);
+            }
+            targets.record_readback(rec);
+            if let Some(ts) = timestamps {
+                rec.write_timestamp(ts, 2, vk::PipelineStageFlags2::COPY);
+            }
+            Ok(())
+        })?;
+        if let Some(ts) = timestamps {
+            let t = ts.read_ns(3)?;
+            self.last_times = PassTimes {
+                passes: vec![
+                    ("forward", (t[1] - t[0]) / 1e6),
+                    ("readback", (t[2] - t[1]) / 1e6),
+                ],
+            };
+        }
+        Ok(targets.frame())
+    }
+}
+
+/// Uploads `data` to a new host-visible buffer and reads it back through a GPU copy into a
+/// second buffer (test support for the transfer path).
+pub fn round_trip_buffer(gpu: &Gpu, data: &[u8]) -> Result<Vec<u8>, VkError> {
+    let src = Buffer::with_data(gpu, "round-trip src", vk::BufferUsageFlags::TRANSFER_SRC, data)?;
+    let dst = Buffer::new(
+        gpu,
+        &BufferDesc::new(
+            "round-trip dst",
+            data.len() as u64,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        ),
+    )?;
+    gpu.submit("buffer round trip", |rec| {
+        rec.copy_buffer(&src, &dst, data.len() as u64);
+        rec.barrier(&[], &[(&dst, BufferState::TransferDst, BufferState::HostRead)]);
+        Ok(())
+    })?;
+    Ok(dst.read().to_vec())
+}
+
+/// Uploads RGBA32F texels (`width × height × layers`, tightly packed) to an image, copies it
+/// back with a row pitch aligned to `pitch_align` bytes, and unpacks the rows (test support
+/// for uploads and pitched readback).
+pub fn round_trip_image(
+    gpu: &Gpu,
+    width: u32,
+    height: u32,
+    cube: bool,
+    texels: &[[f32; 4]],
+    pitch_align: u32,
+) -> Result<Vec<[f32; 4]>, VkError> {
+    let usage = vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
+    let desc = if cube {
+        ImageDesc::new_cube("round-trip cube", vk::Format::R32G32B32A32_SFLOAT, width, usage)
+    } else {
+        ImageDesc::new_2d("round-trip image", vk::Format::R32G32B32A32_SFLOAT, width, height, usage)
+    };
+    let image = Image::new(gpu, &desc)?;
+    let layers = desc.layers();
+    let staging = Buffer::with_data(gpu, "round-trip up", vk::BufferUsageFlags::TRANSFER_SRC, bytemuck::cast_slice(texels))?;
+    let pitch = RowPitch::aligned(&image, pitch_align);
+    let readback = Buffer::new(
+        gpu,
+        &BufferDesc::new(
+            "round-trip down",
+            pitch.bytes as u64 * height as u64 * layers as u64,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        ),
+    )?;
+    gpu.submit("image round trip", |rec| {
+        rec.barrier(&[(&image, ImageState::Undefined, ImageState::TransferDst)], &[]);
+        rec.copy_buffer_to_image(&staging, &image, RowPitch { bytes: width * 16 });
+        rec.barrier(&[(&image, ImageState::TransferDst, ImageState::TransferSrc)], &[]);
+        rec.copy_image_to_buffer(&image, &readback, pitch);
+        rec.barrier(&[], &[(&readback, BufferState::TransferDst, BufferState::HostRead)]);
+        Ok(())
+    })?;
+    let bytes = readback.read();
+    let mut out = Vec::with_capacity(texels.len());
+    for row in 0..(height * layers) as usize {
+        let start = row * pitch.bytes as usize;
+        let line = &bytes[start..start + width as usize * 16];
+        out.extend(line.chunks_exact(16).map(bytemuck::pod_read_unaligned::<[f32; 4]>));
+    }
+    Ok(out)
+}

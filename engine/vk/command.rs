@@ -1,0 +1,387 @@
+//! Command recording and synchronous submission.
+
+use ash::vk;
+
+use super::descriptor::DescriptorSet;
+use super::device::{Gpu, Shared};
+use super::error::{Check, VkError};
+use super::pipeline::Program;
+use super::query::TimestampPool;
+use super::resources::{texel_size, Buffer, Image};
+use super::sync::{buffer_barrier, image_barrier, BufferState, ImageState};
+
+/// Records one submission. Borrows every resource it records for `'a`, so none can be dropped
+/// before [`Gpu::submit`] has waited for the work.
+pub struct Recorder<'a> {
+    shared: &'a Shared,
+    cb: vk::CommandBuffer,
+    bound: Option<(vk::PipelineBindPoint, vk::PipelineLayout, vk::ShaderStageFlags)>,
+    _borrows: std::marker::PhantomData<&'a ()>,
+}
+
+impl Gpu {
+    /// Records commands with `record`, submits them and waits for completion.
+    pub fn submit<'a, T>(
+        &'a self,
+        label: &str,
+        record: impl FnOnce(&mut Recorder<'a>) -> Result<T, VkError>,
+    ) -> Result<T, VkError> {
+        let shared = &*self.shared;
+        let device = &shared.device;
+        let pool = shared.command_pool.lock().unwrap_or_else(|p| p.into_inner());
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(*pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool is externally synchronized by its mutex, held until the end.
+        let cb = unsafe { device.allocate_command_buffers(&alloc) }
+            .check("vkAllocateCommandBuffers")?[0];
+        let free = |cb| {
+            // SAFETY: the buffer is not pending (never submitted, or waited for).
+            unsafe { device.free_command_buffers(*pool, &[cb]) }
+        };
+        shared.set_name(cb, label);
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: freshly allocated buffer in the initial state.
+        if let Err(e) = unsafe { device.begin_command_buffer(cb, &begin) } {
+            free(cb);
+            return Err(VkError::from_result("vkBeginCommandBuffer", e));
+        }
+        let mut rec = Recorder {
+            shared,
+            cb,
+            bound: None,
+            _borrows: std::marker::PhantomData,
+        };
+        let result = record(&mut rec);
+        // SAFETY: the buffer is in the recording state.
+        let ended = unsafe { device.end_command_buffer(cb) };
+        let value = match (result, ended) {
+            (Ok(v), Ok(())) => v,
+            (Err(e), _) => {
+                free(cb);
+                return Err(e);
+            }
+            (Ok(_), Err(e)) => {
+                free(cb);
+                return Err(VkError::from_result("vkEndCommandBuffer", e));
+            }
+        };
+        // SAFETY: valid device.
+        let fence = match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) } {
+            Ok(f) => f,
+            Err(e) => {
+                free(cb);
+                return Err(VkError::from_result("vkCreateFence", e));
+            }
+        };
+        let cbs = [cb];
+        let submit = vk::SubmitInfo::default().command_buffers(&cbs);
+        let queue = shared.queue.lock().unwrap_or_else(|p| p.into_inner());
+        // SAFETY: the queue is externally synchronized by its mutex; the command buffer is
+        // executable; we wait on the fence before freeing anything.
+        let outcome = unsafe {
+            device
+                .queue_submit(*queue, &[submit], fence)
+                .check("vkQueueSubmit")
+                .and_then(|()| {
+                    device
+                        .wait_for_fences(&[fence], true, u64::MAX)
+                        .check("vkWaitForFences")
+                })
+        };
+        drop(queue);
+        if outcome.is_err() {
+            // SAFETY: wait for whatever may still run before freeing what it uses.
+            let _ = unsafe { device.device_wait_idle() };
+        }
+        // SAFETY: the work has completed (or the device is idle after an error).
+        unsafe { device.destroy_fence(fence, None) };
+        free(cb);
+        outcome.map(|()| value)
+    }
+}
+
+/// A copy between an image and a buffer with an explicit row pitch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowPitch {
+    /// Bytes from the start of one row to the next in the buffer.
+    pub bytes: u32,
+}
+
+impl RowPitch {
+    /// The tightly packed pitch rounded up to `align` bytes (`align` a multiple of the texel size).
+    pub fn aligned(image: &Image, align: u32) -> RowPitch {
+        let tight = image.width() * texel_size(image.desc().format);
+        RowPitch {
+            bytes: tight.div_ceil(align) * align,
+        }
+    }
+}
+
+impl<'a> Recorder<'a> {
+    fn device(&self) -> &ash::Device {
+        &self.shared.device
+    }
+
+    /// Transitions images and buffers between declared states in one barrier command.
+    pub fn barrier(
+        &mut self,
+        images: &[(&'a Image, ImageState, ImageState)],
+        buffers: &[(&'a Buffer, BufferState, BufferState)],
+    ) {
+        let image_barriers: Vec<_> = images
+            .iter()
+            .map(|(img, from, to)| {
+                image_barrier(*from, *to)
+                    .image(img.raw)
+                    .subresource_range(img.full_range())
+            })
+            .collect();
+        let buffer_barriers: Vec<_> = buffers
+            .iter()
+            .map(|(buf, from, to)| buffer_barrier(*from, *to).buffer(buf.raw))
+            .collect();
+        let dep = vk::DependencyInfo::default()
+            .image_memory_barriers(&image_barriers)
+            .buffer_memory_barriers(&buffer_barriers);
+        // SAFETY: recording state; handles are live for 'a.
+        unsafe { self.device().cmd_pipeline_barrier2(self.cb, &dep) };
+    }
+
+    fn layer_copy(image: &Image, pitch: RowPitch) -> Vec<vk::BufferImageCopy> {
+        let texel = texel_size(image.desc().format);
+        let layer_bytes = pitch.bytes as u64 * image.height() as u64;
+        (0..image.desc().layers())
+            .map(|layer| {
+                vk::BufferImageCopy::default()
+                    .buffer_offset(layer as u64 * layer_bytes)
+                    .buffer_row_length(pitch.bytes / texel)
+                    .buffer_image_height(image.height())
+                    .image_subresource(
+                        vk::ImageSubresourceLayers::default()
+                            .aspect_mask(image.desc().aspect())
+                            .mip_level(0)
+                            .base_array_layer(layer)
+                            .layer_count(1),
+                    )
+                    .image_extent(vk::Extent3D {
+                        width: image.width(),
+                        height: image.height(),
+                        depth: 1,
+                    })
+            })
+            .collect()
+    }
+
+    fn check_copy_size(image: &Image, buffer: &Buffer, pitch: RowPitch) {
+        let texel = texel_size(image.desc().format);
+        assert!(
+            pitch.bytes % texel == 0 && pitch.bytes >= image.width() * texel,
+            "row pitch {} does not fit {} texels of {texel} bytes",
+            pitch.bytes,
+            image.width()
+        );
+        let needed = pitch.bytes as u64 * image.height() as u64 * image.desc().layers() as u64;
+        assert!(buffer.size() >= needed, "copy needs {needed} bytes, buffer has {}", buffer.size());
+    }
+
+    /// Copies every layer of `image` (in `TransferSrc`) into `buffer`, rows `pitch` apart,
+    /// layers one after the other.
+    ///
+    /// # Panics
+    /// If the buffer is too small for the pitch (a programming error).
+    pub fn copy_image_to_buffer(&mut self, image: &'a Image, buffer: &'a Buffer, pitch: RowPitch) {
+        Self::check_copy_size(image, buffer, pitch);
+        let regions = Self::layer_copy(image, pitch);
+        // SAFETY: sizes checked above; the image is in TRANSFER_SRC_OPTIMAL by contract of the
+        // preceding barrier (the validation layer checks it in tests).
+        unsafe {
+            self.device().cmd_copy_image_to_buffer(
+                self.cb,
+                image.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer.raw,
+                &regions,
+            )
+        };
+    }
+
+    /// Copies `buffer` (rows `pitch` apart, layers one after the other) into every layer of
+    /// `image` (in `TransferDst`).
+    ///
+    /// # Panics
+    /// If the buffer is too small for the pitch (a programming error).
+    pub fn copy_buffer_to_image(&mut self, buffer: &'a Buffer, image: &'a Image, pitch: RowPitch) {
+        Self::check_copy_size(image, buffer, pitch);
+        let regions = Self::layer_copy(image, pitch);
+        // SAFETY: as in `copy_image_to_buffer`.
+        unsafe {
+            self.device().cmd_copy_buffer_to_image(
+                self.cb,
+                buffer.raw,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &regions,
+            )
+        };
+    }
+
+    /// Copies `size` bytes between buffers.
+    ///
+    /// # Panics
+    /// If either buffer is smaller than `size`.
+    pub fn copy_buffer(&mut self, src: &'a Buffer, dst: &'a Buffer, size: u64) {
+        assert!(src.size() >= size && dst.size() >= size, "copy out of bounds");
+        let region = vk::BufferCopy::default().size(size);
+        // SAFETY: bounds checked above.
+        unsafe { self.device().cmd_copy_buffer(self.cb, src.raw, dst.raw, &[region]) };
+    }
+
+    /// Begins dynamic rendering into `color` (in `ColorAttachment`) with an optional `depth`
+    /// (in `DepthAttachment`), clearing both; sets a full viewport and scissor.
+    pub fn begin_rendering(&mut self, color: &'a Image, clear: [f32; 4], depth: Option<&'a Image>) {
+        let extent = vk::Extent2D {
+            width: color.width(),
+            height: color.height(),
+        };
+        let color_att = [vk::RenderingAttachmentInfo::default()
+            .image_view(color.view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue {
+                color: vk::ClearColorValue { float32: clear },
+            })];
+        let depth_att = depth.map(|d| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(d.view)
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .clear_value(vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
+                })
+        });
+        let mut info = vk::RenderingInfo::default()
+            .render_area(extent.into())
+            .layer_count(1)
+            .color_attachments(&color_att);
+        if let Some(d) = depth_att.as_ref() {
+            info = info.depth_attachment(d);
+        }
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        // SAFETY: recording state; views live for 'a; dynamic rendering is enabled at device
+        // creation.
+        unsafe {
+            self.device().cmd_begin_rendering(self.cb, &info);
+            self.device().cmd_set_viewport(self.cb, 0, &[viewport]);
+            self.device().cmd_set_scissor(self.cb, 0, &[extent.into()]);
+        }
+    }
+
+    /// Ends dynamic rendering.
+    pub fn end_rendering(&mut self) {
+        // SAFETY: paired with `begin_rendering` by the caller (validated in tests).
+        unsafe { self.device().cmd_end_rendering(self.cb) };
+    }
+
+    /// Binds a graphics or compute program.
+    pub fn bind_program(&mut self, program: &'a Program) {
+        // SAFETY: recording state; the pipeline lives for 'a.
+        unsafe {
+            self.device()
+                .cmd_bind_pipeline(self.cb, program.bind_point, program.pipeline)
+        };
+        self.bound = Some((program.bind_point, program.layout, program.push_stages));
+    }
+
+    fn bound(&self) -> (vk::PipelineBindPoint, vk::PipelineLayout, vk::ShaderStageFlags) {
+        self.bound.expect("bind a program first")
+    }
+
+    /// Binds descriptor set 0 for the bound program.
+    pub fn bind_set(&mut self, set: &'a DescriptorSet) {
+        let (point, layout, _) = self.bound();
+        // SAFETY: the set was allocated with the bound program's layout (checked by
+        // validation in tests) and lives for 'a.
+        unsafe {
+            self.device()
+                .cmd_bind_descriptor_sets(self.cb, point, layout, 0, &[set.raw], &[])
+        };
+    }
+
+    /// Sets the push constants of the bound program from a `Pod` value at offset 0.
+    pub fn push_constants<T: bytemuck::Pod>(&mut self, value: &T) {
+        let (_, layout, stages) = self.bound();
+        // SAFETY: the layout declares a push-constant range covering `T` for `stages`
+        // (programs are built from reflected ranges; validated in tests).
+        unsafe {
+            self.device().cmd_push_constants(
+                self.cb,
+                layout,
+                stages,
+                0,
+                bytemuck::bytes_of(value),
+            )
+        };
+    }
+
+    /// Binds a vertex buffer at binding 0 and a `u32` index buffer.
+    pub fn bind_mesh(&mut self, vertices: &'a Buffer, indices: &'a Buffer) {
+        // SAFETY: both buffers live for 'a with the right usage (set at creation).
+        unsafe {
+            self.device()
+                .cmd_bind_vertex_buffers(self.cb, 0, &[vertices.raw], &[0]);
+            self.device()
+                .cmd_bind_index_buffer(self.cb, indices.raw, 0, vk::IndexType::UINT32);
+        }
+    }
+
+    /// Draws `count` indices of the bound index buffer.
+    pub fn draw_indexed(&mut self, count: u32) {
+        // SAFETY: recording inside a render pass with a bound pipeline; index values are
+        // checked against the vertex count when meshes are uploaded.
+        unsafe { self.device().cmd_draw_indexed(self.cb, count, 1, 0, 0, 0) };
+    }
+
+    /// Dispatches the bound compute program.
+    pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
+        // SAFETY: recording state with a bound compute pipeline.
+        unsafe { self.device().cmd_dispatch(self.cb, x, y, z) };
+    }
+
+    /// Resets a timestamp pool's queries (must precede writes in the same submission).
+    pub fn reset_timestamps(&mut self, pool: &'a TimestampPool) {
+        // SAFETY: the range lies within the pool.
+        unsafe {
+            self.device()
+                .cmd_reset_query_pool(self.cb, pool.raw, 0, pool.capacity)
+        };
+    }
+
+    /// Writes timestamp `index` after all previously recorded work reaches `stage`.
+    ///
+    /// # Panics
+    /// If `index` is outside the pool.
+    pub fn write_timestamp(&mut self, pool: &'a TimestampPool, index: u32, stage: vk::PipelineStageFlags2) {
+        assert!(index < pool.capacity, "timestamp index out of range");
+        // SAFETY: index checked; the query was reset earlier in the submission by contract
+        // (validated in tests).
+        unsafe {
+            self.device()
+                .cmd_write_timestamp2(self.cb, stage, pool.raw, index)
+        };
+    }
+}

@@ -1,0 +1,35 @@
+//! The Vulkan layer: the only module with `unsafe` code.
+//!
+//! Every raw `ash` call lives here, behind safe types that own their Vulkan objects:
+//! [`Gpu`] (instance, device, queue, allocator), [`Buffer`], [`Image`], [`Sampler`],
+//! [`Program`] (pipeline + layouts), [`DescriptorSet`], [`TimestampPool`], and the
+//! [`Recorder`] that records one submission.
+//!
+//! Invariants that make the safe API sound:
+//! - Every submission is waited for before [`Gpu::submit`] returns, so no GPU work is in flight
+//!   when a resource is dropped; a [`Recorder`] borrows what it records, so nothing it uses can
+//!   be dropped before its submission completes.
+//! - Every resource holds an `Arc` of the device core, which is destroyed last: its `Drop`
+//!   waits idle, frees the command pool, drops the allocator, destroys the device, the
+//!   debug messenger and the instance, in that order.
+#![deny(unsafe_op_in_unsafe_fn)]
+
+mod command;
+mod descriptor;
+mod device;
+mod error;
+mod instance;
+mod pipeline;
+mod query;
+mod resources;
+pub mod sync;
+
+pub use ash::vk as raw;
+pub use command::{Recorder, RowPitch};
+pub use descriptor::{DescriptorSet, DescriptorWrite};
+pub use device::{DeviceInfo, Gpu, GpuOptions};
+pub use error::VkError;
+pub use instance::{ValidationLog, ValidationMode};
+pub use pipeline::{GraphicsDesc, Program, VertexLayout};
+pub use query::TimestampPool;
+pub use resources::{Buffer, BufferDesc, Image, ImageDesc, ImageKind, MemoryLocation, Sampler};

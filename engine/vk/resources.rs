@@ -1,0 +1,458 @@
+//! Buffers, images with their views, and samplers, each owning its memory.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+
+use super::device::{Gpu, Shared};
+use super::error::{Check, VkError};
+
+/// Where a resource's memory lives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MemoryLocation {
+    /// Device-local; filled by transfers.
+    GpuOnly,
+    /// Host-visible, written by the CPU and read by the GPU (uniforms, meshes, staging).
+    CpuToGpu,
+    /// Host-visible and cached, written by the GPU and read back by the CPU.
+    GpuToCpu,
+}
+
+fn to_allocator(location: MemoryLocation) -> gpu_allocator::MemoryLocation {
+    match location {
+        MemoryLocation::GpuOnly => gpu_allocator::MemoryLocation::GpuOnly,
+        MemoryLocation::CpuToGpu => gpu_allocator::MemoryLocation::CpuToGpu,
+        MemoryLocation::GpuToCpu => gpu_allocator::MemoryLocation::GpuToCpu,
+    }
+}
+
+/// Description of a buffer.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct BufferDesc {
+    pub name: String,
+    pub size: u64,
+    pub usage: vk::BufferUsageFlags,
+    pub location: MemoryLocation,
+}
+
+impl BufferDesc {
+    /// A buffer of `size` bytes.
+    pub fn new(
+        name: impl Into<String>,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> BufferDesc {
+        BufferDesc {
+            name: name.into(),
+            size,
+            usage,
+            location,
+        }
+    }
+}
+
+/// A buffer and its memory.
+pub struct Buffer {
+    shared: Arc<Shared>,
+    pub(crate) raw: vk::Buffer,
+    allocation: Option<Allocation>,
+    desc: BufferDesc,
+}
+
+fn allocate(
+    shared: &Shared,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<Allocation, VkError> {
+    shared
+        .allocator()
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: to_allocator(location),
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|e| VkError::Allocation {
+            name: name.to_string(),
+            reason: e.to_string(),
+        })
+}
+
+impl Buffer {
+    /// Creates a buffer and binds fresh memory to it.
+    pub fn new(gpu: &Gpu, desc: &BufferDesc) -> Result<Buffer, VkError> {
+        if desc.size == 0 {
+            return Err(VkError::Zero { what: "buffer size" });
+        }
+        let shared = gpu.shared.clone();
+        let info = vk::BufferCreateInfo::default()
+            .size(desc.size)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid device and create info (non-zero size, caller's usage flags).
+        let raw = unsafe { shared.device.create_buffer(&info, None) }.check("vkCreateBuffer")?;
+        // SAFETY: `raw` is a live buffer of this device.
+        let requirements = unsafe { shared.device.get_buffer_memory_requirements(raw) };
+        let allocation = match allocate(&shared, &desc.name, requirements, desc.location, true) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the buffer was never bound or used.
+                unsafe { shared.device.destroy_buffer(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: the allocation satisfies `requirements` and is bound once.
+        let bound = unsafe {
+            shared
+                .device
+                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+        };
+        let buffer = Buffer {
+            shared,
+            raw,
+            allocation: Some(allocation),
+            desc: desc.clone(),
+        };
+        bound.check("vkBindBufferMemory")?;
+        buffer.shared.set_name(raw, &desc.name);
+        Ok(buffer)
+    }
+
+    /// Creates a host-visible buffer holding `data`.
+    pub fn with_data(
+        gpu: &Gpu,
+        name: &str,
+        usage: vk::BufferUsageFlags,
+        data: &[u8],
+    ) -> Result<Buffer, VkError> {
+        let mut b = Buffer::new(
+            gpu,
+            &BufferDesc::new(name, data.len() as u64, usage, MemoryLocation::CpuToGpu),
+        )?;
+        b.write(0, data);
+        Ok(b)
+    }
+
+    /// Size in bytes.
+    pub fn size(&self) -> u64 {
+        self.desc.size
+    }
+
+    /// Copies `data` into the buffer at `offset`.
+    ///
+    /// # Panics
+    /// If the buffer is not host-visible or the range is out of bounds (programming errors).
+    pub fn write(&mut self, offset: u64, data: &[u8]) {
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .expect("write needs a host-visible buffer");
+        slice[offset as usize..offset as usize + data.len()].copy_from_slice(data);
+    }
+
+    /// The buffer's contents (host-visible buffers only; call after the GPU work completed,
+    /// which every [`Gpu::submit`] guarantees on return).
+    ///
+    /// # Panics
+    /// If the buffer is not host-visible.
+    pub fn read(&self) -> &[u8] {
+        let slice = self
+            .allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .expect("read needs a host-visible buffer");
+        &slice[..self.desc.size as usize]
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: no GPU work is pending (module invariant); the buffer is destroyed once.
+        unsafe { self.shared.device.destroy_buffer(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            let _ = self.shared.allocator().free(a);
+        }
+    }
+}
+
+/// 2D image or cubemap.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ImageKind {
+    D2,
+    /// Six layers, `+X, −X, +Y, −Y, +Z, −Z`, with a cube view (and a 2D-array view for
+    /// storage writes, since naga cannot write `imageCube`).
+    Cube,
+}
+
+/// Description of an image (one mip level).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct ImageDesc {
+    pub name: String,
+    pub kind: ImageKind,
+    pub format: vk::Format,
+    pub width: u32,
+    pub height: u32,
+    pub usage: vk::ImageUsageFlags,
+}
+
+impl ImageDesc {
+    /// A 2D image.
+    pub fn new_2d(
+        name: impl Into<String>,
+        format: vk::Format,
+        width: u32,
+        height: u32,
+        usage: vk::ImageUsageFlags,
+    ) -> ImageDesc {
+        ImageDesc {
+            name: name.into(),
+            kind: ImageKind::D2,
+            format,
+            width,
+            height,
+            usage,
+        }
+    }
+
+    /// A cubemap with `size × size` faces.
+    pub fn new_cube(
+        name: impl Into<String>,
+        format: vk::Format,
+        size: u32,
+        usage: vk::ImageUsageFlags,
+    ) -> ImageDesc {
+        ImageDesc {
+            name: name.into(),
+            kind: ImageKind::Cube,
+            format,
+            width: size,
+            height: size,
+            usage,
+        }
+    }
+
+    /// Array layers.
+    pub fn layers(&self) -> u32 {
+        match self.kind {
+            ImageKind::D2 => 1,
+            ImageKind::Cube => 6,
+        }
+    }
+
+    /// The aspect of the format.
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        aspect_of(self.format)
+    }
+}
+
+/// Image aspect of a format (pure).
+pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => {
+            vk::ImageAspectFlags::DEPTH
+        }
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// Bytes per texel of the formats the engine uses (pure).
+pub fn texel_size(format: vk::Format) -> u32 {
+    match format {
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R32_SFLOAT | vk::Format::R32_UINT => 4,
+        other => panic!("texel size of {other:?} is not known to ambit"),
+    }
+}
+
+/// An image, its memory and its views.
+pub struct Image {
+    shared: Arc<Shared>,
+    pub(crate) raw: vk::Image,
+    /// The default view: 2D, or cube for a cubemap (null for transfer-only images).
+    pub(crate) view: vk::ImageView,
+    /// A 2D-array view of all layers (cubemaps with storage usage only).
+    pub(crate) array_view: Option<vk::ImageView>,
+    allocation: Option<Allocation>,
+    desc: ImageDesc,
+}
+
+impl Image {
+    /// Creates an image, its memory and views. Checks the size against device limits.
+    pub fn new(gpu: &Gpu, desc: &ImageDesc) -> Result<Image, VkError> {
+        let info_limits = gpu.info();
+        let limit = match desc.kind {
+            ImageKind::D2 => info_limits.max_image_dimension_2d,
+            ImageKind::Cube => info_limits.max_image_dimension_cube,
+        };
+        for (what, v) in [("image width", desc.width), ("image height", desc.height)] {
+            if v == 0 {
+                return Err(VkError::Zero { what });
+            }
+            if v > limit {
+                return Err(VkError::LimitExceeded {
+                    what,
+                    requested: v as u64,
+                    limit: limit as u64,
+                });
+            }
+        }
+        let shared = gpu.shared.clone();
+        let flags = match desc.kind {
+            ImageKind::D2 => vk::ImageCreateFlags::empty(),
+            ImageKind::Cube => vk::ImageCreateFlags::CUBE_COMPATIBLE,
+        };
+        let info = vk::ImageCreateInfo::default()
+            .flags(flags)
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(desc.layers())
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid device; extent checked against limits above.
+        let raw = unsafe { shared.device.create_image(&info, None) }.check("vkCreateImage")?;
+        let mut image = Image {
+            shared,
+            raw,
+            view: vk::ImageView::null(),
+            array_view: None,
+            allocation: None,
+            desc: desc.clone(),
+        };
+        // SAFETY: `raw` is a live image of this device.
+        let requirements = unsafe { image.shared.device.get_image_memory_requirements(raw) };
+        let allocation = allocate(
+            &image.shared,
+            &desc.name,
+            requirements,
+            MemoryLocation::GpuOnly,
+            false,
+        )?;
+        // SAFETY: the allocation satisfies `requirements`; bound once.
+        let bound = unsafe {
+            image
+                .shared
+                .device
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        };
+        image.allocation = Some(allocation);
+        bound.check("vkBindImageMemory")?;
+        let view_type = match desc.kind {
+            ImageKind::D2 => vk::ImageViewType::TYPE_2D,
+            ImageKind::Cube => vk::ImageViewType::CUBE,
+        };
+        let viewable = vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+        if desc.usage.intersects(viewable) {
+            image.view = image.make_view(view_type)?;
+        }
+        if desc.kind == ImageKind::Cube && desc.usage.contains(vk::ImageUsageFlags::STORAGE) {
+            image.array_view = Some(image.make_view(vk::ImageViewType::TYPE_2D_ARRAY)?);
+        }
+        image.shared.set_name(raw, &desc.name);
+        Ok(image)
+    }
+
+    fn make_view(&self, view_type: vk::ImageViewType) -> Result<vk::ImageView, VkError> {
+        let info = vk::ImageViewCreateInfo::default()
+            .image(self.raw)
+            .view_type(view_type)
+            .format(self.desc.format)
+            .subresource_range(self.full_range());
+        // SAFETY: the image is live with memory bound; the range covers its layers.
+        unsafe { self.shared.device.create_image_view(&info, None) }.check("vkCreateImageView")
+    }
+
+    pub(crate) fn full_range(&self) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange::default()
+            .aspect_mask(self.desc.aspect())
+            .base_mip_level(0)
+            .level_count(1)
+            .base_array_layer(0)
+            .layer_count(self.desc.layers())
+    }
+
+    /// The description it was made from.
+    pub fn desc(&self) -> &ImageDesc {
+        &self.desc
+    }
+
+    /// Width in texels.
+    pub fn width(&self) -> u32 {
+        self.desc.width
+    }
+
+    /// Height in texels.
+    pub fn height(&self) -> u32 {
+        self.desc.height
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: no GPU work is pending (module invariant); each object destroyed once,
+        // views before the image.
+        unsafe {
+            if let Some(v) = self.array_view.take() {
+                self.shared.device.destroy_image_view(v, None);
+            }
+            if self.view != vk::ImageView::null() {
+                self.shared.device.destroy_image_view(self.view, None);
+            }
+            self.shared.device.destroy_image(self.raw, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            let _ = self.shared.allocator().free(a);
+        }
+    }
+}
+
+/// A sampler: linear filtering, clamp-to-edge (cubemaps sample seamlessly in Vulkan).
+pub struct Sampler {
+    shared: Arc<Shared>,
+    pub(crate) raw: vk::Sampler,
+}
+
+impl Sampler {
+    /// A linear, clamp-to-edge sampler without mipmapping.
+    pub fn linear_clamp(gpu: &Gpu, name: &str) -> Result<Sampler, VkError> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        let shared = gpu.shared.clone();
+        // SAFETY: valid device and create info.
+        let raw = unsafe { shared.device.create_sampler(&info, None) }.check("vkCreateSampler")?;
+        shared.set_name(raw, name);
+        Ok(Sampler { shared, raw })
+    }
+}
+
+impl Drop for Sampler {
+    fn drop(&mut self) {
+        // SAFETY: no GPU work is pending (module invariant).
+        unsafe { self.shared.device.destroy_sampler(self.raw, None) };
+    }
+}

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs the system packages ambit needs at run time and in tests, when they are missing:
+# the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver) and the Khronos validation layer.
+# Run as root to install; otherwise it only reports what is missing.
+set -euo pipefail
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -eq 0 ]; then
+    echo "installing: ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  else
+    echo "missing packages: ${missing[*]} (run as root, or: sudo apt-get install ${missing[*]})" >&2
+    exit 1
+  fi
+fi
+if ! command -v cargo >/dev/null 2>&1; then
+  echo "cargo not found: install a Rust toolchain (rustup, Rust >= 1.85)" >&2
+  exit 1
+fi

@@ -1,0 +1,193 @@
+//! Image metrics against hand-computed values.
+
+use ambit::compare::{
+    compare, diff_heatmap, heatmap_color, write_failure_images, CompareError, Tolerance,
+};
+use ambit::frame::{srgb_to_linear, Frame};
+use glam::Vec4;
+
+const W: u32 = 16;
+const H: u32 = 8;
+
+/// Linear value whose 8-bit sRGB code is exactly `code`.
+fn code(code: u8) -> f32 {
+    srgb_to_linear(code as f32 / 255.0)
+}
+
+fn grey_frame() -> Frame {
+    let c = code(100);
+    Frame::filled(W, H, Vec4::new(c, c, c, 1.0))
+}
+
+#[test]
+fn identical_frames_have_zero_error_and_infinite_psnr() {
+    let f = grey_frame();
+    let r = compare(&f, &f, &Tolerance::default(), None).unwrap();
+    assert_eq!(r.max_abs_error, [0.0; 3]);
+    assert_eq!(r.rmse, [0.0; 3]);
+    assert_eq!(r.linear_max_abs_error, [0.0; 3]);
+    assert_eq!(r.psnr_db, f64::INFINITY);
+    assert_eq!((r.pixels_over, r.fraction_over), (0, 0.0));
+    assert_eq!(r.interior_pixels, (W * H) as u64);
+    assert!(r.passed);
+    // Infinite PSNR is written as null.
+    let json = serde_json::to_value(&r).unwrap();
+    assert!(json["psnr_db"].is_null());
+}
+
+#[test]
+fn one_pixel_three_codes_off_matches_the_closed_forms() {
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    let (x, y) = (5, 3);
+    actual.pixels[(y * W + x) as usize].x = code(103);
+    let r = compare(&actual, &expected, &Tolerance::default(), None).unwrap();
+    assert_eq!(r.pixels_over, 1);
+    assert_eq!(r.fraction_over, 1.0 / (W * H) as f64);
+    assert!((r.max_abs_error[0] - 3.0 / 255.0).abs() < 1e-12);
+    assert_eq!((r.max_abs_error[1], r.max_abs_error[2]), (0.0, 0.0));
+    let n = (W * H) as f64;
+    let d = 3.0 / 255.0;
+    assert!((r.rmse[0] - (d * d / n).sqrt()).abs() < 1e-12);
+    let mse = d * d / (3.0 * n);
+    assert!(
+        (r.psnr_db - 10.0 * (1.0 / mse).log10()).abs() < 1e-9,
+        "{}",
+        r.psnr_db
+    );
+    let lin = (code(103) - code(100)) as f64;
+    assert!((r.linear_max_abs_error[0] - lin).abs() < 1e-7);
+    let worst = r.worst.unwrap();
+    assert_eq!((worst.x, worst.y), (x, y));
+    assert_eq!(worst.actual[0], code(103));
+    assert!(!r.passed, "an interior pixel over 2/255 fails");
+}
+
+#[test]
+fn two_codes_off_is_within_tolerance() {
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    actual.pixels[0].z = code(102);
+    let r = compare(&actual, &expected, &Tolerance::default(), None).unwrap();
+    assert_eq!(r.pixels_over, 0);
+    assert!(r.passed);
+}
+
+#[test]
+fn a_nan_pixel_is_counted_and_fails() {
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    actual.pixels[9].y = f32::NAN;
+    let r = compare(&actual, &expected, &Tolerance::default(), None).unwrap();
+    assert_eq!((r.nonfinite_actual, r.nonfinite_expected), (1, 0));
+    assert_eq!(r.pixels_over, 1);
+    assert!(!r.passed);
+    let worst = r.worst.unwrap();
+    assert_eq!((worst.x, worst.y), (9, 0));
+    // Linear metrics skip the non-finite pixel instead of becoming NaN.
+    assert_eq!(r.linear_max_abs_error, [0.0; 3]);
+    // Also when the NaN sits under the ignore mask.
+    let mut mask = vec![false; (W * H) as usize];
+    mask[9] = true;
+    let r = compare(&actual, &expected, &Tolerance::default(), Some(&mask)).unwrap();
+    assert!(!r.passed);
+}
+
+#[test]
+fn ignored_pixels_leave_the_interior_counts() {
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    let index = (2 * W + 7) as usize;
+    actual.pixels[index] = Vec4::new(1.0, 0.0, 0.0, 1.0);
+    let mut mask = vec![false; (W * H) as usize];
+    mask[index] = true;
+    let r = compare(&actual, &expected, &Tolerance::default(), Some(&mask)).unwrap();
+    assert_eq!((r.pixels_over, r.max_abs_error), (0, [0.0; 3]));
+    assert_eq!(r.psnr_db, f64::INFINITY);
+    assert_eq!((r.ignored_pixels, r.ignored_over), (1, 1));
+    assert_eq!(r.interior_pixels, (W * H) as u64 - 1);
+    assert!(r.passed, "edge pixels are unconstrained by default");
+    let strict = Tolerance {
+        max_ignored_fraction_over: 0.0,
+        ..Tolerance::default()
+    };
+    assert!(
+        !compare(&actual, &expected, &strict, Some(&mask))
+            .unwrap()
+            .passed
+    );
+}
+
+#[test]
+fn mismatched_sizes_and_masks_are_errors() {
+    let a = grey_frame();
+    let b = Frame::filled(W, H + 1, Vec4::ONE);
+    assert!(matches!(
+        compare(&a, &b, &Tolerance::default(), None),
+        Err(CompareError::SizeMismatch { .. })
+    ));
+    assert!(matches!(
+        compare(&a, &a, &Tolerance::default(), Some(&[false; 3])),
+        Err(CompareError::MaskSize { len: 3, .. })
+    ));
+}
+
+#[test]
+fn report_serializes_with_the_documented_keys() {
+    let f = grey_frame();
+    let json = serde_json::to_value(compare(&f, &f, &Tolerance::default(), None).unwrap()).unwrap();
+    for key in [
+        "width",
+        "height",
+        "max_abs_error",
+        "rmse",
+        "psnr_db",
+        "linear_max_abs_error",
+        "pixels_over",
+        "fraction_over",
+        "nonfinite_actual",
+        "nonfinite_expected",
+        "worst",
+        "ignored_pixels",
+        "ignored_over",
+        "passed",
+    ] {
+        assert!(json.get(key).is_some(), "missing key {key}");
+    }
+    for key in ["x", "y", "actual", "expected"] {
+        assert!(json["worst"].get(key).is_some(), "missing worst.{key}");
+    }
+}
+
+#[test]
+fn heatmap_colours_known_errors() {
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    actual.pixels[1].x = code(104); // 4 codes → green
+    actual.pixels[2].y = code(101); // 1 code → half-way to blue
+    actual.pixels[3].z = code(150); // ≥ 8 codes → red
+    actual.pixels[4].x = f32::INFINITY; // non-finite → magenta
+    let img = diff_heatmap(&actual, &expected);
+    assert_eq!(img.get_pixel(0, 0).0, [0, 0, 0]);
+    assert_eq!(img.get_pixel(1, 0).0, [0, 255, 0]);
+    assert_eq!(img.get_pixel(2, 0).0, [0, 0, 128]);
+    assert_eq!(img.get_pixel(3, 0).0, [255, 0, 0]);
+    assert_eq!(img.get_pixel(4, 0).0, [255, 0, 255]);
+    assert_eq!(heatmap_color(5.0), [128, 255, 0]);
+}
+
+#[test]
+fn failure_images_are_written_side_by_side() {
+    let dir = std::env::temp_dir().join(format!("ambit-compare-{}", std::process::id()));
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    actual.pixels[0].x = 1.0;
+    write_failure_images(&dir, "case", &actual, &expected).unwrap();
+    for suffix in ["actual", "expected", "diff"] {
+        let path = dir.join(format!("case.{suffix}.png"));
+        assert!(path.is_file(), "{}", path.display());
+    }
+    let diff = image::open(dir.join("case.diff.png")).unwrap().to_rgb8();
+    assert_eq!(diff.get_pixel(0, 0).0, [255, 0, 0]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
