@@ -73,7 +73,8 @@ impl Default for Tolerance {
     }
 }
 
-/// The pixel with the largest encoded error (non-finite pixels rank above all others).
+/// The pixel with the largest encoded error (non-finite pixels rank above all others; the
+/// first in row-major order among equals).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Worst {
     pub x: u32,

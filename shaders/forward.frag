@@ -9,6 +9,7 @@
 // @variant ambient_cubemap AMBIENT_MODEL=5u
 // @variant ambient_six_direction AMBIENT_MODEL=6u
 #include "layout.glsl"
+#include "draw.glsl"
 #include "ambient.glsl"
 #include "direct.glsl"
 

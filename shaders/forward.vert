@@ -1,6 +1,7 @@
 #version 450
 // Forward pass, vertex stage: world position and the inverse-transpose normal.
 #include "layout.glsl"
+#include "draw.glsl"
 
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;

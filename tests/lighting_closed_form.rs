@@ -557,3 +557,32 @@ fn bad_environment_files_fail_with_one_line_errors_naming_the_file() {
     ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn six_face_images_load_in_vulkan_order() {
+    let dir = std::env::temp_dir().join(format!("ambit-faces-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cube = Cubemap::from_fn(3, |d| Vec3::new(d.x as f32, d.y as f32, d.z as f32 + 2.0));
+    let mut paths = Vec::new();
+    for (face, name) in cubemap::FACE_NAMES.iter().enumerate() {
+        let data: Vec<f32> = cube.faces[face].iter().flat_map(|v| v.to_array()).collect();
+        let path = dir.join(format!("face{name}.exr"));
+        image::DynamicImage::ImageRgb32F(image::Rgb32FImage::from_raw(3, 3, data).unwrap())
+            .save(&path)
+            .unwrap();
+        paths.push(path);
+    }
+    let refs: [&std::path::Path; 6] = std::array::from_fn(|k| paths[k].as_path());
+    let loaded = environment::load_faces(refs).unwrap();
+    assert_eq!(loaded, cube);
+    // A face of another size is an error naming that file.
+    let small = dir.join("small.exr");
+    image::DynamicImage::ImageRgb32F(image::Rgb32FImage::new(2, 2))
+        .save(&small)
+        .unwrap();
+    let mut bad = refs;
+    bad[4] = &small;
+    let msg = environment::load_faces(bad).unwrap_err().to_string();
+    assert!(msg.contains("small.exr") && msg.contains("2x2"), "{msg}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -78,6 +78,8 @@ fn probulator_sh_l1_and_l2_match_within_one_code() {
             }
             eprintln!("{probe} {name}: worst {worst:.3}/255 outside the truncation interval, {over} channel values over 1/255");
             assert_eq!(over, 0, "{probe} {name}: worst {worst:.3}/255");
+            // Measured: at most 0.008/255 outside the interval (f32 vs f64 arithmetic).
+            assert!(worst < 0.05, "{probe} {name}: worst {worst:.3}/255");
         }
     }
 }

@@ -11,10 +11,11 @@ use ambit::reference::{render, ReferenceFrame, ReferenceOptions, BACKGROUND};
 use ambit::scene::{Ambient, Camera, Light, Material, Mesh, Object, Projection, Scene};
 use glam::{DVec3, Mat4, Vec3};
 
-/// Interpolating a tessellated sphere's normals differs from the analytic normal by about
-/// the squared angular step (256 segments: (2π/256)² ≈ 6e-4); with the specular exponent
-/// used here the shaded value moves by at most ~1e-3.
-const TESSELLATION_TOLERANCE: f64 = 2e-3;
+/// A pixel sees the flat facet, whose interpolated normal differs from the analytic normal at
+/// the same (x, y) by O(h²) with the angular step h = 2π/256 (h²/8 ≈ 7.5e-5 rad); with the
+/// specular exponent used here the shaded value then moves by less than 2e-4 (measured).
+/// The tolerance leaves a margin of 2.5 over that.
+const TESSELLATION_TOLERANCE: f64 = 5e-4;
 
 fn ortho_camera(position: Vec3, up: Vec3, half_height: f32) -> Camera {
     Camera {

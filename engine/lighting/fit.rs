@@ -292,16 +292,14 @@ fn symmetric_eigen3(mut a: [[f64; 3]; 3]) -> ([f64; 3], [DVec3; 3]) {
             let t = if theta == 0.0 { 1.0 } else { t };
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
-            for k in 0..3 {
-                let (akp, akq) = (a[k][p], a[k][q]);
-                a[k][p] = c * akp - s * akq;
-                a[k][q] = s * akp + c * akq;
+            for row in a.iter_mut() {
+                let (akp, akq) = (row[p], row[q]);
+                row[p] = c * akp - s * akq;
+                row[q] = s * akp + c * akq;
             }
-            for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
-                a[p][k] = c * apk - s * aqk;
-                a[q][k] = s * apk + c * aqk;
-            }
+            let (rp, rq) = (a[p], a[q]);
+            a[p] = std::array::from_fn(|k| c * rp[k] - s * rq[k]);
+            a[q] = std::array::from_fn(|k| s * rp[k] + c * rq[k]);
             for row in &mut v {
                 let (vp, vq) = (row[p], row[q]);
                 row[p] = c * vp - s * vq;
@@ -387,7 +385,8 @@ impl Serialize for FitResult {
     }
 }
 
-/// A cubemap's texels as `E/π` is not serialized; [`FitResult`] writes only its resolution.
+/// The irradiance cubemap (`E/π` per texel) of a cubemap fit, if it is one. Its texels are
+/// not serialized: [`FitResult`] writes only `"resolution"` for the cubemap model.
 pub fn cubemap_of(result: &FitResult) -> Option<&Cubemap> {
     match &result.model {
         AmbientModel::Cubemap(c) => Some(c),

@@ -131,10 +131,16 @@ pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
         ));
     }
     let mut at = 64 + kv_bytes as usize;
-    let _image_size = r.u32(at)?;
+    let image_size = r.u32(at)? as usize;
     at += 4;
     let n = width as usize;
     let face_bytes = n * n * 4;
+    // For a non-array cubemap `imageSize` is one face's size (some writers put all six).
+    if image_size != face_bytes && image_size != 6 * face_bytes {
+        return Err(format!(
+            "mip 0 imageSize {image_size} does not match {n}x{n} faces of 4-byte texels"
+        ));
+    }
     let mut cube = Cubemap::filled(width, Vec3::ZERO);
     for face in 0..6 {
         let data = r.slice(at, face_bytes)?;

@@ -114,10 +114,11 @@ fn solve_passive(g: &[Vec<f64>], h: &[f64], passive: &[bool]) -> Result<Vec<f64>
             return Err(NnlsError::Singular);
         }
         a.swap(col, piv);
-        for r in col + 1..m {
-            let f = a[r][col] / a[col][col];
-            for c in col..=m {
-                a[r][c] -= f * a[col][c];
+        let pivot_row = a[col].clone();
+        for row in a.iter_mut().skip(col + 1) {
+            let f = row[col] / pivot_row[col];
+            for (x, p) in row[col..].iter_mut().zip(&pivot_row[col..]) {
+                *x -= f * p;
             }
         }
     }

@@ -1,9 +1,10 @@
 //! The CPU reference renderer: the oracle that every GPU frame is checked against.
 //!
 //! It reproduces the GPU pipeline's *semantics* with independent code (no shader code, no
-//! `ash`): the vertex stage ([`vertex`]), homogeneous clipping ([`clip`]), Vulkan
-//! rasterization with a snapped sub-pixel grid, exact edge functions and the top-left rule
-//! ([`raster`]), and the lecture's shading equation in `f64` ([`shade`]).
+//! `ash`), one stage per file: the vertex stage (`vertex.rs`), homogeneous clipping
+//! (`clip.rs`), Vulkan rasterization with a snapped sub-pixel grid, exact edge functions and
+//! the top-left rule (`raster.rs`), and the lecture's shading equation in `f64` (`shade.rs`);
+//! each file's header states the rules it implements.
 //!
 //! Pipeline state it mirrors: one sample per pixel at the pixel centre, no culling (both
 //! facings drawn), depth test LESS against 1.0, objects drawn in scene order and triangles in
@@ -15,8 +16,8 @@
 #![forbid(unsafe_code)]
 
 mod clip;
-pub mod raster;
-pub mod shade;
+mod raster;
+mod shade;
 mod vertex;
 
 use glam::{DVec3, Vec4};
@@ -260,6 +261,10 @@ fn shade_parallel(
             *p = shade_pixel(scene, shading, vertices, f);
         }
     };
+    if threads == 1 {
+        run((&mut pixels, fragments));
+        return pixels;
+    }
     std::thread::scope(|s| {
         for item in pixels.chunks_mut(chunk).zip(fragments.chunks(chunk)) {
             s.spawn(move || run(item));

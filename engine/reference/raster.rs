@@ -23,7 +23,7 @@ use super::clip::{ClipVertex, Clipper};
 use super::vertex::VertexOut;
 
 /// `object` of a pixel that no triangle covers.
-pub(crate) const NO_OBJECT: u32 = u32::MAX;
+pub(crate) const NO_OBJECT: u32 = super::BACKGROUND;
 
 /// The winning fragment of one pixel: what the shading pass needs to rebuild the attributes.
 #[derive(Clone, Copy, Debug, PartialEq)]

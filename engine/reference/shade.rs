@@ -17,6 +17,8 @@
 //! - `n` is the renormalized interpolated world normal; `ω_r` points toward the camera
 //!   position (perspective) or is `−forward` (orthographic), like [`Camera::to_eye`].
 //! - `l_A(n)` is [`AmbientModel::eval`] (clamped at zero), evaluated at `n` rounded to `f32`.
+//! - No guards beyond the shader's: a point or spot light exactly at the shaded point, or a
+//!   zero interpolated normal, gives NaN, which the comparison reports as non-finite.
 #![forbid(unsafe_code)]
 
 use glam::DVec3;

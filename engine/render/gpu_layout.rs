@@ -199,6 +199,18 @@ impl FrameUniforms {
         lights: &[Light],
         ambient: &AmbientModel,
     ) -> FrameUniforms {
+        Self::with_packed_ambient(camera, width, height, lights, pack_ambient(ambient))
+    }
+
+    /// As [`FrameUniforms::new`] with the ambient model already packed (e.g. a cubemap model
+    /// whose map exists only on the GPU).
+    pub fn with_packed_ambient(
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        lights: &[Light],
+        ambient: (AmbientKind, [[f32; 4]; 9]),
+    ) -> FrameUniforms {
         assert!(lights.len() <= MAX_LIGHTS, "too many lights");
         let mut u = FrameUniforms::zeroed();
         u.view_proj = camera
@@ -214,7 +226,7 @@ impl FrameUniforms {
         for (slot, l) in u.lights.iter_mut().zip(lights) {
             *slot = GpuLight::new(l);
         }
-        let (kind, params) = pack_ambient(ambient);
+        let (kind, params) = ambient;
         u.ambient_model = kind as u32;
         u.ambient = params;
         u

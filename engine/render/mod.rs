@@ -6,3 +6,5 @@ pub mod renderer;
 pub mod targets;
 
 pub use renderer::{PassTimes, RenderError, Renderer, ShaderSelection};
+pub mod irradiance;
+pub mod probe;

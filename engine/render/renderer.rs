@@ -7,7 +7,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::gpu_layout::{DrawPush, FrameUniforms};
+use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms};
+use super::irradiance::IrradianceFilter;
 use super::shaders;
 use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::frame::Frame;
@@ -68,6 +69,7 @@ pub struct Renderer {
     sampler: Sampler,
     /// 1×1 black cube bound when the ambient model samples no cubemap.
     empty_cube: Image,
+    filter: Option<IrradianceFilter>,
     timestamps: Option<TimestampPool>,
     last_times: PassTimes,
 }
@@ -138,6 +140,7 @@ impl Renderer {
             targets: None,
             sampler: Sampler::linear_clamp(gpu, "irradiance sampler")?,
             empty_cube: upload_cubemap(gpu, "empty cube", &black)?,
+            filter: None,
             timestamps: TimestampPool::new(gpu, 3)?,
             last_times: PassTimes::default(),
         })
@@ -233,31 +236,40 @@ impl Renderer {
         if scene.lights.len() > MAX_LIGHTS {
             return Err(RenderError::TooManyLights(scene.lights.len()));
         }
-        let model = match &scene.ambient {
-            Ambient::Model(m) => m.clone(),
-            Ambient::FilteredCubemap { .. } => {
-                return Err(RenderError::Unsupported(
-                    "ambient cubemap filtering from an environment is not available in this renderer yet"
-                        .into(),
-                ))
+        let (packed, cube_image) = match &scene.ambient {
+            Ambient::Model(m) => {
+                let cube = match m {
+                    AmbientModel::Cubemap(map) => Some(upload_cubemap(&self.gpu, "irradiance", map)?),
+                    _ => None,
+                };
+                (pack_ambient(m), cube)
+            }
+            Ambient::FilteredCubemap {
+                environment,
+                resolution,
+            } => {
+                if self.filter.is_none() {
+                    self.filter = Some(IrradianceFilter::new(&self.gpu)?);
+                }
+                let filter = self.filter.as_ref().expect("created above");
+                let cube = filter.run(&self.gpu, environment, *resolution)?;
+                // The map lives only on the GPU; the model carries no other parameter.
+                ((AmbientKind::Cubemap, [[0.0; 4]; 9]), Some(cube))
             }
         };
-        let cube_image = match &model {
-            AmbientModel::Cubemap(map) => Some(upload_cubemap(&self.gpu, "irradiance", map)?),
-            _ => None,
-        };
+        let kind = packed.0;
         self.targets(scene.width, scene.height)?;
         for o in &scene.objects {
             self.upload_mesh(&o.name, &o.mesh)?;
         }
-        self.program(model.kind())?;
+        self.program(kind)?;
 
-        let uniforms = FrameUniforms::new(
+        let uniforms = FrameUniforms::with_packed_ambient(
             &scene.camera,
             scene.width,
             scene.height,
             &scene.lights,
-            &model,
+            packed,
         );
         let uniform_buffer = Buffer::with_data(
             &self.gpu,
@@ -266,7 +278,7 @@ impl Renderer {
             bytemuck::bytes_of(&uniforms),
         )?;
         let key = match self.selection {
-            ShaderSelection::Specialized => Some(model.kind()),
+            ShaderSelection::Specialized => Some(kind),
             ShaderSelection::Generic => None,
         };
         let program = &self.programs[&key];

@@ -90,8 +90,8 @@ pub enum Light {
 pub enum Ambient {
     Model(AmbientModel),
     FilteredCubemap {
-        /// Environment radiance as a cubemap.
-        environment: Arc<crate::lighting::cubemap::Cubemap>,
+        /// Environment radiance (samples with exact solid angles).
+        environment: Arc<crate::lighting::environment::Environment>,
         /// Face size of the irradiance cubemap, in texels.
         resolution: u32,
     },

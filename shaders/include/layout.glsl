@@ -1,4 +1,4 @@
-// GPU layouts, mirrored from engine/render/gpu_layout.rs (the source of truth; offsets are
+// The per-frame uniform block and shared constants, mirrored from engine/render/gpu_layout.rs (the source of truth; offsets are
 // checked against the reflected SPIR-V in tests/gpu_layout.rs). std140.
 
 #define MAX_LIGHTS 32
@@ -45,10 +45,3 @@ layout(std140, set = 0, binding = 0) uniform FrameUniforms {
     Light lights[MAX_LIGHTS];
 } frame;
 
-layout(push_constant) uniform DrawPush {
-    mat4 model;
-    vec4 diffuse_shininess;
-    vec4 specular;
-    vec4 emission;
-    vec4 ambient;
-} draw;

@@ -1,0 +1,98 @@
+//! The ambient probe pass: `l_A(n)` of an ambient model over every direction of an
+//! equirectangular image, evaluated by the same shader code as the forward pass
+//! (`shaders/ambient_probe.comp` includes `ambient.glsl`).
+#![forbid(unsafe_code)]
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use super::gpu_layout::FrameUniforms;
+use super::renderer::upload_cubemap;
+use super::shaders;
+use super::targets::read_rgba32f;
+use crate::frame::Frame;
+use crate::lighting::AmbientModel;
+use crate::vk::sync::{BufferState, ImageState};
+use crate::vk::{
+    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, Image, ImageDesc, MemoryLocation,
+    Program, RowPitch, Sampler, VkError,
+};
+
+/// Push constants of the probe (mirrors `ProbePush` in ambient_probe.comp).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ProbePush {
+    pub width: u32,
+    pub height: u32,
+}
+
+/// The compiled probe pass.
+pub struct AmbientProbe {
+    program: Program,
+    sampler: Sampler,
+}
+
+impl AmbientProbe {
+    /// Builds the compute pipeline.
+    pub fn new(gpu: &Gpu) -> Result<AmbientProbe, VkError> {
+        Ok(AmbientProbe {
+            program: Program::compute(gpu, "ambient probe", shaders::module("ambient_probe.comp", "default"))?,
+            sampler: Sampler::linear_clamp(gpu, "probe sampler")?,
+        })
+    }
+
+    /// Renders `model` into a `width × width/2` equirect frame. A cubemap model samples
+    /// `cube` when given (a GPU-filtered map), else its own CPU map uploaded.
+    pub fn render(&self, gpu: &Gpu, model: &AmbientModel, width: u32, cube: Option<&Image>) -> Result<Frame, VkError> {
+        let height = (width / 2).max(1);
+        let black = crate::lighting::cubemap::Cubemap::filled(1, glam::Vec3::ZERO);
+        let uploaded = match (cube, model) {
+            (Some(_), _) => None,
+            (None, AmbientModel::Cubemap(map)) => Some(upload_cubemap(gpu, "probe cube", map)?),
+            (None, _) => Some(upload_cubemap(gpu, "probe empty cube", &black)?),
+        };
+        let cube = cube.or(uploaded.as_ref()).expect("one of the two is set");
+        let camera = crate::scene::Camera {
+            position: glam::Vec3::ZERO,
+            target: glam::Vec3::NEG_Z,
+            up: glam::Vec3::Y,
+            projection: crate::scene::Projection::Orthographic { half_height: 1.0 },
+            near: 0.1,
+            far: 1.0,
+        };
+        let uniforms = FrameUniforms::new(&camera, width, height, &[], model);
+        let uniform_buffer = Buffer::with_data(gpu, "probe uniforms", vk::BufferUsageFlags::UNIFORM_BUFFER, bytemuck::bytes_of(&uniforms))?;
+        let target = Image::new(
+            gpu,
+            &ImageDesc::new_2d("probe", vk::Format::R32G32B32A32_SFLOAT, width, height, vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC),
+        )?;
+        let pitch = RowPitch::aligned(&target, 256);
+        let readback = Buffer::new(
+            gpu,
+            &BufferDesc::new("probe readback", pitch.bytes as u64 * height as u64, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu),
+        )?;
+        let set = DescriptorSet::new(
+            gpu,
+            &self.program,
+            &[
+                (0, DescriptorWrite::UniformBuffer(&uniform_buffer)),
+                (1, DescriptorWrite::SampledImage(cube)),
+                (2, DescriptorWrite::Sampler(&self.sampler)),
+                (3, DescriptorWrite::StorageImage(&target)),
+            ],
+        )?;
+        let push = ProbePush { width, height };
+        gpu.submit("ambient probe", |rec| {
+            rec.barrier(&[(&target, ImageState::Undefined, ImageState::ComputeWrite)], &[]);
+            rec.bind_program(&self.program);
+            rec.bind_set(&set);
+            rec.push_constants(&push);
+            rec.dispatch(width.div_ceil(8), height.div_ceil(8), 1);
+            rec.barrier(&[(&target, ImageState::ComputeWrite, ImageState::TransferSrc)], &[]);
+            rec.copy_image_to_buffer(&target, &readback, pitch);
+            rec.barrier(&[], &[(&readback, BufferState::TransferDst, BufferState::HostRead)]);
+            Ok(())
+        })?;
+        Ok(read_rgba32f(readback.read(), width, height, pitch.bytes))
+    }
+}
