@@ -128,10 +128,13 @@ fn sky_ground_is_recovered_by_hemispheric_sh4_sh9_and_the_filter() {
     }
     // CPU irradiance filter: closed form within the discretisation error of the 32² source.
     let irr = irradiance::irradiance_cubemap(&env, 8);
+    let mut worst = 0.0f64;
     for t in irr.texels() {
         let want = sky_ground_closed_form(sky, ground, up.as_dvec3(), t.dir);
-        assert!(rel(t.value.as_dvec3(), want) < 2e-3, "texel {t:?}: {want}");
+        worst = worst.max(rel(t.value.as_dvec3(), want));
     }
+    eprintln!("sky/ground irradiance filter (32² → 8²): worst relative error {worst:.2e}");
+    assert!(worst < 2e-3, "worst {worst:.2e}");
 }
 
 #[test]

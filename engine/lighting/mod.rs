@@ -7,7 +7,7 @@
 //!   the sample-set form every projection works on.
 //! - [`sh`]: real SH l ≤ 2, projection, windows, the lecture's coefficients.
 //! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference).
-//! - [`nnls`], [`fit`]: fitting each model to an environment, and fit reports.
+//! - [`nnls`], [`mod@fit`]: fitting each model to an environment, and fit reports.
 #![forbid(unsafe_code)]
 
 pub mod ambient;
