@@ -126,7 +126,8 @@ fn sky_ground_is_recovered_by_hemispheric_sh4_sh9_and_the_filter() {
             "band-2 coefficient {k}: {ck}"
         );
     }
-    // CPU irradiance filter: closed form within the discretisation error of the 32² source.
+    // CPU irradiance filter: closed form within the discretisation error of the 32² source
+    // (midpoint rule on the clamped cosine; measured 6.9e-4 relative, tolerance 2e-3).
     let irr = irradiance::irradiance_cubemap(&env, 8);
     let mut worst = 0.0f64;
     for t in irr.texels() {

@@ -551,3 +551,106 @@ fn thread_count_does_not_change_the_image() {
     .unwrap();
     assert_eq!(one, many);
 }
+
+#[test]
+fn vertices_snap_to_the_subpixel_grid_before_the_edge_test() {
+    // A vertical left edge at x_f = 2.55 px: with 8 bits it stays right of pixel 2's centre
+    // (2.5), so column 2 is not covered; on a half-pixel grid (1 bit) it snaps onto 2.5 and
+    // the left-edge rule covers the centre.
+    let mesh = pixel_mesh(
+        &[(2.55, 1.0), (2.55, 9.0), (9.0, 9.0), (9.0, 1.0)],
+        vec![0, 1, 2, 0, 2, 3],
+        0.0,
+    );
+    let s = pixel_view(vec![object(
+        "quad",
+        mesh,
+        Mat4::IDENTITY,
+        Material::default(),
+    )]);
+    let columns = |bits: u32| {
+        let f = render(
+            &s,
+            &ReferenceOptions {
+                subpixel_bits: bits,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut c: Vec<u32> = covered(&f).into_iter().map(|(x, _)| x).collect();
+        c.dedup();
+        c.sort_unstable();
+        c.dedup();
+        c
+    };
+    assert_eq!(columns(8), (3..9).collect::<Vec<u32>>());
+    assert_eq!(columns(1), (2..9).collect::<Vec<u32>>());
+}
+
+#[test]
+fn attributes_are_interpolated_perspective_correctly() {
+    // A floor seen at an angle: the shaded position of each pixel must be where the pixel's
+    // ray meets the floor. Tolerance 1e-4: snapping moves the floor's image by at most
+    // 1/512 px (the measured error is ~1e-6); affine (screen-linear) interpolation misses
+    // by more than 1e-3 here.
+    let (position, fov, (w, h)) = (DVec3::new(0.0, 2.0, 4.0), 1.0f64, (96u32, 64u32));
+    let camera = Camera {
+        position: position.as_vec3(),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y: fov as f32 },
+        near: 0.1,
+        far: 50.0,
+    };
+    let (lp, g, beta) = (DVec3::new(0.5, 1.5, 0.5), 1.0, 2.0);
+    let material = Material {
+        diffuse: Vec3::ONE,
+        ..Material::default()
+    };
+    let mut s = scene(
+        (w, h),
+        camera,
+        vec![object(
+            "floor",
+            Mesh::plane(),
+            Mat4::from_scale(Vec3::splat(5.0)),
+            material,
+        )],
+        AmbientModel::None,
+    );
+    s.lights.push(Light::Point {
+        color: Vec3::ONE,
+        position: lp.as_vec3(),
+        distance: g as f32,
+        decay: beta as f32,
+    });
+    let f = draw(&s);
+    let forward = (-position).normalize();
+    let side = forward.cross(DVec3::Y).normalize();
+    let up = side.cross(forward);
+    let (tan, aspect) = ((fov / 2.0).tan(), w as f64 / h as f64);
+    let mut checked = 0;
+    for j in 0..h {
+        for i in 0..w {
+            let index = (j * w + i) as usize;
+            if f.object_id[index] == BACKGROUND || f.edge_mask[index] {
+                continue;
+            }
+            let sx = ((i as f64 + 0.5) / w as f64 * 2.0 - 1.0) * tan * aspect;
+            let sy = (1.0 - (j as f64 + 0.5) / h as f64 * 2.0) * tan;
+            let dir = forward + side * sx + up * sy;
+            let x = position + dir * (-position.y / dir.y);
+            let to_light = lp - x;
+            let dist = to_light.length();
+            let expected = (g / dist).powf(beta) * (to_light.y / dist).clamp(0.0, 1.0);
+            assert_close(
+                rgb(&f, i, j),
+                DVec3::splat(expected),
+                1e-4,
+                &format!("({i},{j})"),
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000, "{checked}");
+}

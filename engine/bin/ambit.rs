@@ -8,7 +8,15 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 
+use std::sync::Arc;
+
 use ambit::frame::Frame;
+use ambit::lighting::environment::Environment;
+use ambit::lighting::fit::{fit, FitOptions};
+use ambit::lighting::{AmbientKind, AmbientModel};
+use ambit::render::irradiance::IrradianceFilter;
+use ambit::render::probe::AmbientProbe;
+use ambit::scene::Ambient;
 use ambit::render::Renderer;
 use ambit::scene::Scene;
 use ambit::vk::{Gpu, GpuOptions, ValidationMode};
@@ -68,8 +76,56 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Fit ambient models to environments and look at them over the sphere.
+    #[command(subcommand)]
+    Ambient(AmbientCommand),
     /// Describe the selected Vulkan device, driver, limits and validation.
     Info,
+}
+
+#[derive(Subcommand)]
+enum AmbientCommand {
+    /// Fit a model to an environment; print its parameters (scene-file keys) and fit error.
+    Fit {
+        /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
+        #[arg(long)]
+        env: PathBuf,
+        /// constant, hemispheric, sh4, sh9, cubemap or six_direction.
+        #[arg(long)]
+        model: String,
+        /// Face size of the cubemap model.
+        #[arg(long, default_value_t = 16)]
+        resolution: u32,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Render l_A(n) on the GPU over a W x W/2 equirect image of directions.
+    Probe {
+        /// Take the ambient model of this scene file.
+        #[arg(long, conflicts_with_all = ["env", "model"])]
+        scene: Option<PathBuf>,
+        /// Fit `--model` to this environment.
+        #[arg(long, requires = "model")]
+        env: Option<PathBuf>,
+        #[arg(long, requires = "env")]
+        model: Option<String>,
+        /// Output image (.exr float, or .png display).
+        #[arg(long)]
+        out: PathBuf,
+        /// Image width; the height is half of it.
+        #[arg(long, default_value_t = 256)]
+        width: u32,
+        /// Face size of the irradiance cubemap (cubemap model).
+        #[arg(long, default_value_t = 16)]
+        resolution: u32,
+        /// Render the exact E/π (brute-force quadrature) instead of the model.
+        #[arg(long, conflicts_with = "error")]
+        exact: bool,
+        /// Render the model minus the exact E/π.
+        #[arg(long)]
+        error: bool,
+    },
 }
 
 fn gpu_options(cli: &Cli) -> GpuOptions {
@@ -107,6 +163,34 @@ fn one_line(e: &anyhow::Error) -> String {
 fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Command::Info => info(cli),
+        Command::Ambient(AmbientCommand::Fit {
+            env,
+            model,
+            resolution,
+            json,
+        }) => ambient_fit(env, model, *resolution, *json),
+        Command::Ambient(AmbientCommand::Probe {
+            scene,
+            env,
+            model,
+            out,
+            width,
+            resolution,
+            exact,
+            error,
+        }) => ambient_probe(
+            cli,
+            &ProbeRequest {
+                scene: scene.as_deref(),
+                env: env.as_deref(),
+                model: model.as_deref(),
+                out,
+                width: *width,
+                resolution: *resolution,
+                exact: *exact,
+                error: *error,
+            },
+        ),
         Command::Render {
             scene,
             out,
@@ -274,4 +358,159 @@ fn compare(
     } else {
         ExitCode::from(1)
     })
+}
+
+fn parse_model(name: &str) -> Result<AmbientKind> {
+    match AmbientKind::from_name(name) {
+        Some(AmbientKind::None) | None => bail!(
+            "--model {name}: expected constant, hemispheric, sh4, sh9, cubemap or six_direction"
+        ),
+        Some(k) => Ok(k),
+    }
+}
+
+fn load_environment(path: &Path) -> Result<Environment> {
+    Ok(ambit::lighting::environment::load(path)?.environment())
+}
+
+fn check_resolution(resolution: u32) -> Result<()> {
+    if !(1..=256).contains(&resolution) {
+        bail!("--resolution {resolution}: must be in 1..=256");
+    }
+    Ok(())
+}
+
+fn ambient_fit(env: &Path, model: &str, resolution: u32, json: bool) -> Result<ExitCode> {
+    let kind = parse_model(model)?;
+    check_resolution(resolution)?;
+    let environment = load_environment(env)?;
+    let options = FitOptions {
+        cubemap_resolution: resolution,
+        ..Default::default()
+    };
+    let result = fit(&environment, kind, &options)?;
+    let value = serde_json::to_value(&result)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&value)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("[ambient]");
+    println!("model = \"{}\"", kind.name());
+    if let serde_json::Value::Object(map) = &value {
+        for (key, v) in map {
+            if key != "error" && key != "model" {
+                println!("{key} = {v}");
+            }
+        }
+    }
+    let r = &result.report;
+    println!(
+        "# fit error vs exact E/pi on {} normals: relative RMSE {:.4}, max error {:.4}, min value {:.4}",
+        options.report_normals, r.relative_rmse, r.max_error, r.min_value
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+struct ProbeRequest<'a> {
+    scene: Option<&'a Path>,
+    env: Option<&'a Path>,
+    model: Option<&'a str>,
+    out: &'a Path,
+    width: u32,
+    resolution: u32,
+    exact: bool,
+    error: bool,
+}
+
+/// Unit directions of a `width × width/2` equirect image, row by row (conventions.md).
+fn equirect_dirs(width: u32) -> Vec<glam::DVec3> {
+    let height = (width / 2).max(1);
+    (0..height)
+        .flat_map(|j| {
+            (0..width).map(move |i| {
+                let u = (i as f64 + 0.5) / width as f64;
+                let v = (j as f64 + 0.5) / height as f64;
+                let (phi, theta) = (std::f64::consts::TAU * u - std::f64::consts::PI, std::f64::consts::PI * v);
+                glam::DVec3::new(theta.sin() * phi.sin(), theta.cos(), -theta.sin() * phi.cos())
+            })
+        })
+        .collect()
+}
+
+fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
+    let ext = req.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("png") => check_output(req.out, "png", "--out")?,
+        _ => check_output(req.out, "exr", "--out")?,
+    }
+    if req.width < 2 || req.width > 16384 {
+        bail!("--width {}: must be in 2..=16384", req.width);
+    }
+    check_resolution(req.resolution)?;
+    // The ambient term to probe, and the environment it came from when there is one.
+    let (ambient, environment): (Ambient, Option<Arc<Environment>>) = match (req.scene, req.env, req.model) {
+        (Some(path), _, _) => {
+            let scene = ambit::scene::file::load_scene(path)?;
+            let env = match &scene.ambient {
+                Ambient::FilteredCubemap { environment, .. } => Some(environment.clone()),
+                Ambient::Model(_) => None,
+            };
+            (scene.ambient, env)
+        }
+        (None, Some(env_path), Some(model)) => {
+            let kind = parse_model(model)?;
+            let env = Arc::new(load_environment(env_path)?);
+            let ambient = if kind == AmbientKind::Cubemap {
+                Ambient::FilteredCubemap {
+                    environment: env.clone(),
+                    resolution: req.resolution,
+                }
+            } else {
+                Ambient::Model(ambit::lighting::fit::fit_model(&env, kind, &FitOptions::default())?)
+            };
+            (ambient, Some(env))
+        }
+        _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
+    };
+    let exact = if req.exact || req.error {
+        let Some(env) = &environment else {
+            bail!("--exact/--error need an environment (--env, or a scene whose ambient has one)");
+        };
+        let dirs = equirect_dirs(req.width);
+        Some(ambit::lighting::irradiance::exact_irradiance_many(env, &dirs))
+    } else {
+        None
+    };
+    let mut frame = if req.exact {
+        let height = (req.width / 2).max(1);
+        Frame::filled(req.width, height, glam::Vec4::ONE)
+    } else {
+        let gpu = Gpu::new(&gpu_options(cli))?;
+        let probe = AmbientProbe::new(&gpu)?;
+        match &ambient {
+            Ambient::Model(m) => probe.render(&gpu, m, req.width, None)?,
+            Ambient::FilteredCubemap {
+                environment,
+                resolution,
+            } => {
+                let filter = IrradianceFilter::new(&gpu)?;
+                let cube = filter.run(&gpu, environment, *resolution)?;
+                let placeholder = AmbientModel::Cubemap(Arc::new(ambit::lighting::cubemap::Cubemap::filled(
+                    1,
+                    glam::Vec3::ZERO,
+                )));
+                probe.render(&gpu, &placeholder, req.width, Some(&cube))?
+            }
+        }
+    };
+    if let Some(values) = exact {
+        for (p, e) in frame.pixels.iter_mut().zip(values) {
+            let e = e.as_vec3();
+            let v = if req.exact { e } else { glam::Vec3::new(p.x, p.y, p.z) - e };
+            *p = v.extend(1.0);
+        }
+    }
+    frame.save(req.out)?;
+    println!("wrote {}", req.out.display());
+    Ok(ExitCode::SUCCESS)
 }

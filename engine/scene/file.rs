@@ -41,6 +41,7 @@ use serde::Deserialize;
 use super::error::SceneError;
 use super::gltf_import::{self, GltfScene};
 use super::{Ambient, Camera, Light, Material, Mesh, Object, Projection, Scene, MAX_LIGHTS};
+use crate::lighting::fit;
 use crate::lighting::{AmbientKind, AmbientModel};
 
 /// The largest accepted output width or height, in pixels.
@@ -259,7 +260,8 @@ struct LightSpec {
 /// | `hemispheric` | `sky` = `l_U`, `ground` = `l_D` (required), `direction` (default +Y, normalized) |
 /// | `sh4` / `sh9` | `coefficients`: 4 / 9 RGB triples in the lecture's order `c00, c11, c1-1, c10, c2-2, c2-1, c21, c22, c20` |
 /// | `six_direction` | `positive_x` … `negative_z` (all six), or `preset = "lecture"` |
-/// | `cubemap`, or any model with `environment` | `ambient_from_environment` (in this module): not supported by this build yet |
+/// | `cubemap` | `environment` (required), `resolution` (face size of the irradiance cube filtered on the GPU, 1..=256, default 16) |
+/// | any other model with `environment` | the model is fitted to the environment on load (`lighting::fit`); no other field |
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AmbientSpec {
@@ -278,6 +280,8 @@ pub struct AmbientSpec {
     pub preset: Option<String>,
     /// An environment image path (relative to the scene file) to filter or fit.
     pub environment: Option<String>,
+    /// Face size of the irradiance cubemap (`cubemap` model).
+    pub resolution: Option<i64>,
 }
 
 impl AmbientSpec {
@@ -314,6 +318,7 @@ impl AmbientSpec {
         }
         add("preset", self.preset.is_some());
         add("environment", self.environment.is_some());
+        add("resolution", self.resolution.is_some());
         names
     }
 }
@@ -945,25 +950,57 @@ fn six_direction(ctx: &Ctx, spec: &AmbientSpec) -> Result<AmbientModel, SceneErr
 }
 
 /// Ambient terms computed from an environment image (`model = "cubemap"`, or any model with
-/// `environment = "file"`): filtering an irradiance cubemap or fitting a model to it.
-///
-/// Extension point for the lighting code: this build has no environment loader, so every
-/// such request is an error naming `ambient.environment` (or `ambient.model` for a cubemap
-/// without one). Relative paths resolve against `ctx.base_dir`.
+/// `environment = "file"`): the cubemap model keeps the environment for the renderer to filter
+/// (on the GPU; the CPU reference filters its own copy), every other model is fitted on load
+/// with [`fit::fit_model`] and its default options. Relative paths resolve against
+/// `ctx.base_dir`.
 fn ambient_from_environment(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, SceneError> {
-    Err(match &spec.environment {
-        Some(env) => ctx.err(
-            "ambient.environment",
-            format!(
-                "\"{env}\": fitting or filtering an environment requires an environment \
-                 loader (not supported by this build yet)"
-            ),
-        ),
-        None => ctx.err(
+    let Some(kind) = AmbientKind::from_name(&spec.model) else {
+        return Err(ctx.err(
             "ambient.model",
-            "the \"cubemap\" model requires an environment (not supported by this build yet)",
-        ),
-    })
+            format!("unknown ambient model \"{}\"", spec.model),
+        ));
+    };
+    let present: Vec<_> = spec
+        .present_fields()
+        .into_iter()
+        .map(|n| (n, true))
+        .collect();
+    let allowed: &[&str] = match kind {
+        AmbientKind::Cubemap => &["environment", "resolution"],
+        _ => &["environment"],
+    };
+    let variant = format!("the \"{}\" ambient model with an environment", kind.name());
+    only_fields(ctx, "ambient", &present, allowed, &variant)?;
+    let Some(file) = &spec.environment else {
+        return Err(ctx.err(
+            "ambient.environment",
+            "the \"cubemap\" model needs an environment image to filter (environment = \"sky.hdr\")",
+        ));
+    };
+    if kind == AmbientKind::None {
+        return Err(ctx.err("ambient.environment", "not used by the \"none\" ambient model"));
+    }
+    let path = ctx.base_dir.join(file);
+    let env = crate::lighting::environment::load(&path)
+        .map_err(|e| ctx.err("ambient.environment", e.to_string()))?
+        .environment();
+    if kind == AmbientKind::Cubemap {
+        let resolution = spec.resolution.unwrap_or(16);
+        if !(1..=256).contains(&resolution) {
+            return Err(ctx.err(
+                "ambient.resolution",
+                format!("must be in 1..=256 (got {resolution})"),
+            ));
+        }
+        return Ok(Ambient::FilteredCubemap {
+            environment: std::sync::Arc::new(env),
+            resolution: resolution as u32,
+        });
+    }
+    let model = fit::fit_model(&env, kind, &fit::FitOptions::default())
+        .map_err(|e| ctx.err("ambient.environment", format!("{}: {e}", path.display())))?;
+    Ok(Ambient::Model(model))
 }
 
 // ---------------------------------------------------------------------------------------------
