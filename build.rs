@@ -42,7 +42,11 @@ fn main() {
         if path.parent().is_some_and(|p| p.ends_with("include")) {
             continue;
         }
-        let name = path.strip_prefix(&root).unwrap().to_string_lossy().replace('\\', "/");
+        let name = path
+            .strip_prefix(&root)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
         let unit = match expand(path, &root, &mut BTreeSet::new()) {
             Ok(u) => u,
             Err(e) => {
@@ -58,7 +62,15 @@ fn main() {
                         name.replace(['/', '.', '-'], "_").to_uppercase(),
                         variant.to_uppercase()
                     );
-                    emit(&mut generated, &ident, &name, &variant, stage, &module, &words);
+                    emit(
+                        &mut generated,
+                        &ident,
+                        &name,
+                        &variant,
+                        stage,
+                        &module,
+                        &words,
+                    );
                     entries.push(ident);
                 }
                 Err(e) => failures.push(format!("{name} (variant {variant}): {e}")),
@@ -71,7 +83,11 @@ fn main() {
         }
         panic!("shader compilation failed:\n{}", failures.join("\n"));
     }
-    writeln!(generated, "/// Every compiled shader module, sorted by file then variant.").unwrap();
+    writeln!(
+        generated,
+        "/// Every compiled shader module, sorted by file then variant."
+    )
+    .unwrap();
     writeln!(generated, "pub static ALL: &[&ShaderModuleInfo] = &[").unwrap();
     for e in &entries {
         writeln!(generated, "    &{e},").unwrap();
@@ -115,7 +131,9 @@ fn expand(path: &Path, root: &Path, seen: &mut BTreeSet<PathBuf>) -> Result<Unit
     for (i, line) in text.lines().enumerate() {
         let trimmed = line.trim_start();
         if let Some(rest) = trimmed.strip_prefix("#include") {
-            let name = rest.trim().trim_matches(|c| c == '"' || c == '<' || c == '>');
+            let name = rest
+                .trim()
+                .trim_matches(|c| c == '"' || c == '<' || c == '>');
             let local = path.parent().unwrap().join(name);
             let target = if local.is_file() {
                 local
@@ -166,7 +184,8 @@ fn variants(text: &str) -> Vec<(String, Vec<(String, String)>)> {
 fn locate(unit: &Unit, span: naga::Span) -> String {
     match span.location(&unit.text) {
         loc if loc.line_number > 0 => {
-            let (file, line) = &unit.origin[(loc.line_number as usize - 1).min(unit.origin.len() - 1)];
+            let (file, line) =
+                &unit.origin[(loc.line_number as usize - 1).min(unit.origin.len() - 1)];
             format!("{}:{}:{}", file.display(), line, loc.line_position)
         }
         _ => "?".into(),
@@ -220,7 +239,8 @@ fn compile(
         binding_map,
         ..Default::default()
     };
-    spv.flags.remove(naga::back::spv::WriterFlags::ADJUST_COORDINATE_SPACE);
+    spv.flags
+        .remove(naga::back::spv::WriterFlags::ADJUST_COORDINATE_SPACE);
     let words = naga::back::spv::write_vec(&module, &info, &spv, None)
         .map_err(|e| format!("SPIR-V output: {e}"))?;
     Ok((module, words))
@@ -301,7 +321,12 @@ fn emit(
     }
     let words_text = words
         .chunks(12)
-        .map(|c| c.iter().map(|w| format!("{w:#010x}")).collect::<Vec<_>>().join(", "))
+        .map(|c| {
+            c.iter()
+                .map(|w| format!("{w:#010x}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
         .collect::<Vec<_>>()
         .join(",\n        ");
     writeln!(
@@ -328,12 +353,22 @@ fn block_layout(module: &naga::Module, ty: naga::Handle<naga::Type>, var_name: &
     )
 }
 
-fn flatten(module: &naga::Module, ty: naga::Handle<naga::Type>, path: String, base: u32, out: &mut String) {
+fn flatten(
+    module: &naga::Module,
+    ty: naga::Handle<naga::Type>,
+    path: String,
+    base: u32,
+    out: &mut String,
+) {
     match &module.types[ty].inner {
         naga::TypeInner::Struct { members, .. } => {
             for m in members {
                 let name = m.name.clone().unwrap_or_default();
-                let p = if path.is_empty() { name } else { format!("{path}.{name}") };
+                let p = if path.is_empty() {
+                    name
+                } else {
+                    format!("{path}.{name}")
+                };
                 let size = module.types[m.ty].inner.size(module.to_ctx());
                 write!(
                     out,
@@ -344,7 +379,9 @@ fn flatten(module: &naga::Module, ty: naga::Handle<naga::Type>, path: String, ba
                 flatten(module, m.ty, p, base + m.offset, out);
             }
         }
-        naga::TypeInner::Array { base: elem, stride, .. } => {
+        naga::TypeInner::Array {
+            base: elem, stride, ..
+        } => {
             let p = format!("{path}[]");
             let size = module.types[*elem].inner.size(module.to_ctx());
             write!(

@@ -13,11 +13,11 @@
 //! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-pub mod lighting;
-pub mod scene;
-pub mod frame;
-pub mod testdata;
-pub mod render;
-pub mod reference;
 pub mod compare;
+pub mod frame;
+pub mod lighting;
+pub mod reference;
+pub mod render;
+pub mod scene;
+pub mod testdata;
 pub mod vk;

@@ -30,7 +30,10 @@ fn sunny_sky() -> Environment {
 fn probe_dir(i: u32, j: u32, w: u32, h: u32) -> Vec3 {
     let u = (i as f64 + 0.5) / w as f64;
     let v = (j as f64 + 0.5) / h as f64;
-    let (phi, theta) = (std::f64::consts::TAU * u - std::f64::consts::PI, std::f64::consts::PI * v);
+    let (phi, theta) = (
+        std::f64::consts::TAU * u - std::f64::consts::PI,
+        std::f64::consts::PI * v,
+    );
     Vec3::new(
         (theta.sin() * phi.sin()) as f32,
         theta.cos() as f32,
@@ -78,9 +81,17 @@ fn every_model_evaluates_on_the_gpu_as_on_the_cpu() {
             }
             // f32 parameters: the formulas agree to rounding. The cubemap adds the GPU's
             // bilinear weights (8 fractional bits on lavapipe) against exact CPU weights.
-            let tolerance = if model.kind() == AmbientKind::Cubemap { 5e-3 } else { 1e-5 };
+            let tolerance = if model.kind() == AmbientKind::Cubemap {
+                5e-3
+            } else {
+                1e-5
+            };
             eprintln!("{:14} max relative error {worst:.2e}", model.kind().name());
-            assert!(worst <= tolerance, "{}: {worst:e} > {tolerance:e}", model.kind().name());
+            assert!(
+                worst <= tolerance,
+                "{}: {worst:e} > {tolerance:e}",
+                model.kind().name()
+            );
         }
     });
 }
@@ -109,18 +120,19 @@ fn gpu_filtered_irradiance_cube_matches_the_cpu_filter() {
 }
 
 /// A constant environment filters to the constant, up to the discretization of the clamped
-/// cosine at the horizon: Σ max(0, n·ω)ΔΩ over an 8² cube's texels is π within 1e-3.
+/// cosine at the horizon: Σ max(0, n·ω)ΔΩ over a 16² cube's texels is π within 5e-4
+/// (the midpoint rule's error falls as the square of the texel size).
 #[test]
 fn constant_environment_filters_to_the_constant() {
     let l = Vec3::new(0.7, 0.5, 0.25);
-    let env = Procedural::Constant { radiance: l }.environment(8);
+    let env = Procedural::Constant { radiance: l }.environment(16);
     let map = common::with_gpu(|gpu| {
         let filter = IrradianceFilter::new(gpu).unwrap();
         read_cube(gpu, &filter.run(gpu, &env, 5).unwrap()).unwrap()
     });
     for face in &map.faces {
         for t in face {
-            assert!(((*t - l).abs() / l).max_element() < 1e-3, "{t} vs {l}");
+            assert!(((*t - l).abs() / l).max_element() < 5e-4, "{t} vs {l}");
         }
     }
 }
@@ -152,7 +164,12 @@ scale = 3.0
         environment: env,
         resolution: 8,
     };
-    let gpu_frame = common::with_gpu(|gpu| ambit::render::Renderer::new(gpu).unwrap().render(&scene).unwrap());
+    let gpu_frame = common::with_gpu(|gpu| {
+        ambit::render::Renderer::new(gpu)
+            .unwrap()
+            .render(&scene)
+            .unwrap()
+    });
     let reference = ambit::reference::render(&scene, &Default::default()).unwrap();
     let report = ambit::compare::compare(
         &gpu_frame,

@@ -6,7 +6,8 @@ use std::process::{Command, Output};
 
 fn ambit() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
-    c.env_remove("AMBIT_DEVICE").env("AMBIT_VALIDATION", "require");
+    c.env_remove("AMBIT_DEVICE")
+        .env("AMBIT_VALIDATION", "require");
     c
 }
 
@@ -69,7 +70,10 @@ fn missing_validation_layer_names_the_package() {
 
 #[test]
 fn unknown_device_lists_the_available_ones() {
-    let o = ambit().args(["--device", "no-such-gpu-xyz", "info"]).output().unwrap();
+    let o = ambit()
+        .args(["--device", "no-such-gpu-xyz", "info"])
+        .output()
+        .unwrap();
     assert_clean_failure(&o, "no Vulkan device matches \"no-such-gpu-xyz\"");
 }
 
@@ -77,7 +81,11 @@ fn unknown_device_lists_the_available_ones() {
 fn unwritable_output_is_refused_before_rendering() {
     let dir = temp_dir("unwritable");
     let out = dir.join("missing/sub/f.png");
-    let o = ambit().args(["render", "--out"]).arg(&out).output().unwrap();
+    let o = ambit()
+        .args(["render", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_clean_failure(&o, "does not exist");
     assert!(!out.exists());
 }
@@ -86,7 +94,11 @@ fn unwritable_output_is_refused_before_rendering() {
 fn zero_and_oversized_resolutions_are_refused() {
     let dir = temp_dir("size");
     let out = dir.join("f.png");
-    let o = ambit().args(["render", "--width", "0", "--out"]).arg(&out).output().unwrap();
+    let o = ambit()
+        .args(["render", "--width", "0", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_clean_failure(&o, "--width must be at least 1");
     let o = ambit()
         .args(["render", "--width", "100000", "--height", "4", "--out"])
@@ -94,7 +106,10 @@ fn zero_and_oversized_resolutions_are_refused() {
         .output()
         .unwrap();
     assert_clean_failure(&o, "exceeds the device's largest image");
-    assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "something was written");
+    assert!(
+        std::fs::read_dir(&dir).unwrap().next().is_none(),
+        "something was written"
+    );
 }
 
 #[test]
@@ -114,7 +129,10 @@ fn default_scene_renders_and_says_where_it_wrote() {
     assert!(text.contains(&format!("wrote {}", out.display())), "{text}");
     let png = ambit::frame::Frame::load(&out).unwrap();
     let hdr = ambit::frame::Frame::load(&exr).unwrap();
-    assert_eq!((png.width, png.height, hdr.width, hdr.height), (64, 36, 64, 36));
+    assert_eq!(
+        (png.width, png.height, hdr.width, hdr.height),
+        (64, 36, 64, 36)
+    );
     // The PNG is the clamped sRGB encoding of the EXR, pixel for pixel.
     let encoded = hdr.to_srgb8();
     let png8: Vec<[u8; 3]> = png.to_srgb8();
@@ -122,5 +140,9 @@ fn default_scene_renders_and_says_where_it_wrote() {
     // Something was lit: objects cover a good part of the frame.
     let covered = hdr.pixels.iter().filter(|p| p.w == 1.0).count();
     assert!(covered > 64 * 36 / 4, "only {covered} covered pixels");
-    assert!(!stderr(&o).contains("vulkan:"), "validation output: {}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("vulkan:"),
+        "validation output: {}",
+        stderr(&o)
+    );
 }

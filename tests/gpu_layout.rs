@@ -10,21 +10,51 @@ use ambit::scene::MAX_LIGHTS;
 fn frame_members() -> Vec<(&'static str, usize)> {
     vec![
         ("view_proj", offset_of!(FrameUniforms, view_proj)),
-        ("camera_position", offset_of!(FrameUniforms, camera_position)),
-        ("projection_kind", offset_of!(FrameUniforms, projection_kind)),
+        (
+            "camera_position",
+            offset_of!(FrameUniforms, camera_position),
+        ),
+        (
+            "projection_kind",
+            offset_of!(FrameUniforms, projection_kind),
+        ),
         ("camera_forward", offset_of!(FrameUniforms, camera_forward)),
         ("light_count", offset_of!(FrameUniforms, light_count)),
         ("ambient_model", offset_of!(FrameUniforms, ambient_model)),
         ("ambient", offset_of!(FrameUniforms, ambient)),
         ("lights", offset_of!(FrameUniforms, lights)),
-        ("lights[].position", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, position)),
-        ("lights[].kind", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, kind)),
-        ("lights[].color", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, color)),
-        ("lights[].distance", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, distance)),
-        ("lights[].direction", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, direction)),
-        ("lights[].decay", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, decay)),
-        ("lights[].cos_inner", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, cos_inner)),
-        ("lights[].cos_outer", offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, cos_outer)),
+        (
+            "lights[].position",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, position),
+        ),
+        (
+            "lights[].kind",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, kind),
+        ),
+        (
+            "lights[].color",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, color),
+        ),
+        (
+            "lights[].distance",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, distance),
+        ),
+        (
+            "lights[].direction",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, direction),
+        ),
+        (
+            "lights[].decay",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, decay),
+        ),
+        (
+            "lights[].cos_inner",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, cos_inner),
+        ),
+        (
+            "lights[].cos_outer",
+            offset_of!(FrameUniforms, lights) + offset_of!(GpuLight, cos_outer),
+        ),
     ]
 }
 
@@ -47,7 +77,11 @@ fn check(block: &BlockLayout, size: usize, members: &[(&str, usize)], who: &str)
         assert_eq!(m.offset as usize, *offset, "{who}: offset of {path}");
     }
     // Every top-level shader member is mirrored on the Rust side (padding excluded).
-    for m in block.members.iter().filter(|m| !m.path.contains('.') && !m.path.contains('[')) {
+    for m in block
+        .members
+        .iter()
+        .filter(|m| !m.path.contains('.') && !m.path.contains('['))
+    {
         assert!(
             m.path.starts_with('_') || members.iter().any(|(p, _)| *p == m.path),
             "{who}: shader member {} has no Rust counterpart",
@@ -69,20 +103,32 @@ fn frame_uniforms_match_every_module_that_declares_them() {
             let who = format!("{} ({})", module.file, module.variant);
             check(block, size_of::<FrameUniforms>(), &frame_members(), &who);
             let lights = block.member("lights[]").expect("lights array");
-            assert_eq!(lights.stride as usize, size_of::<GpuLight>(), "{who}: light stride");
-            assert_eq!(block.member("lights").unwrap().size as usize, MAX_LIGHTS * size_of::<GpuLight>());
+            assert_eq!(
+                lights.stride as usize,
+                size_of::<GpuLight>(),
+                "{who}: light stride"
+            );
+            assert_eq!(
+                block.member("lights").unwrap().size as usize,
+                MAX_LIGHTS * size_of::<GpuLight>()
+            );
             let ambient = block.member("ambient[]").expect("ambient array");
             assert_eq!(ambient.stride, 16, "{who}: std140 vec4 array stride");
         }
     }
-    assert!(seen >= 2, "expected the forward shaders to declare FrameUniforms");
+    assert!(
+        seen >= 2,
+        "expected the forward shaders to declare FrameUniforms"
+    );
 }
 
 #[test]
 fn draw_push_constants_match_every_module_that_declares_them() {
     let mut seen = 0;
     for module in generated::ALL {
-        let Some(block) = &module.push_constants else { continue };
+        let Some(block) = &module.push_constants else {
+            continue;
+        };
         if block.type_name != "DrawPush" {
             continue;
         }
@@ -96,7 +142,11 @@ fn draw_push_constants_match_every_module_that_declares_them() {
 #[test]
 fn forward_fragment_bindings_are_the_uniforms_and_the_irradiance_cube() {
     let m = ambit::render::shaders::module("forward.frag", "default");
-    let kinds: Vec<_> = m.bindings.iter().map(|b| (b.set, b.binding, b.kind)).collect();
+    let kinds: Vec<_> = m
+        .bindings
+        .iter()
+        .map(|b| (b.set, b.binding, b.kind))
+        .collect();
     assert!(kinds.contains(&(0, 0, BindingKind::UniformBuffer)));
     assert!(kinds.contains(&(0, 1, BindingKind::SampledImage)));
     assert!(kinds.contains(&(0, 2, BindingKind::Sampler)));

@@ -62,16 +62,21 @@ scale = [0.4, 0.5, 0.4]
     )
 }
 
-const LAMBERT_PHONG: &str = "diffuse = [0.8, 0.3, 0.2]\nspecular = [0.5, 0.5, 0.5]\nshininess = 32.0";
+const LAMBERT_PHONG: &str =
+    "diffuse = [0.8, 0.3, 0.2]\nspecular = [0.5, 0.5, 0.5]\nshininess = 32.0";
 const DIFFUSE_ONLY: &str = "diffuse = [0.2, 0.7, 0.4]\nspecular = [0.0, 0.0, 0.0]";
-const SPECULAR_ONLY: &str = "diffuse = [0.0, 0.0, 0.0]\nspecular = [0.9, 0.8, 0.7]\nshininess = 12.0";
+const SPECULAR_ONLY: &str =
+    "diffuse = [0.0, 0.0, 0.0]\nspecular = [0.9, 0.8, 0.7]\nshininess = 12.0";
 const EMISSIVE: &str = "diffuse = [0.0, 0.0, 0.0]\nemission = [0.9, 0.4, 0.1]";
 
-const SUN: &str = "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 0.95, 0.9]\ndirection = [-0.4, 1.0, 0.6]";
+const SUN: &str =
+    "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 0.95, 0.9]\ndirection = [-0.4, 1.0, 0.6]";
 const POINT: &str = "[[lights]]\ntype = \"point\"\ncolor = [1.2, 1.0, 0.8]\nposition = [0.5, 2.0, 1.5]\ndistance = 1.5\ndecay = 2.0";
 const SPOT: &str = "[[lights]]\ntype = \"spot\"\ncolor = [1.5, 1.5, 1.3]\nposition = [0.0, 3.0, 0.5]\ndirection = [0.0, -1.0, -0.1]\ndistance = 3.0\ndecay = 1.0\ncone_inner = 18.0\ncone_outer = 32.0";
-const GRAZING: &str = "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [1.0, 0.02, 0.1]";
-const BEHIND: &str = "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [0.2, -1.0, -0.3]";
+const GRAZING: &str =
+    "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [1.0, 0.02, 0.1]";
+const BEHIND: &str =
+    "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [0.2, -1.0, -0.3]";
 const CONSTANT: &str = "[ambient]\nmodel = \"constant\"\ncolor = [0.2, 0.25, 0.3]";
 const HEMI: &str = "[ambient]\nmodel = \"hemispheric\"\nsky = [0.3, 0.4, 0.6]\nground = [0.25, 0.18, 0.1]\ndirection = [0.2, 1.0, 0.0]";
 
@@ -100,7 +105,10 @@ fn cases() -> Vec<(&'static str, String)> {
         ("mixed_lights_hemispheric", base(LAMBERT_PHONG, &mixed)),
         ("twelve_point_lights", base(LAMBERT_PHONG, &many)),
         ("diffuse_only", base(DIFFUSE_ONLY, SUN)),
-        ("specular_only", base(SPECULAR_ONLY, &format!("{SUN}\n{POINT}"))),
+        (
+            "specular_only",
+            base(SPECULAR_ONLY, &format!("{SUN}\n{POINT}")),
+        ),
         ("emission_only", base(EMISSIVE, "")),
         ("constant_ambient", base(DIFFUSE_ONLY, CONSTANT)),
         ("hemispheric_ambient", base(DIFFUSE_ONLY, HEMI)),
@@ -116,7 +124,9 @@ fn failure_dir() -> PathBuf {
 
 /// Renders `scene` both ways and compares; returns the report (with `passed` per policy).
 fn judge(renderer: &mut Renderer, name: &str, scene: &Scene) -> Report {
-    let gpu = renderer.render(scene).unwrap_or_else(|e| panic!("{name}: GPU: {e}"));
+    let gpu = renderer
+        .render(scene)
+        .unwrap_or_else(|e| panic!("{name}: GPU: {e}"));
     let reference = ambit::reference::render(scene, &ReferenceOptions::default())
         .unwrap_or_else(|e| panic!("{name}: reference: {e}"));
     let policy = Tolerance::default();
@@ -128,7 +138,11 @@ fn judge(renderer: &mut Renderer, name: &str, scene: &Scene) -> Report {
         "{name:28} max {:>5.2}/255  rmse {:.5}  psnr {:>6} dB  over {}  edge over {}/{}  {}",
         report.max_abs_error.iter().cloned().fold(0.0, f64::max) * 255.0,
         report.rmse.iter().sum::<f64>() / 3.0,
-        if report.psnr_db.is_finite() { format!("{:.1}", report.psnr_db) } else { "inf".into() },
+        if report.psnr_db.is_finite() {
+            format!("{:.1}", report.psnr_db)
+        } else {
+            "inf".into()
+        },
         report.pixels_over,
         report.ignored_over,
         report.ignored_pixels,
@@ -137,7 +151,11 @@ fn judge(renderer: &mut Renderer, name: &str, scene: &Scene) -> Report {
     if !ok {
         let _ = write_failure_images(&failure_dir(), name, &gpu, &reference.frame);
     }
-    assert!(ok, "{name}: over the policy (images in {}):\n{report}", failure_dir().display());
+    assert!(
+        ok,
+        "{name}: over the policy (images in {}):\n{report}",
+        failure_dir().display()
+    );
     report
 }
 
@@ -189,7 +207,11 @@ fn sample_scenes_match_the_reference() {
             let aspect = scene.width as f32 / scene.height as f32;
             scene.width = 192;
             scene.height = (192.0 / aspect).round() as u32;
-            judge(&mut renderer, path.file_stem().unwrap().to_str().unwrap(), &scene);
+            judge(
+                &mut renderer,
+                path.file_stem().unwrap().to_str().unwrap(),
+                &scene,
+            );
         }
     });
 }

@@ -126,7 +126,12 @@ fn images_round_trip_bit_exactly_with_padded_rows() {
             let texels: Vec<[f32; 4]> = (0..w * h * layers)
                 .map(|i| {
                     let f = i as f32;
-                    [f, -f * 0.5, f32::from_bits(0x3f80_0001 + i), 1.0 / (f + 1.0)]
+                    [
+                        f,
+                        -f * 0.5,
+                        f32::from_bits(0x3f80_0001 + i),
+                        1.0 / (f + 1.0),
+                    ]
                 })
                 .collect();
             let back = round_trip_image(gpu, w, h, cube, &texels, 256).unwrap();
@@ -144,7 +149,10 @@ fn validation_counter_counts_injected_and_real_messages() {
     assert!(gpu.inject_validation_message(false, c"ambit test: a warning"));
     assert_eq!(log.warnings(), 1);
     gpu.provoke_validation_error().unwrap();
-    assert!(log.errors() >= 1, "the layer reported nothing for an invalid buffer");
+    assert!(
+        log.errors() >= 1,
+        "the layer reported nothing for an invalid buffer"
+    );
     assert!(
         log.messages()
             .iter()

@@ -16,13 +16,17 @@ use ambit::lighting::fit::{fit, FitOptions};
 use ambit::lighting::{AmbientKind, AmbientModel};
 use ambit::render::irradiance::IrradianceFilter;
 use ambit::render::probe::AmbientProbe;
-use ambit::scene::Ambient;
 use ambit::render::Renderer;
+use ambit::scene::Ambient;
 use ambit::scene::Scene;
 use ambit::vk::{Gpu, GpuOptions, ValidationMode};
 
 #[derive(Parser)]
-#[command(name = "ambit", version, about = "Render and measure approximate ambient lighting on Vulkan")]
+#[command(
+    name = "ambit",
+    version,
+    about = "Render and measure approximate ambient lighting on Vulkan"
+)]
 struct Cli {
     /// Validation layer: auto (on when installed), require, off. Overrides AMBIT_VALIDATION.
     #[arg(long, global = true, value_parser = ["auto", "require", "off"])]
@@ -157,7 +161,10 @@ fn main() -> ExitCode {
 
 /// The error and its causes on one line.
 fn one_line(e: &anyhow::Error) -> String {
-    e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ")
+    e.chain()
+        .map(|c| c.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
 }
 
 fn run(cli: &Cli) -> Result<ExitCode> {
@@ -198,7 +205,15 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             width,
             height,
             reference,
-        } => render(cli, scene.as_deref(), out, exr.as_deref(), *width, *height, *reference),
+        } => render(
+            cli,
+            scene.as_deref(),
+            out,
+            exr.as_deref(),
+            *width,
+            *height,
+            *reference,
+        ),
         Command::Compare {
             actual,
             expected,
@@ -207,7 +222,15 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             max_fraction,
             min_psnr,
             json,
-        } => compare(actual, expected, diff.as_deref(), *tolerance, *max_fraction, *min_psnr, *json),
+        } => compare(
+            actual,
+            expected,
+            diff.as_deref(),
+            *tolerance,
+            *max_fraction,
+            *min_psnr,
+            *json,
+        ),
     }
 }
 
@@ -217,12 +240,18 @@ fn info(cli: &Cli) -> Result<ExitCode> {
     println!("device:              {} ({})", i.name, i.device_type);
     println!("driver:              {}", i.driver);
     println!("vulkan:              {}", i.api_version);
-    println!("validation:          {}", if i.validation { "on" } else { "off" });
+    println!(
+        "validation:          {}",
+        if i.validation { "on" } else { "off" }
+    );
     println!("max image 2D:        {}", i.max_image_dimension_2d);
     println!("max image cube:      {}", i.max_image_dimension_cube);
     println!("max push constants:  {} bytes", i.max_push_constants_size);
     println!("max uniform range:   {} bytes", i.max_uniform_buffer_range);
-    println!("max compute group:   {} invocations", i.max_compute_work_group_invocations);
+    println!(
+        "max compute group:   {} invocations",
+        i.max_compute_work_group_invocations
+    );
     println!("sub-pixel precision: {} bits", i.sub_pixel_precision_bits);
     match i.timestamp_period_ns {
         Some(p) => println!("timestamps:          {p} ns per tick"),
@@ -232,7 +261,10 @@ fn info(cli: &Cli) -> Result<ExitCode> {
 }
 
 fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
-    let got = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let got = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     if got.as_deref() != Some(ext) {
         bail!("{flag} {}: expected a .{ext} file name", path.display());
     }
@@ -279,7 +311,9 @@ fn render(
     }
     scene.width = width.unwrap_or(scene.width);
     scene.height = height.unwrap_or(scene.height);
-    let name = scene_path.map_or("the built-in default scene".to_string(), |p| p.display().to_string());
+    let name = scene_path.map_or("the built-in default scene".to_string(), |p| {
+        p.display().to_string()
+    });
 
     let start = Instant::now();
     let frame: Frame = if reference {
@@ -396,6 +430,9 @@ fn ambient_fit(env: &Path, model: &str, resolution: u32, json: bool) -> Result<E
     }
     println!("[ambient]");
     println!("model = \"{}\"", kind.name());
+    if kind == AmbientKind::Cubemap {
+        println!("environment = {:?}", env.display().to_string());
+    }
     if let serde_json::Value::Object(map) = &value {
         for (key, v) in map {
             if key != "error" && key != "model" {
@@ -430,15 +467,26 @@ fn equirect_dirs(width: u32) -> Vec<glam::DVec3> {
             (0..width).map(move |i| {
                 let u = (i as f64 + 0.5) / width as f64;
                 let v = (j as f64 + 0.5) / height as f64;
-                let (phi, theta) = (std::f64::consts::TAU * u - std::f64::consts::PI, std::f64::consts::PI * v);
-                glam::DVec3::new(theta.sin() * phi.sin(), theta.cos(), -theta.sin() * phi.cos())
+                let (phi, theta) = (
+                    std::f64::consts::TAU * u - std::f64::consts::PI,
+                    std::f64::consts::PI * v,
+                );
+                glam::DVec3::new(
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                    -theta.sin() * phi.cos(),
+                )
             })
         })
         .collect()
 }
 
 fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
-    let ext = req.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = req
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("png") => check_output(req.out, "png", "--out")?,
         _ => check_output(req.out, "exr", "--out")?,
@@ -448,36 +496,43 @@ fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
     }
     check_resolution(req.resolution)?;
     // The ambient term to probe, and the environment it came from when there is one.
-    let (ambient, environment): (Ambient, Option<Arc<Environment>>) = match (req.scene, req.env, req.model) {
-        (Some(path), _, _) => {
-            let scene = ambit::scene::file::load_scene(path)?;
-            let env = match &scene.ambient {
-                Ambient::FilteredCubemap { environment, .. } => Some(environment.clone()),
-                Ambient::Model(_) => None,
-            };
-            (scene.ambient, env)
-        }
-        (None, Some(env_path), Some(model)) => {
-            let kind = parse_model(model)?;
-            let env = Arc::new(load_environment(env_path)?);
-            let ambient = if kind == AmbientKind::Cubemap {
-                Ambient::FilteredCubemap {
-                    environment: env.clone(),
-                    resolution: req.resolution,
-                }
-            } else {
-                Ambient::Model(ambit::lighting::fit::fit_model(&env, kind, &FitOptions::default())?)
-            };
-            (ambient, Some(env))
-        }
-        _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
-    };
+    let (ambient, environment): (Ambient, Option<Arc<Environment>>) =
+        match (req.scene, req.env, req.model) {
+            (Some(path), _, _) => {
+                let scene = ambit::scene::file::load_scene(path)?;
+                let env = match &scene.ambient {
+                    Ambient::FilteredCubemap { environment, .. } => Some(environment.clone()),
+                    Ambient::Model(_) => None,
+                };
+                (scene.ambient, env)
+            }
+            (None, Some(env_path), Some(model)) => {
+                let kind = parse_model(model)?;
+                let env = Arc::new(load_environment(env_path)?);
+                let ambient = if kind == AmbientKind::Cubemap {
+                    Ambient::FilteredCubemap {
+                        environment: env.clone(),
+                        resolution: req.resolution,
+                    }
+                } else {
+                    Ambient::Model(ambit::lighting::fit::fit_model(
+                        &env,
+                        kind,
+                        &FitOptions::default(),
+                    )?)
+                };
+                (ambient, Some(env))
+            }
+            _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
+        };
     let exact = if req.exact || req.error {
         let Some(env) = &environment else {
             bail!("--exact/--error need an environment (--env, or a scene whose ambient has one)");
         };
         let dirs = equirect_dirs(req.width);
-        Some(ambit::lighting::irradiance::exact_irradiance_many(env, &dirs))
+        Some(ambit::lighting::irradiance::exact_irradiance_many(
+            env, &dirs,
+        ))
     } else {
         None
     };
@@ -495,10 +550,9 @@ fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
             } => {
                 let filter = IrradianceFilter::new(&gpu)?;
                 let cube = filter.run(&gpu, environment, *resolution)?;
-                let placeholder = AmbientModel::Cubemap(Arc::new(ambit::lighting::cubemap::Cubemap::filled(
-                    1,
-                    glam::Vec3::ZERO,
-                )));
+                let placeholder = AmbientModel::Cubemap(Arc::new(
+                    ambit::lighting::cubemap::Cubemap::filled(1, glam::Vec3::ZERO),
+                ));
                 probe.render(&gpu, &placeholder, req.width, Some(&cube))?
             }
         }
@@ -506,7 +560,11 @@ fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
     if let Some(values) = exact {
         for (p, e) in frame.pixels.iter_mut().zip(values) {
             let e = e.as_vec3();
-            let v = if req.exact { e } else { glam::Vec3::new(p.x, p.y, p.z) - e };
+            let v = if req.exact {
+                e
+            } else {
+                glam::Vec3::new(p.x, p.y, p.z) - e
+            };
             *p = v.extend(1.0);
         }
     }

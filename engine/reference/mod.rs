@@ -23,6 +23,7 @@ mod vertex;
 use glam::{DVec3, Vec4};
 
 use crate::frame::Frame;
+use crate::lighting::irradiance::irradiance_cubemap;
 use crate::lighting::AmbientModel;
 use crate::scene::{Ambient, Object, Scene};
 use raster::{Band, Fragment, Viewport, NO_OBJECT};
@@ -73,8 +74,8 @@ pub struct ReferenceFrame {
 /// Why the reference cannot render a scene.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ReferenceError {
-    #[error("the reference renderer does not filter environment cubemaps yet (Ambient::FilteredCubemap); filter it first and pass Ambient::Model(AmbientModel::Cubemap(..))")]
-    FilteredCubemapUnsupported,
+    #[error("cannot filter an irradiance cubemap from an environment without samples")]
+    EmptyEnvironment,
     #[error("framebuffer size {width}x{height} is empty")]
     EmptyFramebuffer { width: u32, height: u32 },
     #[error("framebuffer size {width}x{height} is too large for {subpixel_bits} sub-pixel bits (fixed-point coordinates would overflow)")]
@@ -96,6 +97,7 @@ pub enum ReferenceError {
 /// Renders `scene` on the CPU.
 pub fn render(scene: &Scene, options: &ReferenceOptions) -> Result<ReferenceFrame, ReferenceError> {
     let ambient = ambient_model(scene)?;
+    let ambient = &*ambient;
     let vp = viewport(scene, options)?;
     let guard = guard_band(&vp)?;
     for (index, object) in scene.objects.iter().enumerate() {
@@ -315,11 +317,23 @@ pub fn edge_mask(object_id: &[u32], width: u32, height: u32) -> Vec<bool> {
     mask
 }
 
-/// The ambient model of a scene, if the reference can evaluate it.
-fn ambient_model(scene: &Scene) -> Result<&AmbientModel, ReferenceError> {
+/// The ambient model of a scene. An irradiance cubemap still to be filtered is filtered here
+/// by the CPU implementation of the filter ([`irradiance_cubemap`], f64), independently of
+/// the GPU's compute shader.
+fn ambient_model(scene: &Scene) -> Result<std::borrow::Cow<'_, AmbientModel>, ReferenceError> {
+    use std::borrow::Cow;
     match &scene.ambient {
-        Ambient::Model(m) => Ok(m),
-        Ambient::FilteredCubemap { .. } => Err(ReferenceError::FilteredCubemapUnsupported),
+        Ambient::Model(m) => Ok(Cow::Borrowed(m)),
+        Ambient::FilteredCubemap {
+            environment,
+            resolution,
+        } => {
+            if environment.samples.is_empty() {
+                return Err(ReferenceError::EmptyEnvironment);
+            }
+            let map = irradiance_cubemap(environment, *resolution);
+            Ok(Cow::Owned(AmbientModel::Cubemap(std::sync::Arc::new(map))))
+        }
     }
 }
 

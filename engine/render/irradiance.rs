@@ -61,8 +61,18 @@ impl IrradianceFilter {
             .samples
             .iter()
             .map(|s| EnvSample {
-                dir_solid_angle: [s.dir.x as f32, s.dir.y as f32, s.dir.z as f32, s.solid_angle as f32],
-                radiance: [s.radiance.x as f32, s.radiance.y as f32, s.radiance.z as f32, 0.0],
+                dir_solid_angle: [
+                    s.dir.x as f32,
+                    s.dir.y as f32,
+                    s.dir.z as f32,
+                    s.solid_angle as f32,
+                ],
+                radiance: [
+                    s.radiance.x as f32,
+                    s.radiance.y as f32,
+                    s.radiance.z as f32,
+                    0.0,
+                ],
             })
             .collect();
         let buffer = Buffer::with_data(
@@ -96,12 +106,18 @@ impl IrradianceFilter {
         };
         let groups = resolution.div_ceil(8);
         gpu.submit("irradiance filter", |rec| {
-            rec.barrier(&[(&cube, ImageState::Undefined, ImageState::ComputeWrite)], &[]);
+            rec.barrier(
+                &[(&cube, ImageState::Undefined, ImageState::ComputeWrite)],
+                &[],
+            );
             rec.bind_program(&self.program);
             rec.bind_set(&set);
             rec.push_constants(&push);
             rec.dispatch(groups, groups, 6);
-            rec.barrier(&[(&cube, ImageState::ComputeWrite, ImageState::ShaderRead)], &[]);
+            rec.barrier(
+                &[(&cube, ImageState::ComputeWrite, ImageState::ShaderRead)],
+                &[],
+            );
             Ok(())
         })?;
         Ok(cube)
@@ -123,9 +139,15 @@ pub fn read_cube(gpu: &Gpu, cube: &Image) -> Result<Cubemap, VkError> {
         ),
     )?;
     gpu.submit("cube readback", |rec| {
-        rec.barrier(&[(cube, ImageState::ShaderRead, ImageState::TransferSrc)], &[]);
+        rec.barrier(
+            &[(cube, ImageState::ShaderRead, ImageState::TransferSrc)],
+            &[],
+        );
         rec.copy_image_to_buffer(cube, &buffer, pitch);
-        rec.barrier(&[(cube, ImageState::TransferSrc, ImageState::ShaderRead)], &[(&buffer, BufferState::TransferDst, BufferState::HostRead)]);
+        rec.barrier(
+            &[(cube, ImageState::TransferSrc, ImageState::ShaderRead)],
+            &[(&buffer, BufferState::TransferDst, BufferState::HostRead)],
+        );
         Ok(())
     })?;
     let bytes = buffer.read();

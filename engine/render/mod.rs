@@ -1,8 +1,8 @@
 //! Rendering on the GPU: layouts shared with the shaders, passes and the renderer.
 
 pub mod gpu_layout;
-pub mod shaders;
 pub mod renderer;
+pub mod shaders;
 pub mod targets;
 
 pub use renderer::{PassTimes, RenderError, Renderer, ShaderSelection};

@@ -36,14 +36,24 @@ impl AmbientProbe {
     /// Builds the compute pipeline.
     pub fn new(gpu: &Gpu) -> Result<AmbientProbe, VkError> {
         Ok(AmbientProbe {
-            program: Program::compute(gpu, "ambient probe", shaders::module("ambient_probe.comp", "default"))?,
+            program: Program::compute(
+                gpu,
+                "ambient probe",
+                shaders::module("ambient_probe.comp", "default"),
+            )?,
             sampler: Sampler::linear_clamp(gpu, "probe sampler")?,
         })
     }
 
     /// Renders `model` into a `width × width/2` equirect frame. A cubemap model samples
     /// `cube` when given (a GPU-filtered map), else its own CPU map uploaded.
-    pub fn render(&self, gpu: &Gpu, model: &AmbientModel, width: u32, cube: Option<&Image>) -> Result<Frame, VkError> {
+    pub fn render(
+        &self,
+        gpu: &Gpu,
+        model: &AmbientModel,
+        width: u32,
+        cube: Option<&Image>,
+    ) -> Result<Frame, VkError> {
         let height = (width / 2).max(1);
         let black = crate::lighting::cubemap::Cubemap::filled(1, glam::Vec3::ZERO);
         let uploaded = match (cube, model) {
@@ -61,15 +71,31 @@ impl AmbientProbe {
             far: 1.0,
         };
         let uniforms = FrameUniforms::new(&camera, width, height, &[], model);
-        let uniform_buffer = Buffer::with_data(gpu, "probe uniforms", vk::BufferUsageFlags::UNIFORM_BUFFER, bytemuck::bytes_of(&uniforms))?;
+        let uniform_buffer = Buffer::with_data(
+            gpu,
+            "probe uniforms",
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            bytemuck::bytes_of(&uniforms),
+        )?;
         let target = Image::new(
             gpu,
-            &ImageDesc::new_2d("probe", vk::Format::R32G32B32A32_SFLOAT, width, height, vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC),
+            &ImageDesc::new_2d(
+                "probe",
+                vk::Format::R32G32B32A32_SFLOAT,
+                width,
+                height,
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+            ),
         )?;
         let pitch = RowPitch::aligned(&target, 256);
         let readback = Buffer::new(
             gpu,
-            &BufferDesc::new("probe readback", pitch.bytes as u64 * height as u64, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu),
+            &BufferDesc::new(
+                "probe readback",
+                pitch.bytes as u64 * height as u64,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            ),
         )?;
         let set = DescriptorSet::new(
             gpu,
@@ -83,14 +109,23 @@ impl AmbientProbe {
         )?;
         let push = ProbePush { width, height };
         gpu.submit("ambient probe", |rec| {
-            rec.barrier(&[(&target, ImageState::Undefined, ImageState::ComputeWrite)], &[]);
+            rec.barrier(
+                &[(&target, ImageState::Undefined, ImageState::ComputeWrite)],
+                &[],
+            );
             rec.bind_program(&self.program);
             rec.bind_set(&set);
             rec.push_constants(&push);
             rec.dispatch(width.div_ceil(8), height.div_ceil(8), 1);
-            rec.barrier(&[(&target, ImageState::ComputeWrite, ImageState::TransferSrc)], &[]);
+            rec.barrier(
+                &[(&target, ImageState::ComputeWrite, ImageState::TransferSrc)],
+                &[],
+            );
             rec.copy_image_to_buffer(&target, &readback, pitch);
-            rec.barrier(&[], &[(&readback, BufferState::TransferDst, BufferState::HostRead)]);
+            rec.barrier(
+                &[],
+                &[(&readback, BufferState::TransferDst, BufferState::HostRead)],
+            );
             Ok(())
         })?;
         Ok(read_rgba32f(readback.read(), width, height, pitch.bytes))

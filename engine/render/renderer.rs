@@ -17,7 +17,7 @@ use crate::lighting::{AmbientKind, AmbientModel};
 use crate::scene::{Ambient, Mesh, Scene, MAX_LIGHTS};
 use crate::vk::sync::{BufferState, ImageState};
 use crate::vk::{
-    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, GraphicsDesc, Gpu, Image, ImageDesc,
+    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, GraphicsDesc, Image, ImageDesc,
     MemoryLocation, Program, RowPitch, Sampler, TimestampPool, VertexLayout, VkError,
 };
 
@@ -112,9 +112,15 @@ pub fn upload_cubemap(gpu: &Gpu, name: &str, map: &Cubemap) -> Result<Image, VkE
         bytes: map.size * 16,
     };
     gpu.submit("upload cubemap", |rec| {
-        rec.barrier(&[(&image, ImageState::Undefined, ImageState::TransferDst)], &[]);
+        rec.barrier(
+            &[(&image, ImageState::Undefined, ImageState::TransferDst)],
+            &[],
+        );
         rec.copy_buffer_to_image(&staging, &image, pitch);
-        rec.barrier(&[(&image, ImageState::TransferDst, ImageState::ShaderRead)], &[]);
+        rec.barrier(
+            &[(&image, ImageState::TransferDst, ImageState::ShaderRead)],
+            &[],
+        );
         Ok(())
     })?;
     Ok(image)
@@ -187,7 +193,11 @@ impl Renderer {
         if self.meshes.contains_key(&key) {
             return Ok(());
         }
-        if let Some(&bad) = mesh.indices.iter().find(|&&i| i as usize >= mesh.positions.len()) {
+        if let Some(&bad) = mesh
+            .indices
+            .iter()
+            .find(|&&i| i as usize >= mesh.positions.len())
+        {
             return Err(RenderError::BadIndex {
                 object: name.to_string(),
                 index: bad,
@@ -239,7 +249,9 @@ impl Renderer {
         let (packed, cube_image) = match &scene.ambient {
             Ambient::Model(m) => {
                 let cube = match m {
-                    AmbientModel::Cubemap(map) => Some(upload_cubemap(&self.gpu, "irradiance", map)?),
+                    AmbientModel::Cubemap(map) => {
+                        Some(upload_cubemap(&self.gpu, "irradiance", map)?)
+                    }
                     _ => None,
                 };
                 (pack_ambient(m), cube)
@@ -301,7 +313,12 @@ impl Renderer {
                 (m, DrawPush::new(o.transform, &o.material))
             })
             .collect();
-        let clear = [scene.background.x, scene.background.y, scene.background.z, 0.0];
+        let clear = [
+            scene.background.x,
+            scene.background.y,
+            scene.background.z,
+            0.0,
+        ];
         let timestamps = self.timestamps.as_ref();
         self.gpu.submit("forward frame", |rec| {
             if let Some(ts) = timestamps {
@@ -343,7 +360,12 @@ impl Renderer {
 /// Uploads `data` to a new host-visible buffer and reads it back through a GPU copy into a
 /// second buffer (test support for the transfer path).
 pub fn round_trip_buffer(gpu: &Gpu, data: &[u8]) -> Result<Vec<u8>, VkError> {
-    let src = Buffer::with_data(gpu, "round-trip src", vk::BufferUsageFlags::TRANSFER_SRC, data)?;
+    let src = Buffer::with_data(
+        gpu,
+        "round-trip src",
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        data,
+    )?;
     let dst = Buffer::new(
         gpu,
         &BufferDesc::new(
@@ -355,7 +377,10 @@ pub fn round_trip_buffer(gpu: &Gpu, data: &[u8]) -> Result<Vec<u8>, VkError> {
     )?;
     gpu.submit("buffer round trip", |rec| {
         rec.copy_buffer(&src, &dst, data.len() as u64);
-        rec.barrier(&[], &[(&dst, BufferState::TransferDst, BufferState::HostRead)]);
+        rec.barrier(
+            &[],
+            &[(&dst, BufferState::TransferDst, BufferState::HostRead)],
+        );
         Ok(())
     })?;
     Ok(dst.read().to_vec())
@@ -374,13 +399,29 @@ pub fn round_trip_image(
 ) -> Result<Vec<[f32; 4]>, VkError> {
     let usage = vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
     let desc = if cube {
-        ImageDesc::new_cube("round-trip cube", vk::Format::R32G32B32A32_SFLOAT, width, usage)
+        ImageDesc::new_cube(
+            "round-trip cube",
+            vk::Format::R32G32B32A32_SFLOAT,
+            width,
+            usage,
+        )
     } else {
-        ImageDesc::new_2d("round-trip image", vk::Format::R32G32B32A32_SFLOAT, width, height, usage)
+        ImageDesc::new_2d(
+            "round-trip image",
+            vk::Format::R32G32B32A32_SFLOAT,
+            width,
+            height,
+            usage,
+        )
     };
     let image = Image::new(gpu, &desc)?;
     let layers = desc.layers();
-    let staging = Buffer::with_data(gpu, "round-trip up", vk::BufferUsageFlags::TRANSFER_SRC, bytemuck::cast_slice(texels))?;
+    let staging = Buffer::with_data(
+        gpu,
+        "round-trip up",
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        bytemuck::cast_slice(texels),
+    )?;
     let pitch = RowPitch::aligned(&image, pitch_align);
     let readback = Buffer::new(
         gpu,
@@ -392,11 +433,20 @@ pub fn round_trip_image(
         ),
     )?;
     gpu.submit("image round trip", |rec| {
-        rec.barrier(&[(&image, ImageState::Undefined, ImageState::TransferDst)], &[]);
+        rec.barrier(
+            &[(&image, ImageState::Undefined, ImageState::TransferDst)],
+            &[],
+        );
         rec.copy_buffer_to_image(&staging, &image, RowPitch { bytes: width * 16 });
-        rec.barrier(&[(&image, ImageState::TransferDst, ImageState::TransferSrc)], &[]);
+        rec.barrier(
+            &[(&image, ImageState::TransferDst, ImageState::TransferSrc)],
+            &[],
+        );
         rec.copy_image_to_buffer(&image, &readback, pitch);
-        rec.barrier(&[], &[(&readback, BufferState::TransferDst, BufferState::HostRead)]);
+        rec.barrier(
+            &[],
+            &[(&readback, BufferState::TransferDst, BufferState::HostRead)],
+        );
         Ok(())
     })?;
     let bytes = readback.read();
@@ -404,7 +454,10 @@ pub fn round_trip_image(
     for row in 0..(height * layers) as usize {
         let start = row * pitch.bytes as usize;
         let line = &bytes[start..start + width as usize * 16];
-        out.extend(line.chunks_exact(16).map(bytemuck::pod_read_unaligned::<[f32; 4]>));
+        out.extend(
+            line.chunks_exact(16)
+                .map(bytemuck::pod_read_unaligned::<[f32; 4]>),
+        );
     }
     Ok(out)
 }

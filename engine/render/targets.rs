@@ -79,8 +79,16 @@ impl Targets {
     pub fn begin<'a>(&'a self, rec: &mut Recorder<'a>) {
         rec.barrier(
             &[
-                (&self.color, ImageState::Undefined, ImageState::ColorAttachment),
-                (&self.depth, ImageState::Undefined, ImageState::DepthAttachment),
+                (
+                    &self.color,
+                    ImageState::Undefined,
+                    ImageState::ColorAttachment,
+                ),
+                (
+                    &self.depth,
+                    ImageState::Undefined,
+                    ImageState::DepthAttachment,
+                ),
             ],
             &[],
         );
@@ -89,16 +97,32 @@ impl Targets {
     /// Records the copy of the colour target into the readback buffer.
     pub fn record_readback<'a>(&'a self, rec: &mut Recorder<'a>) {
         rec.barrier(
-            &[(&self.color, ImageState::ColorAttachment, ImageState::TransferSrc)],
+            &[(
+                &self.color,
+                ImageState::ColorAttachment,
+                ImageState::TransferSrc,
+            )],
             &[],
         );
         rec.copy_image_to_buffer(&self.color, &self.readback, self.pitch);
-        rec.barrier(&[], &[(&self.readback, BufferState::TransferDst, BufferState::HostRead)]);
+        rec.barrier(
+            &[],
+            &[(
+                &self.readback,
+                BufferState::TransferDst,
+                BufferState::HostRead,
+            )],
+        );
     }
 
     /// The frame read back by the last submission that recorded [`Targets::record_readback`].
     pub fn frame(&self) -> Frame {
-        read_rgba32f(self.readback.read(), self.width(), self.height(), self.pitch.bytes)
+        read_rgba32f(
+            self.readback.read(),
+            self.width(),
+            self.height(),
+            self.pitch.bytes,
+        )
     }
 }
 

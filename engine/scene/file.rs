@@ -979,7 +979,10 @@ fn ambient_from_environment(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, Sc
         ));
     };
     if kind == AmbientKind::None {
-        return Err(ctx.err("ambient.environment", "not used by the \"none\" ambient model"));
+        return Err(ctx.err(
+            "ambient.environment",
+            "not used by the \"none\" ambient model",
+        ));
     }
     let path = ctx.base_dir.join(file);
     let env = crate::lighting::environment::load(&path)

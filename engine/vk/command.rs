@@ -15,7 +15,11 @@ use super::sync::{buffer_barrier, image_barrier, BufferState, ImageState};
 pub struct Recorder<'a> {
     shared: &'a Shared,
     cb: vk::CommandBuffer,
-    bound: Option<(vk::PipelineBindPoint, vk::PipelineLayout, vk::ShaderStageFlags)>,
+    bound: Option<(
+        vk::PipelineBindPoint,
+        vk::PipelineLayout,
+        vk::ShaderStageFlags,
+    )>,
     _borrows: std::marker::PhantomData<&'a ()>,
 }
 
@@ -28,7 +32,10 @@ impl Gpu {
     ) -> Result<T, VkError> {
         let shared = &*self.shared;
         let device = &shared.device;
-        let pool = shared.command_pool.lock().unwrap_or_else(|p| p.into_inner());
+        let pool = shared
+            .command_pool
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(*pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -184,7 +191,11 @@ impl<'a> Recorder<'a> {
             image.width()
         );
         let needed = pitch.bytes as u64 * image.height() as u64 * image.desc().layers() as u64;
-        assert!(buffer.size() >= needed, "copy needs {needed} bytes, buffer has {}", buffer.size());
+        assert!(
+            buffer.size() >= needed,
+            "copy needs {needed} bytes, buffer has {}",
+            buffer.size()
+        );
     }
 
     /// Copies every layer of `image` (in `TransferSrc`) into `buffer`, rows `pitch` apart,
@@ -233,10 +244,16 @@ impl<'a> Recorder<'a> {
     /// # Panics
     /// If either buffer is smaller than `size`.
     pub fn copy_buffer(&mut self, src: &'a Buffer, dst: &'a Buffer, size: u64) {
-        assert!(src.size() >= size && dst.size() >= size, "copy out of bounds");
+        assert!(
+            src.size() >= size && dst.size() >= size,
+            "copy out of bounds"
+        );
         let region = vk::BufferCopy::default().size(size);
         // SAFETY: bounds checked above.
-        unsafe { self.device().cmd_copy_buffer(self.cb, src.raw, dst.raw, &[region]) };
+        unsafe {
+            self.device()
+                .cmd_copy_buffer(self.cb, src.raw, dst.raw, &[region])
+        };
     }
 
     /// Begins dynamic rendering into `color` (in `ColorAttachment`) with an optional `depth`
@@ -307,7 +324,13 @@ impl<'a> Recorder<'a> {
         self.bound = Some((program.bind_point, program.layout, program.push_stages));
     }
 
-    fn bound(&self) -> (vk::PipelineBindPoint, vk::PipelineLayout, vk::ShaderStageFlags) {
+    fn bound(
+        &self,
+    ) -> (
+        vk::PipelineBindPoint,
+        vk::PipelineLayout,
+        vk::ShaderStageFlags,
+    ) {
         self.bound.expect("bind a program first")
     }
 
@@ -328,13 +351,8 @@ impl<'a> Recorder<'a> {
         // SAFETY: the layout declares a push-constant range covering `T` for `stages`
         // (programs are built from reflected ranges; validated in tests).
         unsafe {
-            self.device().cmd_push_constants(
-                self.cb,
-                layout,
-                stages,
-                0,
-                bytemuck::bytes_of(value),
-            )
+            self.device()
+                .cmd_push_constants(self.cb, layout, stages, 0, bytemuck::bytes_of(value))
         };
     }
 
@@ -375,7 +393,12 @@ impl<'a> Recorder<'a> {
     ///
     /// # Panics
     /// If `index` is outside the pool.
-    pub fn write_timestamp(&mut self, pool: &'a TimestampPool, index: u32, stage: vk::PipelineStageFlags2) {
+    pub fn write_timestamp(
+        &mut self,
+        pool: &'a TimestampPool,
+        index: u32,
+        stage: vk::PipelineStageFlags2,
+    ) {
         assert!(index < pool.capacity, "timestamp index out of range");
         // SAFETY: index checked; the query was reset earlier in the submission by contract
         // (validated in tests).

@@ -33,12 +33,20 @@ impl DescriptorSet {
     /// # Panics
     /// If a write's kind does not match the program's binding, or a binding is missing
     /// (programming errors: bindings are fixed by the shaders).
-    pub fn new(gpu: &Gpu, program: &Program, writes: &[(u32, DescriptorWrite<'_>)]) -> Result<DescriptorSet, VkError> {
+    pub fn new(
+        gpu: &Gpu,
+        program: &Program,
+        writes: &[(u32, DescriptorWrite<'_>)],
+    ) -> Result<DescriptorSet, VkError> {
         let shared = gpu.shared.clone();
         let sizes: Vec<_> = program
             .bindings
             .iter()
-            .map(|(_, ty, _)| vk::DescriptorPoolSize::default().ty(*ty).descriptor_count(1))
+            .map(|(_, ty, _)| {
+                vk::DescriptorPoolSize::default()
+                    .ty(*ty)
+                    .descriptor_count(1)
+            })
             .collect();
         let pool_info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
@@ -74,7 +82,12 @@ impl DescriptorSet {
                 .1;
             let expected = match write {
                 DescriptorWrite::UniformBuffer(b) | DescriptorWrite::StorageBuffer(b) => {
-                    buffer_infos.push((*binding, vk::DescriptorBufferInfo::default().buffer(b.raw).range(vk::WHOLE_SIZE)));
+                    buffer_infos.push((
+                        *binding,
+                        vk::DescriptorBufferInfo::default()
+                            .buffer(b.raw)
+                            .range(vk::WHOLE_SIZE),
+                    ));
                     if matches!(write, DescriptorWrite::UniformBuffer(_)) {
                         vk::DescriptorType::UNIFORM_BUFFER
                     } else {
@@ -82,12 +95,22 @@ impl DescriptorSet {
                     }
                 }
                 DescriptorWrite::SampledImage(i) => {
-                    image_infos.push((*binding, vk::DescriptorImageInfo::default().image_view(i.view).image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)));
+                    image_infos.push((
+                        *binding,
+                        vk::DescriptorImageInfo::default()
+                            .image_view(i.view)
+                            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                    ));
                     vk::DescriptorType::SAMPLED_IMAGE
                 }
                 DescriptorWrite::StorageImage(i) => {
                     let view = i.array_view.unwrap_or(i.view);
-                    image_infos.push((*binding, vk::DescriptorImageInfo::default().image_view(view).image_layout(vk::ImageLayout::GENERAL)));
+                    image_infos.push((
+                        *binding,
+                        vk::DescriptorImageInfo::default()
+                            .image_view(view)
+                            .image_layout(vk::ImageLayout::GENERAL),
+                    ));
                     vk::DescriptorType::STORAGE_IMAGE
                 }
                 DescriptorWrite::Sampler(s) => {

@@ -84,7 +84,10 @@ impl Drop for Shared {
         // idle no command buffer is pending. Teardown follows creation in reverse.
         unsafe {
             let _ = self.device.device_wait_idle();
-            let pool = *self.command_pool.get_mut().unwrap_or_else(|p| p.into_inner());
+            let pool = *self
+                .command_pool
+                .get_mut()
+                .unwrap_or_else(|p| p.into_inner());
             self.device.destroy_command_pool(pool, None);
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
@@ -196,7 +199,8 @@ impl Gpu {
             .map(|c| format!("{} ({})", c.name, type_name(c.props.device_type)))
             .collect::<Vec<_>>()
             .join(", ");
-        let suitable = |c: &&Candidate| c.family.is_some() && c.props.api_version >= vk::API_VERSION_1_3;
+        let suitable =
+            |c: &&Candidate| c.family.is_some() && c.props.api_version >= vk::API_VERSION_1_3;
         let chosen = match &options.device_name {
             Some(wanted) => {
                 let w = wanted.to_lowercase();
@@ -238,8 +242,12 @@ impl Gpu {
             instance
                 .raw
                 .get_physical_device_properties2(c.physical, &mut props2);
-            let name = CStr::from_ptr(driver.driver_name.as_ptr()).to_string_lossy().into_owned();
-            let ver = CStr::from_ptr(driver.driver_info.as_ptr()).to_string_lossy().into_owned();
+            let name = CStr::from_ptr(driver.driver_name.as_ptr())
+                .to_string_lossy()
+                .into_owned();
+            let ver = CStr::from_ptr(driver.driver_info.as_ptr())
+                .to_string_lossy()
+                .into_owned();
             format!("{name} {ver}").trim().to_string()
         };
         // SAFETY: as above.

@@ -11,7 +11,9 @@ pub const LAVAPIPE_HINT: &str =
 pub enum VkError {
     #[error("Vulkan loader not found ({reason}); install it with `apt-get install libvulkan1`")]
     LoaderMissing { reason: String },
-    #[error("no Vulkan driver (ICD) found: {LAVAPIPE_HINT}; check VK_DRIVER_FILES/VK_ICD_FILENAMES")]
+    #[error(
+        "no Vulkan driver (ICD) found: {LAVAPIPE_HINT}; check VK_DRIVER_FILES/VK_ICD_FILENAMES"
+    )]
     NoDriver,
     #[error("validation layer VK_LAYER_KHRONOS_validation requested but not installed; install it with `apt-get install vulkan-validationlayers` or set AMBIT_VALIDATION=off")]
     ValidationLayerMissing,
@@ -34,7 +36,10 @@ pub enum VkError {
     #[error("the Vulkan device was lost")]
     DeviceLost,
     #[error("{call} failed: {result}")]
-    Call { call: &'static str, result: vk::Result },
+    Call {
+        call: &'static str,
+        result: vk::Result,
+    },
 }
 
 impl VkError {

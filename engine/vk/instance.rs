@@ -55,7 +55,10 @@ impl ValidationLog {
 
     /// The texts of the errors and warnings (the first 64).
     pub fn messages(&self) -> Vec<String> {
-        self.messages.lock().unwrap_or_else(|p| p.into_inner()).clone()
+        self.messages
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
     }
 
     /// Counts and logs one message. Loader messages (type GENERAL) are counted but logged at
@@ -108,7 +111,9 @@ unsafe extern "system" fn debug_callback(
         let text = if data.p_message.is_null() {
             String::from("(no message)")
         } else {
-            CStr::from_ptr(data.p_message).to_string_lossy().into_owned()
+            CStr::from_ptr(data.p_message)
+                .to_string_lossy()
+                .into_owned()
         };
         (log, text)
     };
@@ -217,8 +222,9 @@ impl Instance {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &raw);
             // SAFETY: valid instance with the extension enabled; `log_ptr` outlives the
             // messenger (reclaimed in `destroy` after the messenger is destroyed).
-            let messenger = unsafe { loader.create_debug_utils_messenger(&messenger_info(log_ptr), None) }
-                .check("vkCreateDebugUtilsMessengerEXT")?;
+            let messenger =
+                unsafe { loader.create_debug_utils_messenger(&messenger_info(log_ptr), None) }
+                    .check("vkCreateDebugUtilsMessengerEXT")?;
             Some((loader, messenger))
         } else {
             None
@@ -253,7 +259,11 @@ impl Instance {
 
     /// Sends a message through the messenger as if a layer had reported it (test support:
     /// proves that the counter sees what the layer reports). Returns false without debug-utils.
-    pub fn inject_message(&self, severity: vk::DebugUtilsMessageSeverityFlagsEXT, text: &CStr) -> bool {
+    pub fn inject_message(
+        &self,
+        severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+        text: &CStr,
+    ) -> bool {
         let Some((loader, _)) = &self.debug else {
             return false;
         };

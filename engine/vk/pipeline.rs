@@ -73,7 +73,11 @@ pub fn merged_bindings(
             let ty = descriptor_type(b.kind);
             match out.iter_mut().find(|(binding, _, _)| *binding == b.binding) {
                 Some(entry) => {
-                    assert_eq!(entry.1, ty, "{}: binding {} kind mismatch", m.file, b.binding);
+                    assert_eq!(
+                        entry.1, ty,
+                        "{}: binding {} kind mismatch",
+                        m.file, b.binding
+                    );
                     entry.2 |= stage_flags(m.stage);
                 }
                 None => out.push((b.binding, ty, stage_flags(m.stage))),
@@ -119,7 +123,9 @@ impl Drop for Partial<'_> {
                 self.shared.device.destroy_shader_module(m, None);
             }
             if self.layout != vk::PipelineLayout::null() {
-                self.shared.device.destroy_pipeline_layout(self.layout, None);
+                self.shared
+                    .device
+                    .destroy_pipeline_layout(self.layout, None);
             }
             if self.set_layout != vk::DescriptorSetLayout::null() {
                 self.shared
@@ -131,7 +137,17 @@ impl Drop for Partial<'_> {
 }
 
 impl Program {
-    fn layouts<'s>(shared: &'s Shared, modules: &[&'static ShaderModuleInfo]) -> Result<(Partial<'s>, Vec<(u32, vk::DescriptorType, vk::ShaderStageFlags)>, vk::ShaderStageFlags), VkError> {
+    fn layouts<'s>(
+        shared: &'s Shared,
+        modules: &[&'static ShaderModuleInfo],
+    ) -> Result<
+        (
+            Partial<'s>,
+            Vec<(u32, vk::DescriptorType, vk::ShaderStageFlags)>,
+            vk::ShaderStageFlags,
+        ),
+        VkError,
+    > {
         let mut partial = Partial {
             shared,
             modules: Vec::new(),
@@ -198,10 +214,21 @@ impl Program {
     /// Builds a graphics pipeline for dynamic rendering: triangle lists, no culling, depth test
     /// `LESS` with writes when a depth format is given, one colour attachment without blending.
     pub fn graphics(gpu: &Gpu, desc: &GraphicsDesc<'_>) -> Result<Program, VkError> {
-        assert_eq!(desc.vertex.stage, ShaderStage::Vertex, "{}: not a vertex shader", desc.vertex.file);
-        assert_eq!(desc.fragment.stage, ShaderStage::Fragment, "{}: not a fragment shader", desc.fragment.file);
+        assert_eq!(
+            desc.vertex.stage,
+            ShaderStage::Vertex,
+            "{}: not a vertex shader",
+            desc.vertex.file
+        );
+        assert_eq!(
+            desc.fragment.stage,
+            ShaderStage::Fragment,
+            "{}: not a fragment shader",
+            desc.fragment.file
+        );
         let shared = &*gpu.shared;
-        let (partial, bindings, push_stages) = Self::layouts(shared, &[desc.vertex, desc.fragment])?;
+        let (partial, bindings, push_stages) =
+            Self::layouts(shared, &[desc.vertex, desc.fragment])?;
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
@@ -287,8 +314,17 @@ impl Program {
     }
 
     /// Builds a compute pipeline.
-    pub fn compute(gpu: &Gpu, name: &str, module: &'static ShaderModuleInfo) -> Result<Program, VkError> {
-        assert_eq!(module.stage, ShaderStage::Compute, "{}: not a compute shader", module.file);
+    pub fn compute(
+        gpu: &Gpu,
+        name: &str,
+        module: &'static ShaderModuleInfo,
+    ) -> Result<Program, VkError> {
+        assert_eq!(
+            module.stage,
+            ShaderStage::Compute,
+            "{}: not a compute shader",
+            module.file
+        );
         let shared = &*gpu.shared;
         let (partial, bindings, push_stages) = Self::layouts(shared, &[module])?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
@@ -322,7 +358,9 @@ impl Drop for Program {
         // SAFETY: no GPU work is pending (module invariant); destroyed once.
         unsafe {
             self.shared.device.destroy_pipeline(self.pipeline, None);
-            self.shared.device.destroy_pipeline_layout(self.layout, None);
+            self.shared
+                .device
+                .destroy_pipeline_layout(self.layout, None);
             self.shared
                 .device
                 .destroy_descriptor_set_layout(self.set_layout, None);

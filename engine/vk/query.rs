@@ -26,7 +26,8 @@ impl TimestampPool {
             .query_count(capacity);
         let shared = gpu.shared.clone();
         // SAFETY: valid device and create info.
-        let raw = unsafe { shared.device.create_query_pool(&info, None) }.check("vkCreateQueryPool")?;
+        let raw =
+            unsafe { shared.device.create_query_pool(&info, None) }.check("vkCreateQueryPool")?;
         Ok(Some(TimestampPool {
             shared,
             raw,

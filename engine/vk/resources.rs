@@ -87,7 +87,9 @@ impl Buffer {
     /// Creates a buffer and binds fresh memory to it.
     pub fn new(gpu: &Gpu, desc: &BufferDesc) -> Result<Buffer, VkError> {
         if desc.size == 0 {
-            return Err(VkError::Zero { what: "buffer size" });
+            return Err(VkError::Zero {
+                what: "buffer size",
+            });
         }
         let shared = gpu.shared.clone();
         let info = vk::BufferCreateInfo::default()

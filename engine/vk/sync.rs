@@ -32,11 +32,17 @@ pub enum BufferState {
 }
 
 /// `(stages, access, layout)` of an image state.
-pub fn image_access(state: ImageState) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout) {
+pub fn image_access(
+    state: ImageState,
+) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout) {
     use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as S};
     match state {
         ImageState::Undefined => (S::NONE, A::NONE, L::UNDEFINED),
-        ImageState::TransferDst => (S::COPY | S::CLEAR, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+        ImageState::TransferDst => (
+            S::COPY | S::CLEAR,
+            A::TRANSFER_WRITE,
+            L::TRANSFER_DST_OPTIMAL,
+        ),
         ImageState::TransferSrc => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
         ImageState::ColorAttachment => (
             S::COLOR_ATTACHMENT_OUTPUT,
@@ -69,7 +75,10 @@ pub fn buffer_access(state: BufferState) -> (vk::PipelineStageFlags2, vk::Access
         BufferState::TransferSrc => (S::COPY, A::TRANSFER_READ),
         BufferState::TransferDst => (S::COPY, A::TRANSFER_WRITE),
         BufferState::HostRead => (S::HOST, A::HOST_READ),
-        BufferState::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE),
+        BufferState::ComputeWrite => (
+            S::COMPUTE_SHADER,
+            A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE,
+        ),
         BufferState::ShaderRead => (
             S::VERTEX_SHADER | S::FRAGMENT_SHADER | S::COMPUTE_SHADER,
             A::SHADER_STORAGE_READ | A::UNIFORM_READ,
@@ -117,8 +126,12 @@ mod tests {
         let b = image_barrier(ImageState::ColorAttachment, ImageState::TransferSrc);
         assert_eq!(b.old_layout, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
         assert_eq!(b.new_layout, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
-        assert!(b.src_access_mask.contains(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE));
-        assert!(b.src_stage_mask.contains(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT));
+        assert!(b
+            .src_access_mask
+            .contains(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE));
+        assert!(b
+            .src_stage_mask
+            .contains(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT));
         assert_eq!(b.dst_access_mask, vk::AccessFlags2::TRANSFER_READ);
     }
 
@@ -133,7 +146,9 @@ mod tests {
             ImageState::ShaderRead,
             ImageState::ComputeWrite,
         ] {
-            assert!(!image_access(s).0.contains(vk::PipelineStageFlags2::ALL_COMMANDS));
+            assert!(!image_access(s)
+                .0
+                .contains(vk::PipelineStageFlags2::ALL_COMMANDS));
         }
     }
 }

@@ -1,0 +1,172 @@
+//! `ambit ambient fit` and `ambit ambient probe` end to end: the fit prints the scene file's
+//! keys, the probe renders the model, the exact E/π and their difference consistently, and
+//! bad environments fail cleanly.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ambit::frame::Frame;
+use glam::Vec4;
+
+fn ambit() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
+    c.env_remove("AMBIT_DEVICE")
+        .env("AMBIT_VALIDATION", "require");
+    c
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ambit-cli-ambient-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A 64×32 equirect EXR: sky `(0.8, 0.6, 0.4)` above the horizon, ground `(0.1, 0.2, 0.3)`.
+fn write_sky_ground(path: &Path) {
+    let (w, h) = (64u32, 32u32);
+    let mut f = Frame::filled(w, h, Vec4::ZERO);
+    for j in 0..h {
+        for i in 0..w {
+            let c = if j < h / 2 {
+                Vec4::new(0.8, 0.6, 0.4, 1.0)
+            } else {
+                Vec4::new(0.1, 0.2, 0.3, 1.0)
+            };
+            f.pixels[(j * w + i) as usize] = c;
+        }
+    }
+    f.save_exr(path).unwrap();
+}
+
+fn run_ok(c: &mut Command) -> String {
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn fit_prints_scene_file_keys_that_load_back_as_the_same_model() {
+    let dir = temp_dir("fit");
+    let env = dir.join("sky.exr");
+    write_sky_ground(&env);
+    for model in ["constant", "hemispheric", "sh4", "sh9", "six_direction"] {
+        let json = run_ok(
+            ambit()
+                .args(["ambient", "fit", "--model", model, "--json", "--env"])
+                .arg(&env),
+        );
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["model"], model);
+        let err = &v["error"];
+        assert!(err["relative_rmse"].as_f64().unwrap() >= 0.0);
+        // The text form is a valid [ambient] table; loading it gives the model the fit printed.
+        let text = run_ok(
+            ambit()
+                .args(["ambient", "fit", "--model", model, "--env"])
+                .arg(&env),
+        );
+        let scene_text = format!(
+            "[camera]\nprojection = \"orthographic\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nhalf_height = 1.0\n{}",
+            text.lines().filter(|l| !l.starts_with('#')).collect::<Vec<_>>().join("\n")
+        );
+        let scene = ambit::scene::file::parse_scene(&scene_text, "fit.toml".as_ref(), ".".as_ref())
+            .unwrap_or_else(|e| panic!("{model}: {e}\n{scene_text}"));
+        let ambit::scene::Ambient::Model(m) = scene.ambient else {
+            panic!("{model}")
+        };
+        let direct = ambit::scene::file::parse_scene(
+            &format!(
+                "[camera]\nprojection = \"orthographic\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nhalf_height = 1.0\n[ambient]\nmodel = \"{model}\"\nenvironment = \"{}\"",
+                env.display()
+            ),
+            "fit.toml".as_ref(),
+            ".".as_ref(),
+        )
+        .unwrap();
+        let ambit::scene::Ambient::Model(fitted) = direct.ambient else {
+            panic!("{model}")
+        };
+        for n in [
+            glam::Vec3::X,
+            glam::Vec3::Y,
+            glam::Vec3::NEG_Y,
+            glam::Vec3::new(0.6, 0.0, 0.8),
+        ] {
+            assert!(
+                (m.eval(n) - fitted.eval(n)).abs().max_element() < 1e-6,
+                "{model} at {n}"
+            );
+        }
+        // Sky/ground: hemispheric, SH4 and SH9 reproduce the exact E/π closely.
+        if ["hemispheric", "sh4", "sh9"].contains(&model) {
+            assert!(
+                err["relative_rmse"].as_f64().unwrap() < 1e-2,
+                "{model}: {err}"
+            );
+        }
+    }
+}
+
+#[test]
+fn probe_model_exact_and_error_agree() {
+    let dir = temp_dir("probe");
+    let env = dir.join("sky.exr");
+    write_sky_ground(&env);
+    let (model, exact, error) = (dir.join("m.exr"), dir.join("x.exr"), dir.join("e.exr"));
+    for (flag, out) in [
+        (None, &model),
+        (Some("--exact"), &exact),
+        (Some("--error"), &error),
+    ] {
+        let mut c = ambit();
+        c.args([
+            "ambient", "probe", "--model", "sh9", "--width", "32", "--env",
+        ])
+        .arg(&env)
+        .arg("--out")
+        .arg(out);
+        if let Some(f) = flag {
+            c.arg(f);
+        }
+        run_ok(&mut c);
+    }
+    let [m, x, e] = [&model, &exact, &error].map(|p| Frame::load(p).unwrap());
+    assert_eq!((m.width, m.height), (32, 16));
+    for ((a, b), d) in m.pixels.iter().zip(&x.pixels).zip(&e.pixels) {
+        assert!(((*a - *b).truncate() - d.truncate()).abs().max_element() < 1e-5);
+        // SH9 of a sky/ground split is within 2% of the exact irradiance everywhere.
+        assert!(
+            ((*a - *b).truncate().abs() / b.truncate()).max_element() < 0.02,
+            "{a} vs {b}"
+        );
+    }
+    // The zenith row sees mostly sky: E/π there is close to the sky colour.
+    let top = x.at(0, 0);
+    assert!(top.x > 0.7 && top.x < 0.8, "{top}");
+}
+
+#[test]
+fn non_finite_environment_fails_naming_the_file_and_writes_nothing() {
+    let dir = temp_dir("nan");
+    let env = dir.join("bad.exr");
+    let mut f = Frame::filled(8, 4, Vec4::ONE);
+    f.pixels[5] = Vec4::new(f32::NAN, 0.0, 0.0, 1.0);
+    f.save_exr(&env).unwrap();
+    let out = dir.join("p.exr");
+    let o = ambit()
+        .args(["ambient", "probe", "--model", "sh9", "--env"])
+        .arg(&env)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("bad.exr") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+}
