@@ -7,8 +7,9 @@
 //! - [`vk`]: the only `unsafe` code: instance, device, memory, resources, commands, sync.
 //! - [`scene`], [`lighting`]: pure data and math (no `ash`, no `unsafe`).
 //! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
-//! - [`reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
-//! - [`compare`], [`image_io`]: metrics, difference images, PNG/EXR output.
+//! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
+//! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
+//! - [`testdata`]: where tests find the shared data.
 //!
 //! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
 #![deny(unsafe_op_in_unsafe_fn)]

@@ -84,7 +84,7 @@ fn cases() -> Vec<(&'static str, String)> {
     let mixed = format!("{SUN}\n{POINT}\n{SPOT}\n{HEMI}");
     let many = (0..12)
         .map(|i| {
-            let a = i as f32 * 0.5236;
+            let a = i as f32 * std::f32::consts::FRAC_PI_6;
             format!(
                 "[[lights]]\ntype = \"point\"\ncolor = [0.2, 0.15, 0.1]\nposition = [{:.3}, 1.5, {:.3}]\ndistance = 1.0\ndecay = 1.5",
                 2.0 * a.cos(),

@@ -27,6 +27,12 @@ pub struct GraphicsDesc<'s> {
     pub depth_format: Option<vk::Format>,
 }
 
+/// One descriptor binding of set 0: `(binding, type, stages)`.
+pub type SetBinding = (u32, vk::DescriptorType, vk::ShaderStageFlags);
+
+/// What [`Program::layouts`] builds: the partial objects, the bindings and the push stages.
+type Layouts<'s> = (Partial<'s>, Vec<SetBinding>, vk::ShaderStageFlags);
+
 /// A pipeline with the layouts it was built from. Descriptor set 0 only.
 pub struct Program {
     shared: Arc<Shared>,
@@ -36,7 +42,7 @@ pub struct Program {
     pub(crate) bind_point: vk::PipelineBindPoint,
     pub(crate) push_stages: vk::ShaderStageFlags,
     /// `(binding, type, stages)` of set 0, sorted by binding.
-    pub(crate) bindings: Vec<(u32, vk::DescriptorType, vk::ShaderStageFlags)>,
+    pub(crate) bindings: Vec<SetBinding>,
 }
 
 /// Maps a reflected binding kind to its descriptor type (pure).
@@ -63,10 +69,8 @@ pub fn stage_flags(stage: ShaderStage) -> vk::ShaderStageFlags {
 ///
 /// # Panics
 /// If a module uses a set other than 0, or two modules disagree on a binding's kind.
-pub fn merged_bindings(
-    modules: &[&ShaderModuleInfo],
-) -> Vec<(u32, vk::DescriptorType, vk::ShaderStageFlags)> {
-    let mut out: Vec<(u32, vk::DescriptorType, vk::ShaderStageFlags)> = Vec::new();
+pub fn merged_bindings(modules: &[&ShaderModuleInfo]) -> Vec<SetBinding> {
+    let mut out: Vec<SetBinding> = Vec::new();
     for m in modules {
         for b in m.bindings {
             assert_eq!(b.set, 0, "{}: only descriptor set 0 is supported", m.file);
@@ -140,14 +144,7 @@ impl Program {
     fn layouts<'s>(
         shared: &'s Shared,
         modules: &[&'static ShaderModuleInfo],
-    ) -> Result<
-        (
-            Partial<'s>,
-            Vec<(u32, vk::DescriptorType, vk::ShaderStageFlags)>,
-            vk::ShaderStageFlags,
-        ),
-        VkError,
-    > {
+    ) -> Result<Layouts<'s>, VkError> {
         let mut partial = Partial {
             shared,
             modules: Vec::new(),
@@ -194,7 +191,7 @@ impl Program {
         mut partial: Partial<'_>,
         pipeline: vk::Pipeline,
         bind_point: vk::PipelineBindPoint,
-        bindings: Vec<(u32, vk::DescriptorType, vk::ShaderStageFlags)>,
+        bindings: Vec<SetBinding>,
         push_stages: vk::ShaderStageFlags,
         name: &str,
     ) -> Program {
