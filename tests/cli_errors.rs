@@ -146,3 +146,84 @@ fn default_scene_renders_and_says_where_it_wrote() {
         stderr(&o)
     );
 }
+
+#[test]
+fn bad_scene_names_file_and_field_and_writes_nothing() {
+    let dir = temp_dir("badscene");
+    let scene = dir.join("bad.toml");
+    std::fs::write(
+        &scene,
+        "[output]\nwidth = -5\n[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 40.0\n",
+    )
+    .unwrap();
+    let out = dir.join("f.png");
+    let o = ambit()
+        .arg("render")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_clean_failure(&o, "bad.toml: output.width: must be between 1 and 16384");
+    assert!(!out.exists());
+}
+
+#[test]
+fn gpu_and_reference_renders_compare_clean_and_a_changed_image_fails() {
+    let dir = temp_dir("compare");
+    let (gpu, reference) = (dir.join("gpu.png"), dir.join("ref.png"));
+    for (out, extra) in [(&gpu, None), (&reference, Some("--reference"))] {
+        let mut c = ambit();
+        c.args(["render", "--width", "96", "--height", "54", "--out"])
+            .arg(out);
+        if let Some(e) = extra {
+            c.arg(e);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // The default scene's silhouettes are identical on lavapipe and the reference, so the
+    // whole frame (no edge mask on the command line) is within the interior tolerance.
+    let o = ambit()
+        .arg("compare")
+        .arg(&gpu)
+        .arg(&reference)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["passed"], true);
+    assert_eq!(report["width"], 96);
+    assert!(report["max_abs_error"][0].as_f64().unwrap() <= 2.0 / 255.0 + 1e-9);
+
+    // Brighten one pixel by 10 codes: exit status 1, one pixel over, the diff image written.
+    let mut f = ambit::frame::Frame::load(&gpu).unwrap();
+    let p = &mut f.pixels[96 * 27 + 48];
+    let code = ambit::frame::quantize_u8(ambit::frame::linear_to_srgb(p.x)).min(240);
+    p.x = ambit::frame::srgb_to_linear((code as f32 + 10.0) / 255.0);
+    let changed = dir.join("changed.png");
+    f.save_png(&changed).unwrap();
+    let diff = dir.join("diff.png");
+    let o = ambit()
+        .arg("compare")
+        .arg(&changed)
+        .arg(&gpu)
+        .arg("--json")
+        .arg("--diff")
+        .arg(&diff)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["pixels_over"], 1);
+    assert_eq!(report["worst"]["x"], 48);
+    assert_eq!(report["worst"]["y"], 27);
+    let heat = image::open(&diff).unwrap().to_rgb8();
+    assert_eq!(
+        heat.get_pixel(48, 27).0,
+        [255, 0, 0],
+        "10 codes is past the red stop"
+    );
+    assert_eq!(heat.get_pixel(0, 0).0, [0, 0, 0]);
+}

@@ -215,3 +215,73 @@ fn sample_scenes_match_the_reference() {
         }
     });
 }
+
+/// Every real glTF model of the assimp test set that loads is framed by a camera and rendered
+/// both ways (the ones that fail to load are covered by tests/gltf_import.rs).
+#[test]
+fn real_gltf_models_match_the_reference() {
+    let Some(data) = ambit::testdata::dir() else {
+        return;
+    };
+    let mut files = Vec::new();
+    let mut stack = vec![data.join("assimp-gltf2-tests")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "gltf" || x == "glb") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    let mut rendered = 0;
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        for path in &files {
+            let Ok(g) = ambit::scene::gltf_import::load_gltf(path) else {
+                continue;
+            };
+            if g.objects.is_empty() {
+                continue;
+            }
+            let mut lo = glam::Vec3::splat(f32::INFINITY);
+            let mut hi = -lo;
+            for o in &g.objects {
+                for p in &o.mesh.positions {
+                    let w = o.transform.transform_point3(*p);
+                    lo = lo.min(w);
+                    hi = hi.max(w);
+                }
+            }
+            let centre = (lo + hi) * 0.5;
+            let radius = ((hi - lo).length() * 0.5).max(1e-3);
+            let scene = Scene {
+                width: 96,
+                height: 72,
+                camera: ambit::scene::Camera {
+                    position: centre + glam::Vec3::new(0.6, 0.5, 1.0).normalize() * radius * 3.0,
+                    target: centre,
+                    up: glam::Vec3::Y,
+                    projection: ambit::scene::Projection::Perspective { fov_y: 0.7 },
+                    near: radius * 0.5,
+                    far: radius * 6.0,
+                },
+                objects: g.objects,
+                lights: vec![ambit::scene::Light::Directional {
+                    color: glam::Vec3::splat(0.9),
+                    direction: glam::Vec3::new(0.3, 1.0, 0.6).normalize(),
+                }],
+                ambient: ambit::scene::Ambient::Model(ambit::lighting::AmbientModel::Constant {
+                    color: glam::Vec3::splat(0.15),
+                }),
+                background: glam::Vec3::ZERO,
+            };
+            let name = path.strip_prefix(&data).unwrap().display().to_string();
+            judge(&mut renderer, &name, &scene);
+            rendered += 1;
+        }
+    });
+    assert!(rendered >= 20, "only {rendered} models rendered");
+}

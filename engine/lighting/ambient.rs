@@ -105,8 +105,10 @@ impl AmbientModel {
         }
     }
 
-    /// The lecture's six-direction preset (the colours shown in the course slides):
-    /// warm light from above, cool from below, neutral sides.
+    /// The six-direction preset of the scene file (`preset = "lecture"`): a sky-blue top, a
+    /// warm dark bottom and neutral sides. The lecture's slide values are not part of the
+    /// shared course material this engine was built from, so these are our own stand-in
+    /// colours in the same spirit; replace them here when the slide values are known.
     pub fn lecture_six_direction() -> AmbientModel {
         AmbientModel::SixDirection([
             Vec3::new(0.20, 0.18, 0.16),
