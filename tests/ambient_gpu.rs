@@ -28,17 +28,7 @@ fn sunny_sky() -> Environment {
 
 /// Unit normal of equirect pixel (i, j) of a `w × h` probe (conventions.md mapping).
 fn probe_dir(i: u32, j: u32, w: u32, h: u32) -> Vec3 {
-    let u = (i as f64 + 0.5) / w as f64;
-    let v = (j as f64 + 0.5) / h as f64;
-    let (phi, theta) = (
-        std::f64::consts::TAU * u - std::f64::consts::PI,
-        std::f64::consts::PI * v,
-    );
-    Vec3::new(
-        (theta.sin() * phi.sin()) as f32,
-        theta.cos() as f32,
-        (-theta.sin() * phi.cos()) as f32,
-    )
+    ambit::lighting::equirect::Equirect::pixel_dir_of(w, h, i, j).as_vec3()
 }
 
 #[test]
@@ -65,7 +55,7 @@ fn every_model_evaluates_on_the_gpu_as_on_the_cpu() {
         let probe = AmbientProbe::new(gpu).unwrap();
         for model in &models {
             let (w, h) = (64, 32);
-            let frame = probe.render(gpu, model, w, None).unwrap();
+            let frame = probe.render(gpu, model, w).unwrap();
             assert_eq!((frame.width, frame.height), (w, h));
             let scale = (0..h)
                 .flat_map(|j| (0..w).map(move |i| (i, j)))

@@ -12,8 +12,9 @@ use std::sync::Arc;
 
 use ambit::frame::Frame;
 use ambit::lighting::environment::Environment;
+use ambit::lighting::equirect::Equirect;
 use ambit::lighting::fit::{fit, FitOptions};
-use ambit::lighting::{AmbientKind, AmbientModel};
+use ambit::lighting::AmbientKind;
 use ambit::render::irradiance::IrradianceFilter;
 use ambit::render::probe::AmbientProbe;
 use ambit::render::Renderer;
@@ -463,21 +464,7 @@ struct ProbeRequest<'a> {
 fn equirect_dirs(width: u32) -> Vec<glam::DVec3> {
     let height = (width / 2).max(1);
     (0..height)
-        .flat_map(|j| {
-            (0..width).map(move |i| {
-                let u = (i as f64 + 0.5) / width as f64;
-                let v = (j as f64 + 0.5) / height as f64;
-                let (phi, theta) = (
-                    std::f64::consts::TAU * u - std::f64::consts::PI,
-                    std::f64::consts::PI * v,
-                );
-                glam::DVec3::new(
-                    theta.sin() * phi.sin(),
-                    theta.cos(),
-                    -theta.sin() * phi.cos(),
-                )
-            })
-        })
+        .flat_map(|j| (0..width).map(move |i| Equirect::pixel_dir_of(width, height, i, j)))
         .collect()
 }
 
@@ -543,17 +530,14 @@ fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
         let gpu = Gpu::new(&gpu_options(cli))?;
         let probe = AmbientProbe::new(&gpu)?;
         match &ambient {
-            Ambient::Model(m) => probe.render(&gpu, m, req.width, None)?,
+            Ambient::Model(m) => probe.render(&gpu, m, req.width)?,
             Ambient::FilteredCubemap {
                 environment,
                 resolution,
             } => {
                 let filter = IrradianceFilter::new(&gpu)?;
                 let cube = filter.run(&gpu, environment, *resolution)?;
-                let placeholder = AmbientModel::Cubemap(Arc::new(
-                    ambit::lighting::cubemap::Cubemap::filled(1, glam::Vec3::ZERO),
-                ));
-                probe.render(&gpu, &placeholder, req.width, Some(&cube))?
+                probe.render_cube(&gpu, &cube, req.width)?
             }
         }
     };

@@ -60,7 +60,8 @@ impl Equirect {
         }
     }
 
-    fn pixel_dir_of(width: u32, height: u32, i: u32, j: u32) -> DVec3 {
+    /// Unit direction through the centre of pixel `(i, j)` of a `width × height` image.
+    pub fn pixel_dir_of(width: u32, height: u32, i: u32, j: u32) -> DVec3 {
         uv_to_dir(
             (i as f64 + 0.5) / width as f64,
             (j as f64 + 0.5) / height as f64,

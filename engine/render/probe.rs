@@ -6,12 +6,13 @@
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use super::gpu_layout::FrameUniforms;
+use super::gpu_layout::{pack_ambient, FrameUniforms};
 use super::renderer::upload_cubemap;
 use super::shaders;
 use super::targets::read_rgba32f;
 use crate::frame::Frame;
-use crate::lighting::AmbientModel;
+use crate::lighting::cubemap::Cubemap;
+use crate::lighting::{AmbientKind, AmbientModel};
 use crate::vk::sync::{BufferState, ImageState};
 use crate::vk::{
     Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, Image, ImageDesc, MemoryLocation,
@@ -45,23 +46,34 @@ impl AmbientProbe {
         })
     }
 
-    /// Renders `model` into a `width × width/2` equirect frame. A cubemap model samples
-    /// `cube` when given (a GPU-filtered map), else its own CPU map uploaded.
-    pub fn render(
+    /// Renders `model` into a `width × width/2` equirect frame (a cubemap model's CPU map is
+    /// uploaded and sampled).
+    pub fn render(&self, gpu: &Gpu, model: &AmbientModel, width: u32) -> Result<Frame, VkError> {
+        let cube = match model {
+            AmbientModel::Cubemap(map) => upload_cubemap(gpu, "probe cube", map)?,
+            _ => upload_cubemap(
+                gpu,
+                "probe empty cube",
+                &Cubemap::filled(1, glam::Vec3::ZERO),
+            )?,
+        };
+        self.run(gpu, pack_ambient(model), &cube, width)
+    }
+
+    /// Renders the cubemap model with an irradiance cube that already lives on the GPU
+    /// (e.g. from [`super::irradiance::IrradianceFilter`]; in `ShaderRead`).
+    pub fn render_cube(&self, gpu: &Gpu, cube: &Image, width: u32) -> Result<Frame, VkError> {
+        self.run(gpu, (AmbientKind::Cubemap, [[0.0; 4]; 9]), cube, width)
+    }
+
+    fn run(
         &self,
         gpu: &Gpu,
-        model: &AmbientModel,
+        ambient: (AmbientKind, [[f32; 4]; 9]),
+        cube: &Image,
         width: u32,
-        cube: Option<&Image>,
     ) -> Result<Frame, VkError> {
         let height = (width / 2).max(1);
-        let black = crate::lighting::cubemap::Cubemap::filled(1, glam::Vec3::ZERO);
-        let uploaded = match (cube, model) {
-            (Some(_), _) => None,
-            (None, AmbientModel::Cubemap(map)) => Some(upload_cubemap(gpu, "probe cube", map)?),
-            (None, _) => Some(upload_cubemap(gpu, "probe empty cube", &black)?),
-        };
-        let cube = cube.or(uploaded.as_ref()).expect("one of the two is set");
         let camera = crate::scene::Camera {
             position: glam::Vec3::ZERO,
             target: glam::Vec3::NEG_Z,
@@ -70,7 +82,7 @@ impl AmbientProbe {
             near: 0.1,
             far: 1.0,
         };
-        let uniforms = FrameUniforms::new(&camera, width, height, &[], model);
+        let uniforms = FrameUniforms::with_packed_ambient(&camera, width, height, &[], ambient);
         let uniform_buffer = Buffer::with_data(
             gpu,
             "probe uniforms",
