@@ -170,3 +170,40 @@ fn non_finite_environment_fails_naming_the_file_and_writes_nothing() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(!out.exists());
 }
+
+#[test]
+fn fit_window_scales_sh_bands_as_asked() {
+    let dir = temp_dir("window");
+    let env = dir.join("sky.exr");
+    write_sky_ground(&env);
+    let coefficients = |extra: &[&str]| -> Vec<[f64; 3]> {
+        let json = run_ok(
+            ambit()
+                .args(["ambient", "fit", "--model", "sh9", "--json", "--env"])
+                .arg(&env)
+                .args(extra),
+        );
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        serde_json::from_value(v["coefficients"].clone()).unwrap()
+    };
+    let plain = coefficients(&[]);
+    let windowed = coefficients(&["--window", "bands:1,0.5,0.25"]);
+    // Lecture order c00, c11, c1-1, c10 (band 1), then band 2.
+    for (k, factor) in [(0, 1.0), (1, 0.5), (2, 0.5), (3, 0.5), (4, 0.25), (8, 0.25)] {
+        for c in 0..3 {
+            assert!(
+                (windowed[k][c] - plain[k][c] * factor).abs() < 1e-6,
+                "coefficient {k}"
+            );
+        }
+    }
+    let o = ambit()
+        .args([
+            "ambient", "fit", "--model", "sh9", "--window", "cosine:2", "--env",
+        ])
+        .arg(&env)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--window cosine:2"));
+}

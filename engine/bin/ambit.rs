@@ -14,6 +14,7 @@ use ambit::frame::Frame;
 use ambit::lighting::environment::Environment;
 use ambit::lighting::equirect::Equirect;
 use ambit::lighting::fit::{fit, FitOptions};
+use ambit::lighting::sh::Window;
 use ambit::lighting::AmbientKind;
 use ambit::render::irradiance::IrradianceFilter;
 use ambit::render::probe::AmbientProbe;
@@ -101,6 +102,10 @@ enum AmbientCommand {
         /// Face size of the cubemap model.
         #[arg(long, default_value_t = 16)]
         resolution: u32,
+        /// SH windowing (off by default): `hanning:W`, `sinc4:W` (as Filament's cmgen) or
+        /// `bands:B0,B1,B2` (explicit per-band factors).
+        #[arg(long)]
+        window: Option<String>,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -175,8 +180,9 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             env,
             model,
             resolution,
+            window,
             json,
-        }) => ambient_fit(env, model, *resolution, *json),
+        }) => ambient_fit(env, model, *resolution, window.as_deref(), *json),
         Command::Ambient(AmbientCommand::Probe {
             scene,
             env,
@@ -415,12 +421,40 @@ fn check_resolution(resolution: u32) -> Result<()> {
     Ok(())
 }
 
-fn ambient_fit(env: &Path, model: &str, resolution: u32, json: bool) -> Result<ExitCode> {
+/// Parses `--window`: `hanning:W`, `sinc4:W` or `bands:B0,B1,B2`.
+fn parse_window(text: &str) -> Result<Window> {
+    let bad = || anyhow::anyhow!("--window {text}: expected hanning:W, sinc4:W or bands:B0,B1,B2");
+    let (name, value) = text.split_once(':').ok_or_else(bad)?;
+    let numbers: Vec<f64> = value
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    if numbers.iter().any(|v| !v.is_finite() || *v < 0.0) {
+        return Err(bad());
+    }
+    Ok(match (name, &numbers[..]) {
+        ("hanning", &[w]) if w > 0.0 => Window::Hanning { w },
+        ("sinc4", &[w]) if w > 0.0 => Window::Sinc4 { w },
+        ("bands", &[b0, b1, b2]) => Window::BandScale([b0, b1, b2]),
+        _ => return Err(bad()),
+    })
+}
+
+fn ambient_fit(
+    env: &Path,
+    model: &str,
+    resolution: u32,
+    window: Option<&str>,
+    json: bool,
+) -> Result<ExitCode> {
     let kind = parse_model(model)?;
     check_resolution(resolution)?;
+    let window = window.map(parse_window).transpose()?.unwrap_or_default();
     let environment = load_environment(env)?;
     let options = FitOptions {
         cubemap_resolution: resolution,
+        window,
         ..Default::default()
     };
     let result = fit(&environment, kind, &options)?;
