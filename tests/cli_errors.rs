@@ -227,3 +227,14 @@ fn gpu_and_reference_renders_compare_clean_and_a_changed_image_fails() {
     );
     assert_eq!(heat.get_pixel(0, 0).0, [0, 0, 0]);
 }
+
+#[test]
+fn missing_loader_names_the_package() {
+    let dir = temp_dir("noloader");
+    let o = ambit()
+        .env("AMBIT_VULKAN_LIBRARY", dir.join("libvulkan.so.1"))
+        .arg("info")
+        .output()
+        .unwrap();
+    assert_clean_failure(&o, "apt-get install libvulkan1");
+}

@@ -158,9 +158,17 @@ fn messenger_info(log: *const ValidationLog) -> vk::DebugUtilsMessengerCreateInf
 
 impl Instance {
     pub fn new(mode: ValidationMode) -> Result<Instance, VkError> {
-        // SAFETY: loading the system loader runs its initialisation code; ash requires the
-        // library to be a genuine Vulkan loader, which is what libvulkan.so.1 is.
-        let entry = unsafe { ash::Entry::load() }.map_err(|e| VkError::LoaderMissing {
+        // `AMBIT_VULKAN_LIBRARY` names another loader library (default: the system's).
+        let custom = std::env::var_os("AMBIT_VULKAN_LIBRARY").filter(|p| !p.is_empty());
+        // SAFETY: loading the loader runs its initialisation code; ash requires the library
+        // to be a genuine Vulkan loader, which libvulkan.so.1 is and a user-named one must be.
+        let entry = unsafe {
+            match &custom {
+                Some(path) => ash::Entry::load_from(path),
+                None => ash::Entry::load(),
+            }
+        }
+        .map_err(|e| VkError::LoaderMissing {
             reason: e.to_string(),
         })?;
         // SAFETY: plain enumeration calls on a loaded entry.
