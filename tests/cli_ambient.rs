@@ -207,3 +207,34 @@ fn fit_window_scales_sh_bands_as_asked() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--window cosine:2"));
 }
+
+#[test]
+fn a_folder_of_six_faces_is_an_environment() {
+    let dir = temp_dir("faces");
+    let faces = dir.join("cube");
+    std::fs::create_dir_all(&faces).unwrap();
+    // +Y (py) bright, every other face dim: the constant fit is the solid-angle mean.
+    for stem in ambit::lighting::environment::FACE_STEMS {
+        let v = if stem == "py" { 0.9 } else { 0.3 };
+        Frame::filled(8, 8, Vec4::new(v, v, v, 1.0))
+            .save_exr(&faces.join(format!("{stem}.exr")))
+            .unwrap();
+    }
+    let json = run_ok(
+        ambit()
+            .args(["ambient", "fit", "--model", "constant", "--json", "--env"])
+            .arg(&faces),
+    );
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let mean = v["color"][0].as_f64().unwrap();
+    assert!((mean - (0.9 + 5.0 * 0.3) / 6.0).abs() < 1e-6, "{mean}");
+    // A missing face is named.
+    std::fs::remove_file(faces.join("nz.exr")).unwrap();
+    let o = ambit()
+        .args(["ambient", "fit", "--model", "constant", "--env"])
+        .arg(&faces)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no nz.hdr, nz.exr or nz.png"));
+}

@@ -192,8 +192,36 @@ fn extension(path: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Loads an environment by extension: `.hdr`/`.exr` as equirect, `.ktx`/`.ktx2` as cubemap.
+/// Face file stems of a folder of six face images, in face order `+X, −X, +Y, −Y, +Z, −Z`.
+pub const FACE_STEMS: [&str; 6] = ["px", "nx", "py", "ny", "pz", "nz"];
+
+/// Loads the six faces of a folder: `px, nx, py, ny, pz, nz` each with the extension
+/// `.hdr`, `.exr` or `.png` (see [`load_faces`]).
+pub fn load_face_folder(dir: &Path) -> Result<Cubemap, EnvironmentError> {
+    let mut paths = Vec::with_capacity(6);
+    for stem in FACE_STEMS {
+        let found = ["hdr", "exr", "png"]
+            .iter()
+            .map(|ext| dir.join(format!("{stem}.{ext}")))
+            .find(|p| p.is_file())
+            .ok_or_else(|| {
+                format_err(
+                    dir,
+                    format!("face folder has no {stem}.hdr, {stem}.exr or {stem}.png"),
+                )
+            })?;
+        paths.push(found);
+    }
+    let refs: [&Path; 6] = std::array::from_fn(|i| paths[i].as_path());
+    load_faces(refs)
+}
+
+/// Loads an environment: a folder as six face images ([`load_face_folder`]), otherwise by
+/// extension: `.hdr`/`.exr` as equirect, `.ktx`/`.ktx2` as cubemap.
 pub fn load(path: &Path) -> Result<EnvironmentImage, EnvironmentError> {
+    if path.is_dir() {
+        return load_face_folder(path).map(EnvironmentImage::Cubemap);
+    }
     match extension(path).as_str() {
         "hdr" | "exr" => load_equirect(path).map(EnvironmentImage::Equirect),
         "ktx" | "ktx2" => load_ktx(path).map(EnvironmentImage::Cubemap),
