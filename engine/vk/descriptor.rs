@@ -20,6 +20,47 @@ pub enum DescriptorWrite<'r> {
     Sampler(&'r Sampler),
 }
 
+/// The info a descriptor write points to.
+enum Info {
+    Buffer(vk::DescriptorBufferInfo),
+    Image(vk::DescriptorImageInfo),
+}
+
+/// The descriptor type and info of a write (pure).
+fn describe(write: &DescriptorWrite<'_>) -> (vk::DescriptorType, Info) {
+    let buffer = |b: &Buffer| {
+        Info::Buffer(
+            vk::DescriptorBufferInfo::default()
+                .buffer(b.raw)
+                .range(vk::WHOLE_SIZE),
+        )
+    };
+    let image = |view, layout| {
+        Info::Image(
+            vk::DescriptorImageInfo::default()
+                .image_view(view)
+                .image_layout(layout),
+        )
+    };
+    match write {
+        DescriptorWrite::UniformBuffer(b) => (vk::DescriptorType::UNIFORM_BUFFER, buffer(b)),
+        DescriptorWrite::StorageBuffer(b) => (vk::DescriptorType::STORAGE_BUFFER, buffer(b)),
+        DescriptorWrite::SampledImage(i) => (
+            vk::DescriptorType::SAMPLED_IMAGE,
+            image(i.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+        ),
+        // A cubemap is written through its 2D-array view.
+        DescriptorWrite::StorageImage(i) => (
+            vk::DescriptorType::STORAGE_IMAGE,
+            image(i.array_view.unwrap_or(i.view), vk::ImageLayout::GENERAL),
+        ),
+        DescriptorWrite::Sampler(s) => (
+            vk::DescriptorType::SAMPLER,
+            Info::Image(vk::DescriptorImageInfo::default().sampler(s.raw)),
+        ),
+    }
+}
+
 /// A descriptor set for a program's set 0, with its own pool.
 pub struct DescriptorSet {
     shared: Arc<Shared>,
@@ -71,76 +112,34 @@ impl DescriptorSet {
             program.bindings.len(),
             "every binding of the program must be written"
         );
-        let mut buffer_infos = Vec::new();
-        let mut image_infos = Vec::new();
-        for (binding, write) in writes {
-            let ty = program
-                .bindings
-                .iter()
-                .find(|b| b.0 == *binding)
-                .unwrap_or_else(|| panic!("program has no binding {binding}"))
-                .1;
-            let expected = match write {
-                DescriptorWrite::UniformBuffer(b) | DescriptorWrite::StorageBuffer(b) => {
-                    buffer_infos.push((
-                        *binding,
-                        vk::DescriptorBufferInfo::default()
-                            .buffer(b.raw)
-                            .range(vk::WHOLE_SIZE),
-                    ));
-                    if matches!(write, DescriptorWrite::UniformBuffer(_)) {
-                        vk::DescriptorType::UNIFORM_BUFFER
-                    } else {
-                        vk::DescriptorType::STORAGE_BUFFER
-                    }
-                }
-                DescriptorWrite::SampledImage(i) => {
-                    image_infos.push((
-                        *binding,
-                        vk::DescriptorImageInfo::default()
-                            .image_view(i.view)
-                            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                    ));
-                    vk::DescriptorType::SAMPLED_IMAGE
-                }
-                DescriptorWrite::StorageImage(i) => {
-                    let view = i.array_view.unwrap_or(i.view);
-                    image_infos.push((
-                        *binding,
-                        vk::DescriptorImageInfo::default()
-                            .image_view(view)
-                            .image_layout(vk::ImageLayout::GENERAL),
-                    ));
-                    vk::DescriptorType::STORAGE_IMAGE
-                }
-                DescriptorWrite::Sampler(s) => {
-                    image_infos.push((*binding, vk::DescriptorImageInfo::default().sampler(s.raw)));
-                    vk::DescriptorType::SAMPLER
-                }
-            };
-            assert_eq!(ty, expected, "binding {binding}: wrong descriptor kind");
-        }
-        let mut vk_writes = Vec::new();
-        for (binding, info) in &buffer_infos {
-            let ty = program.bindings.iter().find(|b| b.0 == *binding).unwrap().1;
-            vk_writes.push(
-                vk::WriteDescriptorSet::default()
+        // The infos first (the writes point into them), each with its binding and type.
+        let infos: Vec<(u32, vk::DescriptorType, Info)> = writes
+            .iter()
+            .map(|(binding, write)| {
+                let (ty, info) = describe(write);
+                let declared = program
+                    .bindings
+                    .iter()
+                    .find(|b| b.0 == *binding)
+                    .unwrap_or_else(|| panic!("program has no binding {binding}"))
+                    .1;
+                assert_eq!(declared, ty, "binding {binding}: wrong descriptor kind");
+                (*binding, ty, info)
+            })
+            .collect();
+        let vk_writes: Vec<_> = infos
+            .iter()
+            .map(|(binding, ty, info)| {
+                let w = vk::WriteDescriptorSet::default()
                     .dst_set(set.raw)
                     .dst_binding(*binding)
-                    .descriptor_type(ty)
-                    .buffer_info(std::slice::from_ref(info)),
-            );
-        }
-        for (binding, info) in &image_infos {
-            let ty = program.bindings.iter().find(|b| b.0 == *binding).unwrap().1;
-            vk_writes.push(
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set.raw)
-                    .dst_binding(*binding)
-                    .descriptor_type(ty)
-                    .image_info(std::slice::from_ref(info)),
-            );
-        }
+                    .descriptor_type(*ty);
+                match info {
+                    Info::Buffer(b) => w.buffer_info(std::slice::from_ref(b)),
+                    Info::Image(i) => w.image_info(std::slice::from_ref(i)),
+                }
+            })
+            .collect();
         // SAFETY: the set is not in use; every info refers to live objects of this device.
         unsafe { set.shared.device.update_descriptor_sets(&vk_writes, &[]) };
         Ok(set)
