@@ -297,6 +297,11 @@ impl AmbientSpec {
         ]
     }
 
+    /// `(name, true)` for each field that is set, as [`only_fields`] takes them.
+    fn present_flags(&self) -> Vec<(&'static str, bool)> {
+        self.present_fields().into_iter().map(|n| (n, true)).collect()
+    }
+
     /// Names of the fields that are set (besides `model`).
     fn present_fields(&self) -> Vec<&'static str> {
         let mut names = Vec::new();
@@ -846,11 +851,7 @@ fn ambient_from_spec(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, SceneErro
             ),
         ));
     };
-    let present: Vec<_> = spec
-        .present_fields()
-        .into_iter()
-        .map(|n| (n, true))
-        .collect();
+    let present = spec.present_flags();
     let allowed: &[&str] = match kind {
         AmbientKind::None | AmbientKind::Cubemap => &[],
         AmbientKind::Constant => &["color"],
@@ -961,11 +962,7 @@ fn ambient_from_environment(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, Sc
             format!("unknown ambient model \"{}\"", spec.model),
         ));
     };
-    let present: Vec<_> = spec
-        .present_fields()
-        .into_iter()
-        .map(|n| (n, true))
-        .collect();
+    let present = spec.present_flags();
     let allowed: &[&str] = match kind {
         AmbientKind::Cubemap => &["environment", "resolution"],
         _ => &["environment"],
