@@ -158,10 +158,23 @@ scale = 3.0
         resolution: 8,
     };
     let gpu_frame = common::with_gpu(|gpu| {
-        ambit::render::Renderer::new(gpu)
-            .unwrap()
-            .render(&scene)
-            .unwrap()
+        let mut renderer = ambit::render::Renderer::new(gpu).unwrap();
+        let first = renderer.render(&scene).unwrap();
+        // Re-rendering reuses the filtered cube and reproduces the frame exactly.
+        let again = renderer.render(&scene).unwrap();
+        assert_eq!(first, again);
+        assert_eq!(renderer.cached_cubemaps(), 1);
+        let mut coarser = scene.clone();
+        if let ambit::scene::Ambient::FilteredCubemap { resolution, .. } = &mut coarser.ambient {
+            *resolution = 4;
+        }
+        renderer.render(&coarser).unwrap();
+        assert_eq!(
+            renderer.cached_cubemaps(),
+            2,
+            "a new resolution is a new cube"
+        );
+        first
     });
     let reference = ambit::reference::render(&scene, &Default::default()).unwrap();
     let report = ambit::compare::compare(

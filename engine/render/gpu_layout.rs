@@ -163,9 +163,12 @@ impl GpuLight {
     }
 }
 
+/// An ambient model as the uniform block carries it: its id and its nine parameter slots.
+pub type PackedAmbient = (AmbientKind, [[f32; 4]; 9]);
+
 /// Packs an ambient model's parameters into the uniform block's `ambient` array.
 /// The cubemap model carries no parameters here (its map is a bound image).
-pub fn pack_ambient(model: &AmbientModel) -> (AmbientKind, [[f32; 4]; 9]) {
+pub fn pack_ambient(model: &AmbientModel) -> PackedAmbient {
     let mut a = [[0.0; 4]; 9];
     let mut put = |values: &[Vec3]| {
         for (slot, v) in a.iter_mut().zip(values) {
@@ -209,7 +212,7 @@ impl FrameUniforms {
         width: u32,
         height: u32,
         lights: &[Light],
-        ambient: (AmbientKind, [[f32; 4]; 9]),
+        ambient: PackedAmbient,
     ) -> FrameUniforms {
         assert!(lights.len() <= MAX_LIGHTS, "too many lights");
         let mut u = FrameUniforms::zeroed();

@@ -6,7 +6,7 @@
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use super::gpu_layout::{pack_ambient, FrameUniforms};
+use super::gpu_layout::{pack_ambient, FrameUniforms, PackedAmbient};
 use super::renderer::upload_cubemap;
 use super::shaders;
 use super::targets::read_rgba32f;
@@ -69,7 +69,7 @@ impl AmbientProbe {
     fn run(
         &self,
         gpu: &Gpu,
-        ambient: (AmbientKind, [[f32; 4]; 9]),
+        ambient: PackedAmbient,
         cube: &Image,
         width: u32,
     ) -> Result<Frame, VkError> {

@@ -7,12 +7,13 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms};
+use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms, PackedAmbient};
 use super::irradiance::IrradianceFilter;
 use super::shaders;
 use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::frame::Frame;
 use crate::lighting::cubemap::Cubemap;
+use crate::lighting::environment::Environment;
 use crate::lighting::{AmbientKind, AmbientModel};
 use crate::scene::{Ambient, Mesh, Scene, MAX_LIGHTS};
 use crate::vk::sync::{BufferState, ImageState};
@@ -53,6 +54,19 @@ pub struct PassTimes {
     pub passes: Vec<(&'static str, f64)>,
 }
 
+/// Identity of a GPU irradiance cube: the address of its source (kept alive in the cache).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum CubeKey {
+    Uploaded(*const Cubemap),
+    Filtered(*const Environment, u32),
+}
+
+/// What a cached cube was made from.
+enum CubeSource {
+    Map(Arc<Cubemap>),
+    Environment(Arc<Environment>),
+}
+
 struct GpuMesh {
     vertices: Buffer,
     indices: Buffer,
@@ -70,6 +84,8 @@ pub struct Renderer {
     /// 1×1 black cube bound when the ambient model samples no cubemap.
     empty_cube: Image,
     filter: Option<IrradianceFilter>,
+    /// GPU cubes by source; the source is kept alive so its address stays a valid key.
+    cubes: HashMap<CubeKey, (CubeSource, Image)>,
     timestamps: Option<TimestampPool>,
     last_times: PassTimes,
 }
@@ -147,6 +163,7 @@ impl Renderer {
             sampler: Sampler::linear_clamp(gpu, "irradiance sampler")?,
             empty_cube: upload_cubemap(gpu, "empty cube", &black)?,
             filter: None,
+            cubes: HashMap::new(),
             timestamps: TimestampPool::new(gpu, 3)?,
             last_times: PassTimes::default(),
         })
@@ -241,34 +258,62 @@ impl Renderer {
         Ok(())
     }
 
+    /// Packs the ambient model and makes sure its cubemap (if any) is on the GPU: uploaded
+    /// from the CPU, or filtered from an environment by the compute pass. Cubes are cached
+    /// per source (and resolution), so re-rendering a scene filters nothing again.
+    fn prepare_ambient(
+        &mut self,
+        ambient: &Ambient,
+    ) -> Result<(PackedAmbient, Option<CubeKey>), RenderError> {
+        let (packed, key, source) = match ambient {
+            Ambient::Model(m) => match m {
+                AmbientModel::Cubemap(map) => (
+                    pack_ambient(m),
+                    CubeKey::Uploaded(Arc::as_ptr(map)),
+                    CubeSource::Map(map.clone()),
+                ),
+                _ => return Ok((pack_ambient(m), None)),
+            },
+            Ambient::FilteredCubemap {
+                environment,
+                resolution,
+            } => (
+                // The map lives only on the GPU; the model carries no other parameter.
+                (AmbientKind::Cubemap, [[0.0; 4]; 9]),
+                CubeKey::Filtered(Arc::as_ptr(environment), *resolution),
+                CubeSource::Environment(environment.clone()),
+            ),
+        };
+        if !self.cubes.contains_key(&key) {
+            let image = match (&source, key) {
+                (CubeSource::Map(map), _) => upload_cubemap(&self.gpu, "irradiance", map)?,
+                (CubeSource::Environment(env), CubeKey::Filtered(_, resolution)) => {
+                    if self.filter.is_none() {
+                        self.filter = Some(IrradianceFilter::new(&self.gpu)?);
+                    }
+                    let filter = self.filter.as_ref().expect("created above");
+                    filter.run(&self.gpu, env, resolution)?
+                }
+                (CubeSource::Environment(_), CubeKey::Uploaded(_)) => {
+                    unreachable!("environment sources have filtered keys")
+                }
+            };
+            self.cubes.insert(key, (source, image));
+        }
+        Ok((packed, Some(key)))
+    }
+
+    /// Number of irradiance cubes held on the GPU (uploaded or filtered).
+    pub fn cached_cubemaps(&self) -> usize {
+        self.cubes.len()
+    }
+
     /// Renders `scene` and returns the linear HDR frame (alpha = coverage).
     pub fn render(&mut self, scene: &Scene) -> Result<Frame, RenderError> {
         if scene.lights.len() > MAX_LIGHTS {
             return Err(RenderError::TooManyLights(scene.lights.len()));
         }
-        let (packed, cube_image) = match &scene.ambient {
-            Ambient::Model(m) => {
-                let cube = match m {
-                    AmbientModel::Cubemap(map) => {
-                        Some(upload_cubemap(&self.gpu, "irradiance", map)?)
-                    }
-                    _ => None,
-                };
-                (pack_ambient(m), cube)
-            }
-            Ambient::FilteredCubemap {
-                environment,
-                resolution,
-            } => {
-                if self.filter.is_none() {
-                    self.filter = Some(IrradianceFilter::new(&self.gpu)?);
-                }
-                let filter = self.filter.as_ref().expect("created above");
-                let cube = filter.run(&self.gpu, environment, *resolution)?;
-                // The map lives only on the GPU; the model carries no other parameter.
-                ((AmbientKind::Cubemap, [[0.0; 4]; 9]), Some(cube))
-            }
-        };
+        let (packed, cube_key) = self.prepare_ambient(&scene.ambient)?;
         let kind = packed.0;
         self.targets(scene.width, scene.height)?;
         for o in &scene.objects {
@@ -294,7 +339,7 @@ impl Renderer {
             ShaderSelection::Generic => None,
         };
         let program = &self.programs[&key];
-        let cube = cube_image.as_ref().unwrap_or(&self.empty_cube);
+        let cube = cube_key.map_or(&self.empty_cube, |k| &self.cubes[&k].1);
         let set = DescriptorSet::new(
             &self.gpu,
             program,

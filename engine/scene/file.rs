@@ -299,7 +299,10 @@ impl AmbientSpec {
 
     /// `(name, true)` for each field that is set, as [`only_fields`] takes them.
     fn present_flags(&self) -> Vec<(&'static str, bool)> {
-        self.present_fields().into_iter().map(|n| (n, true)).collect()
+        self.present_fields()
+            .into_iter()
+            .map(|n| (n, true))
+            .collect()
     }
 
     /// Names of the fields that are set (besides `model`).
