@@ -238,3 +238,71 @@ fn a_folder_of_six_faces_is_an_environment() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no nz.hdr, nz.exr or nz.png"));
 }
+
+#[test]
+fn probe_of_a_scene_equals_probe_of_its_environment() {
+    let dir = temp_dir("probescene");
+    let env = dir.join("sky.exr");
+    write_sky_ground(&env);
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 40.0\n[ambient]\nmodel = \"cubemap\"\nenvironment = \"sky.exr\"\nresolution = 8\n",
+    )
+    .unwrap();
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    run_ok(
+        ambit()
+            .args(["ambient", "probe", "--width", "32", "--scene"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&a),
+    );
+    run_ok(
+        ambit()
+            .args([
+                "ambient",
+                "probe",
+                "--width",
+                "32",
+                "--model",
+                "cubemap",
+                "--resolution",
+                "8",
+                "--env",
+            ])
+            .arg(&env)
+            .arg("--out")
+            .arg(&b),
+    );
+    let (fa, fb) = (Frame::load(&a).unwrap(), Frame::load(&b).unwrap());
+    assert_eq!(fa, fb);
+    // A 8² irradiance cube of a sky/ground split: the zenith sees (nearly) the sky colour.
+    assert!((fa.at(0, 0).x - 0.8).abs() < 0.06, "{}", fa.at(0, 0));
+}
+
+#[test]
+fn cubemap_from_sh9_is_as_accurate_as_sh9_and_the_exact_filter_better() {
+    let dir = temp_dir("fromsh9");
+    let env = dir.join("sky.exr");
+    write_sky_ground(&env);
+    let rmse = |args: &[&str]| -> f64 {
+        let json = run_ok(
+            ambit()
+                .args(["ambient", "fit", "--json", "--env"])
+                .arg(&env)
+                .args(args),
+        );
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["error"]["relative_rmse"].as_f64().unwrap()
+    };
+    let sh9 = rmse(&["--model", "sh9"]);
+    let from_sh9 = rmse(&["--model", "cubemap", "--from-sh9", "--resolution", "32"]);
+    let exact = rmse(&["--model", "cubemap", "--resolution", "32"]);
+    // Sampling the SH9 irradiance into a cube adds only bilinear error on top of SH9's own.
+    assert!(
+        (from_sh9 - sh9).abs() < 0.25 * sh9 + 1e-3,
+        "sh9 {sh9}, from sh9 {from_sh9}"
+    );
+    assert!(exact < from_sh9, "exact {exact}, from sh9 {from_sh9}");
+}

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use ambit::frame::Frame;
 use ambit::lighting::environment::Environment;
 use ambit::lighting::equirect::Equirect;
-use ambit::lighting::fit::{fit, FitOptions};
+use ambit::lighting::fit::{fit, CubemapMethod, FitOptions};
 use ambit::lighting::sh::Window;
 use ambit::lighting::AmbientKind;
 use ambit::render::irradiance::IrradianceFilter;
@@ -106,6 +106,10 @@ enum AmbientCommand {
         /// `bands:B0,B1,B2` (explicit per-band factors).
         #[arg(long)]
         window: Option<String>,
+        /// Cubemap model: build it the cheap way, from the SH9 projection, instead of the
+        /// exact convolution.
+        #[arg(long)]
+        from_sh9: bool,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -181,8 +185,23 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             model,
             resolution,
             window,
+            from_sh9,
             json,
-        }) => ambient_fit(env, model, *resolution, window.as_deref(), *json),
+        }) => ambient_fit(
+            env,
+            model,
+            &FitOptions {
+                cubemap_resolution: *resolution,
+                cubemap_method: if *from_sh9 {
+                    CubemapMethod::FromSh9
+                } else {
+                    CubemapMethod::Exact
+                },
+                ..Default::default()
+            },
+            window.as_deref(),
+            *json,
+        ),
         Command::Ambient(AmbientCommand::Probe {
             scene,
             env,
@@ -444,19 +463,15 @@ fn parse_window(text: &str) -> Result<Window> {
 fn ambient_fit(
     env: &Path,
     model: &str,
-    resolution: u32,
+    options: &FitOptions,
     window: Option<&str>,
     json: bool,
 ) -> Result<ExitCode> {
     let kind = parse_model(model)?;
-    check_resolution(resolution)?;
+    check_resolution(options.cubemap_resolution)?;
     let window = window.map(parse_window).transpose()?.unwrap_or_default();
     let environment = load_environment(env)?;
-    let options = FitOptions {
-        cubemap_resolution: resolution,
-        window,
-        ..Default::default()
-    };
+    let options = FitOptions { window, ..*options };
     let result = fit(&environment, kind, &options)?;
     let value = serde_json::to_value(&result)?;
     if json {
