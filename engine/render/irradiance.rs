@@ -6,14 +6,12 @@
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
+use super::readback::Readback;
 use super::shaders;
 use crate::lighting::cubemap::Cubemap;
 use crate::lighting::environment::Environment;
-use crate::vk::sync::{BufferState, ImageState};
-use crate::vk::{
-    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, Image, ImageDesc, MemoryLocation,
-    Program, RowPitch, VkError,
-};
+use crate::vk::sync::ImageState;
+use crate::vk::{Buffer, DescriptorSet, DescriptorWrite, Gpu, Image, ImageDesc, Program, VkError};
 
 /// Push constants of the filter (mirrors `FilterPush` in irradiance_filter.comp).
 #[repr(C)]
@@ -127,40 +125,25 @@ impl IrradianceFilter {
 /// Reads a cube image (in `ShaderRead`, RGBA32F) back into a CPU cubemap; it is left in
 /// `ShaderRead`.
 pub fn read_cube(gpu: &Gpu, cube: &Image) -> Result<Cubemap, VkError> {
-    let size = cube.width();
-    let pitch = RowPitch::aligned(cube, 256);
-    let buffer = Buffer::new(
-        gpu,
-        &BufferDesc::new(
-            "cube readback",
-            pitch.bytes as u64 * size as u64 * 6,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        ),
-    )?;
+    let readback = Readback::new(gpu, "cube readback", cube)?;
     gpu.submit("cube readback", |rec| {
-        rec.barrier(
-            &[(cube, ImageState::ShaderRead, ImageState::TransferSrc)],
-            &[],
-        );
-        rec.copy_image_to_buffer(cube, &buffer, pitch);
+        readback.record(rec, cube, ImageState::ShaderRead);
         rec.barrier(
             &[(cube, ImageState::TransferSrc, ImageState::ShaderRead)],
-            &[(&buffer, BufferState::TransferDst, BufferState::HostRead)],
+            &[],
         );
         Ok(())
     })?;
-    let bytes = buffer.read();
+    let texels = readback.texels();
+    let face_len = (cube.width() * cube.width()) as usize;
     let faces = std::array::from_fn(|f| {
-        let mut face = Vec::with_capacity((size * size) as usize);
-        for j in 0..size as usize {
-            let start = (f * size as usize + j) * pitch.bytes as usize;
-            for t in bytes[start..start + size as usize * 16].chunks_exact(16) {
-                let c: [f32; 4] = bytemuck::pod_read_unaligned(t);
-                face.push(glam::Vec3::new(c[0], c[1], c[2]));
-            }
-        }
-        face
+        texels[f * face_len..(f + 1) * face_len]
+            .iter()
+            .map(|t| t.truncate())
+            .collect()
     });
-    Ok(Cubemap { size, faces })
+    Ok(Cubemap {
+        size: cube.width(),
+        faces,
+    })
 }

@@ -8,3 +8,4 @@ pub mod targets;
 pub use renderer::{PassTimes, RenderError, Renderer, ShaderSelection};
 pub mod irradiance;
 pub mod probe;
+pub mod readback;

@@ -7,16 +7,15 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use super::gpu_layout::{pack_ambient, FrameUniforms, PackedAmbient};
+use super::readback::Readback;
 use super::renderer::upload_cubemap;
 use super::shaders;
-use super::targets::read_rgba32f;
 use crate::frame::Frame;
 use crate::lighting::cubemap::Cubemap;
 use crate::lighting::{AmbientKind, AmbientModel};
-use crate::vk::sync::{BufferState, ImageState};
+use crate::vk::sync::ImageState;
 use crate::vk::{
-    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, Image, ImageDesc, MemoryLocation,
-    Program, RowPitch, Sampler, VkError,
+    Buffer, DescriptorSet, DescriptorWrite, Gpu, Image, ImageDesc, Program, Sampler, VkError,
 };
 
 /// Push constants of the probe (mirrors `ProbePush` in ambient_probe.comp).
@@ -99,16 +98,7 @@ impl AmbientProbe {
                 vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
             ),
         )?;
-        let pitch = RowPitch::aligned(&target, 256);
-        let readback = Buffer::new(
-            gpu,
-            &BufferDesc::new(
-                "probe readback",
-                pitch.bytes as u64 * height as u64,
-                vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuToCpu,
-            ),
-        )?;
+        let readback = Readback::new(gpu, "probe readback", &target)?;
         let set = DescriptorSet::new(
             gpu,
             &self.program,
@@ -129,17 +119,13 @@ impl AmbientProbe {
             rec.bind_set(&set);
             rec.push_constants(&push);
             rec.dispatch(width.div_ceil(8), height.div_ceil(8), 1);
-            rec.barrier(
-                &[(&target, ImageState::ComputeWrite, ImageState::TransferSrc)],
-                &[],
-            );
-            rec.copy_image_to_buffer(&target, &readback, pitch);
-            rec.barrier(
-                &[],
-                &[(&readback, BufferState::TransferDst, BufferState::HostRead)],
-            );
+            readback.record(rec, &target, ImageState::ComputeWrite);
             Ok(())
         })?;
-        Ok(read_rgba32f(readback.read(), width, height, pitch.bytes))
+        Ok(Frame {
+            width,
+            height,
+            pixels: readback.texels(),
+        })
     }
 }

@@ -9,6 +9,7 @@ use ash::vk;
 
 use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms, PackedAmbient};
 use super::irradiance::IrradianceFilter;
+use super::readback::Readback;
 use super::shaders;
 use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::frame::Frame;
@@ -460,49 +461,21 @@ pub fn round_trip_image(
         )
     };
     let image = Image::new(gpu, &desc)?;
-    let layers = desc.layers();
     let staging = Buffer::with_data(
         gpu,
         "round-trip up",
         vk::BufferUsageFlags::TRANSFER_SRC,
         bytemuck::cast_slice(texels),
     )?;
-    let pitch = RowPitch::aligned(&image, pitch_align);
-    let readback = Buffer::new(
-        gpu,
-        &BufferDesc::new(
-            "round-trip down",
-            pitch.bytes as u64 * height as u64 * layers as u64,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        ),
-    )?;
+    let readback = Readback::with_align(gpu, "round-trip down", &image, pitch_align)?;
     gpu.submit("image round trip", |rec| {
         rec.barrier(
             &[(&image, ImageState::Undefined, ImageState::TransferDst)],
             &[],
         );
         rec.copy_buffer_to_image(&staging, &image, RowPitch { bytes: width * 16 });
-        rec.barrier(
-            &[(&image, ImageState::TransferDst, ImageState::TransferSrc)],
-            &[],
-        );
-        rec.copy_image_to_buffer(&image, &readback, pitch);
-        rec.barrier(
-            &[],
-            &[(&readback, BufferState::TransferDst, BufferState::HostRead)],
-        );
+        readback.record(rec, &image, ImageState::TransferDst);
         Ok(())
     })?;
-    let bytes = readback.read();
-    let mut out = Vec::with_capacity(texels.len());
-    for row in 0..(height * layers) as usize {
-        let start = row * pitch.bytes as usize;
-        let line = &bytes[start..start + width as usize * 16];
-        out.extend(
-            line.chunks_exact(16)
-                .map(bytemuck::pod_read_unaligned::<[f32; 4]>),
-        );
-    }
-    Ok(out)
+    Ok(readback.texels().iter().map(|t| t.to_array()).collect())
 }

@@ -2,26 +2,23 @@
 #![forbid(unsafe_code)]
 
 use ash::vk;
-use glam::Vec4;
 
+use super::readback::Readback;
 use crate::frame::Frame;
-use crate::vk::sync::{BufferState, ImageState};
-use crate::vk::{Buffer, BufferDesc, Gpu, Image, ImageDesc, MemoryLocation, Recorder, VkError};
+use crate::vk::sync::ImageState;
+use crate::vk::{Gpu, Image, ImageDesc, Recorder, VkError};
 
 /// Colour format of the HDR target: 32-bit float so the comparison with the f64 reference is
 /// limited by shading, not storage.
 pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// Depth format.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
-/// Row alignment of readback buffers (bytes): a real pitch, so readback must honour it.
-pub const READBACK_ROW_ALIGN: u32 = 256;
 
 /// A colour + depth target of one size with its host-visible readback buffer.
 pub struct Targets {
     pub color: Image,
     pub depth: Image,
-    readback: Buffer,
-    pitch: crate::vk::RowPitch,
+    readback: Readback,
 }
 
 impl Targets {
@@ -47,21 +44,11 @@ impl Targets {
                 vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             ),
         )?;
-        let pitch = crate::vk::RowPitch::aligned(&color, READBACK_ROW_ALIGN);
-        let readback = Buffer::new(
-            gpu,
-            &BufferDesc::new(
-                "hdr readback",
-                pitch.bytes as u64 * height as u64,
-                vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuToCpu,
-            ),
-        )?;
+        let readback = Readback::new(gpu, "hdr readback", &color)?;
         Ok(Targets {
             color,
             depth,
             readback,
-            pitch,
         })
     }
 
@@ -96,50 +83,16 @@ impl Targets {
 
     /// Records the copy of the colour target into the readback buffer.
     pub fn record_readback<'a>(&'a self, rec: &mut Recorder<'a>) {
-        rec.barrier(
-            &[(
-                &self.color,
-                ImageState::ColorAttachment,
-                ImageState::TransferSrc,
-            )],
-            &[],
-        );
-        rec.copy_image_to_buffer(&self.color, &self.readback, self.pitch);
-        rec.barrier(
-            &[],
-            &[(
-                &self.readback,
-                BufferState::TransferDst,
-                BufferState::HostRead,
-            )],
-        );
+        self.readback
+            .record(rec, &self.color, ImageState::ColorAttachment);
     }
 
     /// The frame read back by the last submission that recorded [`Targets::record_readback`].
     pub fn frame(&self) -> Frame {
-        read_rgba32f(
-            self.readback.read(),
-            self.width(),
-            self.height(),
-            self.pitch.bytes,
-        )
-    }
-}
-
-/// Unpacks RGBA32F rows `pitch` bytes apart (pure).
-pub fn read_rgba32f(bytes: &[u8], width: u32, height: u32, pitch: u32) -> Frame {
-    let mut pixels = Vec::with_capacity(width as usize * height as usize);
-    for row in 0..height as usize {
-        let start = row * pitch as usize;
-        let line = &bytes[start..start + width as usize * 16];
-        pixels.extend(line.chunks_exact(16).map(|t| {
-            let c: [f32; 4] = bytemuck::pod_read_unaligned(t);
-            Vec4::from_array(c)
-        }));
-    }
-    Frame {
-        width,
-        height,
-        pixels,
+        Frame {
+            width: self.width(),
+            height: self.height(),
+            pixels: self.readback.texels(),
+        }
     }
 }
