@@ -26,7 +26,7 @@
 
 use std::f64::consts::PI;
 
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 
 use crate::lighting::ambient::AmbientModel;
 use crate::lighting::environment::Environment;
@@ -148,21 +148,6 @@ pub fn irradiance_over_pi(l: &ShCoeffs, n: DVec3) -> DVec3 {
         .sum()
 }
 
-/// Evaluates the lecture's SH9 polynomial with coefficients `c` in f64 (as
-/// [`AmbientModel::eval_unclamped`] does in f32).
-pub fn eval_lecture_sh9(c: &[Vec3; 9], n: DVec3) -> DVec3 {
-    let c = c.map(|v| v.as_dvec3());
-    let (x, y, z) = (n.x, n.y, n.z);
-    c[0] + c[1] * x
-        + c[2] * y
-        + c[3] * z
-        + c[4] * (x * y)
-        + c[5] * (y * z)
-        + c[6] * (z * x)
-        + c[7] * (x * x - y * y)
-        + c[8] * (3.0 * z * z - 1.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,10 +174,10 @@ mod tests {
     #[test]
     fn lecture_polynomial_equals_band_sum() {
         let l: ShCoeffs = std::array::from_fn(|k| DVec3::new(k as f64 + 1.0, -(k as f64), 0.5));
-        let c = lecture_coefficients(&l).map(|v| v.as_vec3());
+        let model = sh9_model(&l);
         for n in [DVec3::X, DVec3::new(0.3, -0.5, 0.8).normalize(), -DVec3::Z] {
             let a = irradiance_over_pi(&l, n);
-            let b = eval_lecture_sh9(&c, n);
+            let b = model.eval_unclamped(n.as_vec3()).as_dvec3();
             assert!((a - b).abs().max_element() < 1e-5, "{a} {b}");
         }
     }
