@@ -59,11 +59,16 @@ pub fn expand(path: &Path, root: &Path, seen: &mut BTreeSet<PathBuf>) -> Result<
     Ok(unit)
 }
 
-/// `(variant name, defines)` pairs declared by `// @variant` lines, `default` first.
+/// `(variant name, defines)` pairs declared in the source, `default` (no defines) first:
+/// - `// @variant NAME K=V K2=V2 ...`: one named variant (`K` alone means `K=1`);
+/// - `// @variants K=a|b|c K2=x|y ...`: the cartesian product of the listed values, in
+///   line order with the last key varying fastest. The value `-` leaves that key undefined.
+///   Each variant is named by its pairs, `K=a,K2=x` (undefined keys as `K=-`).
 pub fn variants(text: &str) -> Vec<(String, Vec<(String, String)>)> {
     let mut out = vec![("default".to_string(), Vec::new())];
     for line in text.lines() {
-        if let Some(rest) = line.trim().strip_prefix("// @variant ") {
+        let line = line.trim();
+        if let Some(rest) = line.strip_prefix("// @variant ") {
             let mut words = rest.split_whitespace();
             let name = words.next().expect("@variant needs a name").to_string();
             let defines = words
@@ -73,6 +78,38 @@ pub fn variants(text: &str) -> Vec<(String, Vec<(String, String)>)> {
                 })
                 .collect();
             out.push((name, defines));
+        } else if let Some(rest) = line.strip_prefix("// @variants ") {
+            let axes: Vec<(String, Vec<String>)> = rest
+                .split_whitespace()
+                .map(|kv| {
+                    let (k, vs) = kv
+                        .split_once('=')
+                        .unwrap_or_else(|| panic!("@variants: `{kv}` needs KEY=v1|v2"));
+                    (k.to_string(), vs.split('|').map(str::to_string).collect())
+                })
+                .collect();
+            let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+            for (key, values) in &axes {
+                combos = combos
+                    .into_iter()
+                    .flat_map(|c| {
+                        values.iter().map(move |v| {
+                            let mut c = c.clone();
+                            c.push((key.clone(), v.clone()));
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            for combo in combos {
+                let name = combo
+                    .iter()
+                    .map(|(k, v)| format!("{k}={v}"))
+                    .collect::<Vec<_>>()
+                    .join(",");
+                let defines = combo.into_iter().filter(|(_, v)| v != "-").collect();
+                out.push((name, defines));
+            }
         }
     }
     out

@@ -51,6 +51,121 @@ pub fn quantize_u8(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 
+/// The linear value of an 8-bit sRGB code (a table of [`srgb_to_linear`]).
+pub fn srgb8_to_linear(code: u8) -> f32 {
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_to_linear(i as f32 / 255.0)))[code as usize]
+}
+
+/// `quantize_u8(linear_to_srgb(v))`, exactly, without a `powf` per value: the encoding is
+/// monotonic in `v`, so it is the number of code thresholds at or below `v`, where threshold
+/// `k` is the smallest `f32` that encodes to `k` or more (found once by bisection over the
+/// `f32` bit patterns, which are ordered like the non-negative values they encode).
+pub fn encode_srgb8(v: f32) -> u8 {
+    static THRESHOLDS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    let t = THRESHOLDS.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let code = k as u8 + 1;
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if quantize_u8(linear_to_srgb(f32::from_bits(mid))) >= code {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            f32::from_bits(lo)
+        })
+    });
+    if v.is_nan() {
+        return 0;
+    }
+    t.partition_point(|&th| th <= v) as u8
+}
+
+/// PNG compression effort.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PngCompression {
+    /// Fastest encoding (fdeflate), larger files: the default, for regression runs.
+    #[default]
+    Fast,
+    /// zlib's default level.
+    Default,
+    /// Smallest files, slowest.
+    Best,
+}
+
+impl PngCompression {
+    /// Parses `fast`, `default` or `best`.
+    pub fn parse(name: &str) -> Option<PngCompression> {
+        match name {
+            "fast" => Some(PngCompression::Fast),
+            "default" => Some(PngCompression::Default),
+            "best" => Some(PngCompression::Best),
+            _ => None,
+        }
+    }
+}
+
+/// A display image: clamped, sRGB-encoded, 8-bit RGB, row-major, row 0 at the top.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DisplayImage {
+    pub width: u32,
+    pub height: u32,
+    /// `3 × width × height` bytes.
+    pub rgb: Vec<u8>,
+}
+
+impl DisplayImage {
+    /// The display encoding of a linear frame (clamp, sRGB, 8-bit; alpha dropped).
+    pub fn from_frame(frame: &Frame) -> DisplayImage {
+        DisplayImage {
+            width: frame.width,
+            height: frame.height,
+            rgb: frame
+                .pixels
+                .iter()
+                .flat_map(|p| [p.x, p.y, p.z].map(encode_srgb8))
+                .collect(),
+        }
+    }
+
+    /// The PNG file's bytes.
+    pub fn encode_png(&self, compression: PngCompression) -> Result<Vec<u8>, String> {
+        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+        use image::ImageEncoder;
+        let (level, filter) = match compression {
+            PngCompression::Fast => (CompressionType::Fast, FilterType::Adaptive),
+            PngCompression::Default => (CompressionType::Default, FilterType::Adaptive),
+            PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
+        };
+        let mut out = Vec::with_capacity(self.rgb.len() / 4);
+        PngEncoder::new_with_quality(&mut out, level, filter)
+            .write_image(
+                &self.rgb,
+                self.width,
+                self.height,
+                image::ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| e.to_string())?;
+        Ok(out)
+    }
+
+    /// Writes the PNG atomically.
+    pub fn save_png(&self, path: &Path, compression: PngCompression) -> Result<(), FrameError> {
+        let bytes = self
+            .encode_png(compression)
+            .map_err(|reason| FrameError::Write {
+                path: path.to_owned(),
+                reason,
+            })?;
+        write_atomically(path, |tmp| {
+            std::fs::write(tmp, &bytes).map_err(|e| e.to_string())
+        })
+    }
+}
+
 impl Frame {
     /// A frame filled with one value.
     pub fn filled(width: u32, height: u32, value: Vec4) -> Frame {
@@ -70,7 +185,7 @@ impl Frame {
     pub fn to_srgb8(&self) -> Vec<[u8; 3]> {
         self.pixels
             .iter()
-            .map(|p| [p.x, p.y, p.z].map(|c| quantize_u8(linear_to_srgb(c))))
+            .map(|p| [p.x, p.y, p.z].map(encode_srgb8))
             .collect()
     }
 
@@ -85,15 +200,9 @@ impl Frame {
         }
     }
 
-    /// 8-bit sRGB PNG, clamped.
+    /// 8-bit sRGB PNG, clamped, fast compression.
     pub fn save_png(&self, path: &Path) -> Result<(), FrameError> {
-        let bytes: Vec<u8> = self.to_srgb8().into_iter().flatten().collect();
-        let img = image::RgbImage::from_raw(self.width, self.height, bytes)
-            .expect("buffer size matches the frame");
-        write_atomically(path, |tmp| {
-            img.save_with_format(tmp, image::ImageFormat::Png)
-                .map_err(|e| e.to_string())
-        })
+        DisplayImage::from_frame(self).save_png(path, PngCompression::Fast)
     }
 
     /// 32-bit float RGBA OpenEXR, linear, unclamped.
@@ -190,6 +299,58 @@ mod tests {
         for i in 0..=255u8 {
             let v = i as f32 / 255.0;
             assert_eq!(quantize_u8(linear_to_srgb(srgb_to_linear(v))), i);
+        }
+    }
+
+    #[test]
+    fn the_threshold_encoder_equals_the_transfer_function_everywhere() {
+        // Every code boundary, its neighbouring floats, and a dense sweep with out-of-range
+        // values: the table lookup must agree with clamp + sRGB + rounding bit for bit.
+        let mut values = vec![-1.0, -0.0, 0.0, 1.0, 1.5, f32::INFINITY, f32::MIN_POSITIVE];
+        for i in 0..=200_000u32 {
+            values.push(i as f32 / 200_000.0);
+        }
+        for k in 1..=255u8 {
+            // The first linear value that reaches code k, by the reference function.
+            let mut v = 0.0f32;
+            while quantize_u8(linear_to_srgb(v)) < k {
+                v = (v + 1e-4).min(1.0);
+            }
+            for b in -3i32..=3 {
+                values.push(f32::from_bits((v.to_bits() as i32 + b) as u32));
+            }
+        }
+        for v in values {
+            assert_eq!(encode_srgb8(v), quantize_u8(linear_to_srgb(v)), "v = {v:e}");
+        }
+        assert_eq!(encode_srgb8(f32::NAN), 0);
+    }
+
+    #[test]
+    fn srgb8_decoding_round_trips_every_code() {
+        for c in 0..=255u8 {
+            assert_eq!(encode_srgb8(srgb8_to_linear(c)), c);
+        }
+    }
+
+    #[test]
+    fn png_encodings_decode_to_the_same_pixels() {
+        let f = Frame {
+            width: 7,
+            height: 3,
+            pixels: (0..21)
+                .map(|i| Vec4::new(i as f32 / 20.0, 0.5, 1.0 - i as f32 / 20.0, 1.0))
+                .collect(),
+        };
+        let d = DisplayImage::from_frame(&f);
+        for c in [
+            PngCompression::Fast,
+            PngCompression::Default,
+            PngCompression::Best,
+        ] {
+            let png = d.encode_png(c).unwrap();
+            let back = image::load_from_memory(&png).unwrap().to_rgb8();
+            assert_eq!(back.as_raw(), &d.rgb, "{c:?}");
         }
     }
 

@@ -9,16 +9,19 @@
 //! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
 //! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
+//! - [`bench`], [`stats`]: interleaved frame benchmarks and their statistics.
 //! - [`testdata`]: where tests find the shared data.
 //!
 //! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod bench;
 pub mod compare;
 pub mod frame;
 pub mod lighting;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod stats;
 pub mod testdata;
 pub mod vk;

@@ -1,13 +1,16 @@
 #version 450
-// Forward pass, fragment stage: the lecture's equation, unclamped (the display clamp happens at
-// PNG encoding; float outputs keep HDR values). Alpha = 1 marks covered pixels.
-// @variant ambient_none AMBIENT_MODEL=0u
-// @variant ambient_constant AMBIENT_MODEL=1u
-// @variant ambient_hemispheric AMBIENT_MODEL=2u
-// @variant ambient_sh4 AMBIENT_MODEL=3u
-// @variant ambient_sh9 AMBIENT_MODEL=4u
-// @variant ambient_cubemap AMBIENT_MODEL=5u
-// @variant ambient_six_direction AMBIENT_MODEL=6u
+// Forward pass, fragment stage: the lecture's equation, unclamped (a display target clamps on
+// write; float targets keep HDR values). Alpha = 1 marks covered pixels. Two-sided meshes are
+// shaded with the normal turned toward the viewer on back faces (one-sided ones are culled).
+//
+// `default` is the uber variant (everything decided at run time). The specialised variants
+// fix the ambient model, the light set, the specular and emission terms and the projection
+// (see include/features.glsl); engine/render/features.rs picks one from the scene and falls
+// back to the uber variant for a light set not listed here. `floor` writes a constant: the
+// cost of rasterization alone, for benchmarks.
+// @variants AMBIENT_MODEL=0|1|2|3|4|5|6 LIGHT_SET=-|0|100|200|10|20|1|2|110|101|11 SPECULAR=0|1 EMISSION=0|1 ORTHOGRAPHIC=0|1
+// @variant floor FLOOR=1
+#include "features.glsl"
 #include "layout.glsl"
 #include "draw.glsl"
 #include "ambient.glsl"
@@ -18,24 +21,65 @@ layout(location = 1) in vec3 v_world_normal;
 
 layout(location = 0) out vec4 out_color;
 
+#ifdef LIGHT_SET
+const uint DIR_LIGHTS = uint(LIGHT_SET) / 100u;
+const uint POINT_LIGHTS = (uint(LIGHT_SET) / 10u) % 10u;
+const uint SPOT_LIGHTS = uint(LIGHT_SET) % 10u;
+#endif
+
+#ifdef FLOOR
+void main() {
+    out_color = vec4(draw.diffuse_shininess.xyz, 1.0);
+}
+#else
 void main() {
     vec3 n = normalize(v_world_normal);
+    n = gl_FrontFacing ? n : -n;
     vec3 x = v_world_position;
+#if !SPECULAR
+    vec3 w_r = vec3(0.0); // unused: no specular term
+#else
+#ifdef ORTHOGRAPHIC
+#if ORTHOGRAPHIC
+    vec3 w_r = -frame.camera_forward;
+#else
+    vec3 w_r = normalize(frame.camera_position - x);
+#endif
+#else
     vec3 w_r = frame.projection_kind == PROJECTION_ORTHOGRAPHIC
         ? -frame.camera_forward
         : normalize(frame.camera_position - x);
+#endif
+#endif
     vec3 m_d = draw.diffuse_shininess.xyz;
+    vec3 m_s = draw.specular.xyz;
     float gamma = draw.diffuse_shininess.w;
     vec3 c = vec3(0.0);
-    for (uint i = 0u; i < frame.light_count; i++) {
-        c += direct_light(frame.lights[i], x, n, w_r, m_d, draw.specular.xyz, gamma);
+#ifdef LIGHT_SET
+    for (uint i = 0u; i < DIR_LIGHTS; i++) {
+        c += directional_light(frame.lights[i], n, w_r, m_d, m_s, gamma);
     }
-#ifdef AMBIENT_MODEL
-    uint model = AMBIENT_MODEL;
+    for (uint i = 0u; i < POINT_LIGHTS; i++) {
+        c += point_light(frame.lights[DIR_LIGHTS + i], x, n, w_r, m_d, m_s, gamma);
+    }
+    for (uint i = 0u; i < SPOT_LIGHTS; i++) {
+        c += spot_light(frame.lights[DIR_LIGHTS + POINT_LIGHTS + i], x, n, w_r, m_d, m_s, gamma);
+    }
 #else
-    uint model = frame.ambient_model;
+    for (uint i = 0u; i < frame.light_count; i++) {
+        c += direct_light(frame.lights[i], x, n, w_r, m_d, m_s, gamma);
+    }
 #endif
-    c += ambient_radiance(model, n) * draw.ambient.xyz;
+#ifdef AMBIENT_MODEL
+#if AMBIENT_MODEL != 0
+    c += ambient_radiance(uint(AMBIENT_MODEL), n) * draw.ambient.xyz;
+#endif
+#else
+    c += ambient_radiance(frame.ambient_model, n) * draw.ambient.xyz;
+#endif
+#if EMISSION
     c += draw.emission.xyz;
+#endif
     out_color = vec4(c, 1.0);
 }
+#endif

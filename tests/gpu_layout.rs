@@ -155,8 +155,8 @@ fn forward_fragment_bindings_are_the_uniforms_and_the_irradiance_cube() {
 #[test]
 fn every_module_is_valid_spirv_with_the_magic_number() {
     for m in generated::ALL {
-        assert_eq!(m.words[0], 0x0723_0203, "{} ({})", m.file, m.variant);
+        assert_eq!(m.words()[0], 0x0723_0203, "{} ({})", m.file, m.variant);
         // SPIR-V 1.3 as asked of naga's writer.
-        assert_eq!(m.words[1], 0x0001_0300, "{} ({})", m.file, m.variant);
+        assert_eq!(m.words()[1], 0x0001_0300, "{} ({})", m.file, m.variant);
     }
 }

@@ -174,7 +174,7 @@ fn every_term_matches_the_reference() {
 fn generic_and_specialized_shaders_agree_bit_for_bit() {
     common::with_gpu(|gpu| {
         let mut specialized = Renderer::with_selection(gpu, ShaderSelection::Specialized).unwrap();
-        let mut generic = Renderer::with_selection(gpu, ShaderSelection::Generic).unwrap();
+        let mut generic = Renderer::with_selection(gpu, ShaderSelection::Uber).unwrap();
         let text = base(LAMBERT_PHONG, &format!("{SUN}\n{HEMI}"));
         let scene = parse_scene(&text, Path::new("t"), Path::new(".")).unwrap();
         let a = specialized.render(&scene).unwrap();

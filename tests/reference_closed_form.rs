@@ -34,6 +34,8 @@ fn object(name: &str, mesh: Mesh, transform: Mat4, material: Material) -> Object
         mesh: Arc::new(mesh),
         transform,
         material,
+        // Drawn from both sides, as every closed form here assumes.
+        two_sided: true,
     }
 }
 

@@ -38,6 +38,7 @@ fn flat(name: &str, mesh: Arc<Mesh>, color: Vec3) -> Object {
             emission: color,
             ambient: None,
         },
+        two_sided: true,
     }
 }
 

@@ -1,11 +1,13 @@
 //! The `ambit` command line: render scenes on the GPU or with the CPU reference, compare
 //! images, fit and probe ambient models, and describe the device.
 
+mod bench;
+mod render;
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 
 use std::sync::Arc;
@@ -18,7 +20,6 @@ use ambit::lighting::sh::Window;
 use ambit::lighting::AmbientKind;
 use ambit::render::irradiance::IrradianceFilter;
 use ambit::render::probe::AmbientProbe;
-use ambit::render::Renderer;
 use ambit::scene::Ambient;
 use ambit::scene::Scene;
 use ambit::vk::{Gpu, GpuOptions, ValidationMode};
@@ -30,7 +31,8 @@ use ambit::vk::{Gpu, GpuOptions, ValidationMode};
     about = "Render and measure approximate ambient lighting on Vulkan"
 )]
 struct Cli {
-    /// Validation layer: auto (on when installed), require, off. Overrides AMBIT_VALIDATION.
+    /// Validation layer: off (the default), auto (on when installed), require. Overrides
+    /// AMBIT_VALIDATION.
     #[arg(long, global = true, value_parser = ["auto", "require", "off"])]
     validation: Option<String>,
     /// Use the Vulkan device whose name contains this text. Overrides AMBIT_DEVICE.
@@ -61,6 +63,50 @@ enum Command {
         /// Render with the CPU reference renderer instead of the GPU.
         #[arg(long)]
         reference: bool,
+        /// Print the scene's feature set, the shader variant chosen and why, the target format
+        /// and what the frame skips, then render.
+        #[arg(long)]
+        explain: bool,
+        /// PNG compression effort: fast, default or best.
+        #[arg(long, default_value = "fast")]
+        png_compression: String,
+        /// Colour target: auto (rgba8 for a PNG, rgba32f with --exr), rgba8, rgba16f, rgba32f.
+        #[arg(long, default_value = "auto")]
+        format: String,
+        /// Fragment shader: specialized (for the scene's features) or uber.
+        #[arg(long, default_value = "specialized")]
+        variant: String,
+    },
+    /// Measure frame times of scenes x shader variants x target formats, interleaved round by
+    /// round on one device.
+    Bench {
+        /// Scene files (TOML).
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// Measured frames per case.
+        #[arg(long, default_value_t = 30)]
+        frames: usize,
+        /// Warm-up frames per case (after the first, which is always discarded).
+        #[arg(long, default_value_t = 5)]
+        warmup: usize,
+        /// Variants to measure (repeat or comma-separate): specialized, uber, floor.
+        #[arg(long, default_values_t = ["specialized".to_string(), "uber".to_string(), "floor".to_string()])]
+        variant: Vec<String>,
+        /// Colour targets to measure (repeat or comma-separate): auto, rgba8, rgba16f, rgba32f.
+        #[arg(long, default_values_t = ["auto".to_string()])]
+        format: Vec<String>,
+        /// Override the scenes' width in pixels.
+        #[arg(long)]
+        width: Option<u32>,
+        /// Override the scenes' height in pixels.
+        #[arg(long)]
+        height: Option<u32>,
+        /// PNG compression effort for the encode timing: fast, default or best.
+        #[arg(long, default_value = "fast")]
+        png_compression: String,
+        /// Write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Compare two images (PNG or EXR): prints metrics, exits non-zero over tolerance.
     Compare {
@@ -231,14 +277,48 @@ fn run(cli: &Cli) -> Result<ExitCode> {
             width,
             height,
             reference,
-        } => render(
-            cli,
-            scene.as_deref(),
-            out,
-            exr.as_deref(),
-            *width,
-            *height,
-            *reference,
+            explain,
+            png_compression,
+            format,
+            variant,
+        } => render::render(
+            &gpu_options(cli),
+            &render::RenderArgs {
+                scene: scene.as_deref(),
+                out,
+                exr: exr.as_deref(),
+                width: *width,
+                height: *height,
+                reference: *reference,
+                explain: *explain,
+                png_compression,
+                format,
+                variant,
+            },
+        ),
+        Command::Bench {
+            scenes,
+            frames,
+            warmup,
+            variant,
+            format,
+            width,
+            height,
+            png_compression,
+            json,
+        } => bench::bench(
+            &gpu_options(cli),
+            &bench::BenchArgs {
+                scenes,
+                frames: *frames,
+                warmup: *warmup,
+                variants: variant,
+                formats: format,
+                width: *width,
+                height: *height,
+                png_compression,
+                json: json.as_deref(),
+            },
         ),
         Command::Compare {
             actual,
@@ -286,6 +366,7 @@ fn info(cli: &Cli) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Checks an output path's extension and that its folder exists.
 fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
     let got = path
         .extension()
@@ -308,77 +389,12 @@ fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
     Ok(())
 }
 
+/// A scene file, or the built-in default scene.
 fn load_scene(path: Option<&Path>) -> Result<Scene> {
     Ok(match path {
         Some(p) => ambit::scene::file::load_scene(p)?,
         None => ambit::scene::default_scene(),
     })
-}
-
-#[allow(clippy::too_many_arguments)]
-fn render(
-    cli: &Cli,
-    scene_path: Option<&Path>,
-    out: &Path,
-    exr: Option<&Path>,
-    width: Option<u32>,
-    height: Option<u32>,
-    reference: bool,
-) -> Result<ExitCode> {
-    check_output(out, "png", "--out")?;
-    if let Some(e) = exr {
-        check_output(e, "exr", "--exr")?;
-    }
-    let mut scene = load_scene(scene_path)?;
-    for (flag, v) in [("--width", width), ("--height", height)] {
-        if v == Some(0) {
-            bail!("{flag} must be at least 1");
-        }
-    }
-    scene.width = width.unwrap_or(scene.width);
-    scene.height = height.unwrap_or(scene.height);
-    let name = scene_path.map_or("the built-in default scene".to_string(), |p| {
-        p.display().to_string()
-    });
-
-    let start = Instant::now();
-    let frame: Frame = if reference {
-        let r = ambit::reference::render(&scene, &ambit::reference::ReferenceOptions::default())?;
-        r.frame
-    } else {
-        let gpu = Gpu::new(&gpu_options(cli))?;
-        let limit = gpu.info().max_image_dimension_2d;
-        if scene.width > limit || scene.height > limit {
-            bail!(
-                "{}x{} exceeds the device's largest image ({limit}x{limit}); use --width/--height",
-                scene.width,
-                scene.height
-            );
-        }
-        let mut renderer = Renderer::new(&gpu)?;
-        let frame = renderer.render(&scene)?;
-        for (pass, ms) in &renderer.last_pass_times().passes {
-            log::info!("gpu pass {pass}: {ms:.3} ms");
-        }
-        frame
-    };
-    let elapsed = start.elapsed();
-    frame.save_png(out).context("writing the PNG")?;
-    if let Some(e) = exr {
-        frame.save_exr(e).context("writing the EXR")?;
-    }
-    println!(
-        "rendered {name} at {}x{} with the {} in {:.1} ms",
-        scene.width,
-        scene.height,
-        if reference { "CPU reference" } else { "GPU" },
-        elapsed.as_secs_f64() * 1e3
-    );
-    println!("wrote {}", out.display());
-    if let Some(e) = exr {
-        println!("wrote {}", e.display());
-    }
-    Ok(ExitCode::SUCCESS)
 }
 
 fn compare(

@@ -6,8 +6,9 @@
 //! the top-left rule (`raster.rs`), and the lecture's shading equation in `f64` (`shade.rs`);
 //! each file's header states the rules it implements.
 //!
-//! Pipeline state it mirrors: one sample per pixel at the pixel centre, no culling (both
-//! facings drawn), depth test LESS against 1.0, objects drawn in scene order and triangles in
+//! Pipeline state it mirrors: one sample per pixel at the pixel centre, back faces culled on
+//! one-sided objects and shaded with the normal turned toward the viewer on two-sided ones
+//! (conventions.md "Faces"), depth test LESS against 1.0, objects drawn in scene order and triangles in
 //! index order, depth clipped to [0, 1]. The output is the unclamped linear radiance with
 //! alpha 1 where something was drawn and `(background, 0)` elsewhere.
 //!
@@ -111,7 +112,14 @@ pub fn render(scene: &Scene, options: &ReferenceOptions) -> Result<ReferenceFram
     let mut vertices = Vec::with_capacity(scene.objects.len());
     for (index, object) in scene.objects.iter().enumerate() {
         let verts = vertex::transform_vertices(&object.mesh, &object.transform, &view_proj);
-        let tris = raster::setup_object(&vp, guard, index as u32, &object.mesh.indices, &verts);
+        let tris = raster::setup_object(
+            &vp,
+            guard,
+            index as u32,
+            &object.mesh.indices,
+            &verts,
+            !object.two_sided,
+        );
         rasterize_parallel(&vp, &tris, &mut fragments, threads);
         vertices.push(verts);
     }
@@ -294,6 +302,9 @@ fn shade_pixel(
     for (k, &bk) in b.iter().enumerate() {
         x += corner(k).world * bk;
         n += corner(k).normal * bk;
+    }
+    if !f.front {
+        n = -n;
     }
     shading.shade(&object.material, x, n).as_vec3().extend(1.0)
 }

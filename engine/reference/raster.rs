@@ -9,7 +9,11 @@
 //!   [`super::clip`] bounds every coordinate by 2^29 units, so no product overflows).
 //! - A sample is covered when it is strictly inside all three edges, or on an edge that is a
 //!   *top* edge (horizontal, the triangle below it in the y-down framebuffer) or a *left* edge
-//!   (the triangle to its right): the top-left rule. Both facings are drawn.
+//!   (the triangle to its right): the top-left rule.
+//! - Facing: Vulkan's signed area `a = −½ Σ (x_i y_{i+1} − x_{i+1} y_i)` in framebuffer
+//!   coordinates; `a > 0` is counter-clockwise, the front face (`VK_FRONT_FACE_COUNTER_CLOCKWISE`).
+//!   One-sided objects drop back faces (`VK_CULL_MODE_BACK_BIT`); two-sided ones keep both
+//!   and record the facing for the shading pass.
 //! - Depth is interpolated linearly in screen space from the screen barycentrics; attributes
 //!   perspective-correctly (`λ_k / w_k`, renormalized).
 //! - Depth test LESS against a buffer cleared to 1.0; the buffer stores `f32` like a
@@ -37,6 +41,8 @@ pub(crate) struct Fragment {
     /// Perspective-correct barycentrics of the sample with respect to the original
     /// (unclipped) triangle's vertices 1 and 2; vertex 0 gets `1 − b1 − b2`.
     pub bary: [f64; 2],
+    /// Whether the triangle faces the viewer (`gl_FrontFacing`).
+    pub front: bool,
 }
 
 impl Fragment {
@@ -46,6 +52,7 @@ impl Fragment {
         object: NO_OBJECT,
         triangle: 0,
         bary: [0.0; 2],
+        front: true,
     };
 }
 
@@ -100,6 +107,8 @@ pub(crate) struct ScreenTriangle {
     bary: [DVec3; 3],
     /// Twice the signed area in fixed-point units² (> 0).
     area: i64,
+    /// Vulkan front face (counter-clockwise in the framebuffer).
+    front: bool,
     /// Inclusive ranges of the pixel columns and rows whose centres the bounding box holds.
     columns: (u32, u32),
     rows: (u32, u32),
@@ -118,8 +127,14 @@ fn is_top_left(ax: i64, ay: i64, bx: i64, by: i64) -> bool {
 }
 
 /// Sets up one triangle from three clip-space vertices; `None` when it has zero area in the
-/// snapped coordinates or covers no pixel centre of the viewport.
-fn setup(vp: &Viewport, v: [ClipVertex; 3], object: u32, triangle: u32) -> Option<ScreenTriangle> {
+/// snapped coordinates, is a culled back face, or covers no pixel centre of the viewport.
+fn setup(
+    vp: &Viewport,
+    v: [ClipVertex; 3],
+    object: u32,
+    triangle: u32,
+    cull_back: bool,
+) -> Option<ScreenTriangle> {
     let (w, h) = (vp.width as f64, vp.height as f64);
     let mut t = ScreenTriangle {
         object,
@@ -130,6 +145,7 @@ fn setup(vp: &Viewport, v: [ClipVertex; 3], object: u32, triangle: u32) -> Optio
         inv_w: [0.0; 3],
         bary: [DVec3::ZERO; 3],
         area: 0,
+        front: true,
         columns: (0, 0),
         rows: (0, 0),
     };
@@ -149,6 +165,11 @@ fn setup(vp: &Viewport, v: [ClipVertex; 3], object: u32, triangle: u32) -> Optio
     if t.area == 0 {
         return None;
     }
+    // `edge` is the y-down shoelace sum, −2a in Vulkan's terms: negative is counter-clockwise.
+    t.front = t.area < 0;
+    if cull_back && !t.front {
+        return None;
+    }
     if t.area < 0 {
         t.x.swap(1, 2);
         t.y.swap(1, 2);
@@ -166,7 +187,7 @@ fn setup(vp: &Viewport, v: [ClipVertex; 3], object: u32, triangle: u32) -> Optio
 }
 
 /// Clips and sets up every triangle of one object, in index order (a clipped triangle becomes
-/// a fan of triangles, kept in polygon order).
+/// a fan of triangles, kept in polygon order); back faces are dropped when `cull_back`.
 ///
 /// `indices` must be in range for `vertices` (checked by the caller).
 pub(crate) fn setup_object(
@@ -175,6 +196,7 @@ pub(crate) fn setup_object(
     object: u32,
     indices: &[u32],
     vertices: &[VertexOut],
+    cull_back: bool,
 ) -> Vec<ScreenTriangle> {
     let mut clipper = Clipper::default();
     let mut out = Vec::with_capacity(indices.len() / 3);
@@ -183,7 +205,7 @@ pub(crate) fn setup_object(
         let polygon = clipper.clip(clip, guard);
         for i in 1..polygon.len().saturating_sub(1) {
             let fan = [polygon[0], polygon[i], polygon[i + 1]];
-            out.extend(setup(vp, fan, object, triangle as u32));
+            out.extend(setup(vp, fan, object, triangle as u32, cull_back));
         }
     }
     out
@@ -242,6 +264,7 @@ fn write_fragment(t: &ScreenTriangle, e: [i64; 3], frag: &mut Fragment) {
         object: t.object,
         triangle: t.triangle,
         bary: [b.y, b.z],
+        front: t.front,
     };
 }
 

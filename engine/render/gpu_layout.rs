@@ -192,6 +192,7 @@ pub fn pack_ambient(model: &AmbientModel) -> PackedAmbient {
 
 impl FrameUniforms {
     /// Packs the camera, lights and ambient model of a frame of size `width × height`.
+    /// Lights are packed grouped by kind: directional, point, then spot.
     ///
     /// # Panics
     /// If there are more than [`MAX_LIGHTS`] lights (scene loading rejects that earlier).
@@ -226,8 +227,12 @@ impl FrameUniforms {
         };
         u.camera_forward = camera.forward().to_array();
         u.light_count = lights.len() as u32;
-        for (slot, l) in u.lights.iter_mut().zip(lights) {
-            *slot = GpuLight::new(l);
+        // Packed by kind (directional, point, spot; scene order within a kind): the
+        // specialised shaders loop over each kind with a constant count (`LIGHT_SET`).
+        let mut packed: Vec<GpuLight> = lights.iter().map(GpuLight::new).collect();
+        packed.sort_by_key(|g| g.kind);
+        for (slot, g) in u.lights.iter_mut().zip(packed) {
+            *slot = g;
         }
         let (kind, params) = ambient;
         u.ambient_model = kind as u32;

@@ -1,11 +1,14 @@
-//! Rendering on the GPU: layouts shared with the shaders, passes and the renderer.
+//! Rendering on the GPU: layouts shared with the shaders, feature analysis, passes and the
+//! renderer.
 
+pub mod features;
 pub mod gpu_layout;
+pub mod irradiance;
+pub mod probe;
+pub mod readback;
 pub mod renderer;
 pub mod shaders;
 pub mod targets;
 
-pub use renderer::{PassTimes, RenderError, Renderer, ShaderSelection};
-pub mod irradiance;
-pub mod probe;
-pub mod readback;
+pub use features::{FeatureSet, OutputNeeds, ShaderSelection, TargetFormat, VariantChoice};
+pub use renderer::{FrameOptions, FramePlan, PassTimes, RenderError, Renderer};

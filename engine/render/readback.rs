@@ -1,26 +1,29 @@
-//! Reading RGBA32F images back to the host through a buffer with a padded row pitch.
+//! Reading images back to the host through a buffer with a padded row pitch.
 #![forbid(unsafe_code)]
 
 use ash::vk;
 use glam::Vec4;
 
 use crate::vk::sync::{BufferState, ImageState};
-use crate::vk::{Buffer, BufferDesc, Gpu, Image, MemoryLocation, Recorder, RowPitch, VkError};
+use crate::vk::{
+    texel_size, Buffer, BufferDesc, Gpu, Image, MemoryLocation, Recorder, RowPitch, VkError,
+};
 
 /// Row alignment of readback buffers (bytes): a real pitch, so every reader must honour it.
 pub const READBACK_ROW_ALIGN: u32 = 256;
 
-/// A host-visible buffer sized for every layer of one RGBA32F image, rows
+/// A host-visible buffer sized for every layer of one image, rows
 /// [`READBACK_ROW_ALIGN`]-aligned, layers one after the other.
 pub struct Readback {
     buffer: Buffer,
     pitch: RowPitch,
     width: u32,
     rows: u32,
+    texel: u32,
 }
 
 impl Readback {
-    /// A readback buffer for `image` (RGBA32F, any layer count).
+    /// A readback buffer for `image` (any colour format, any layer count).
     pub fn new(gpu: &Gpu, name: &str, image: &Image) -> Result<Readback, VkError> {
         Self::with_align(gpu, name, image, READBACK_ROW_ALIGN)
     }
@@ -48,6 +51,7 @@ impl Readback {
             pitch,
             width: image.width(),
             rows,
+            texel: texel_size(image.desc().format),
         })
     }
 
@@ -68,10 +72,25 @@ impl Readback {
         );
     }
 
-    /// The texels read by the last submission that recorded [`Readback::record`], rows
-    /// unpadded, layer after layer.
+    /// The RGBA32F texels read by the last submission that recorded [`Readback::record`],
+    /// rows unpadded, layer after layer.
+    ///
+    /// # Panics
+    /// If the image was not RGBA32F.
     pub fn texels(&self) -> Vec<Vec4> {
+        assert_eq!(self.texel, 16, "texels() reads RGBA32F images");
         unpack_rgba32f(self.buffer.read(), self.width, self.rows, self.pitch.bytes)
+    }
+
+    /// The rows read by the last submission, each `width × texel size` bytes straight from
+    /// the mapped buffer (no copy), layer after layer.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &[u8]> + '_ {
+        let bytes = self.buffer.read();
+        let (pitch, tight) = (
+            self.pitch.bytes as usize,
+            (self.width * self.texel) as usize,
+        );
+        (0..self.rows as usize).map(move |r| &bytes[r * pitch..r * pitch + tight])
     }
 }
 
@@ -89,9 +108,41 @@ pub fn unpack_rgba32f(bytes: &[u8], width: u32, rows: u32, pitch: u32) -> Vec<Ve
     out
 }
 
+/// The value of an IEEE 754 binary16 bit pattern (exact: every half is an `f32`).
+pub fn half_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0f32 } else { 1.0 };
+    let exponent = ((h >> 10) & 0x1f) as i32;
+    let mantissa = (h & 0x3ff) as f32;
+    match exponent {
+        0 => sign * mantissa * (2.0f32).powi(-24),
+        31 if mantissa == 0.0 => sign * f32::INFINITY,
+        31 => f32::NAN,
+        e => sign * (1.0 + mantissa / 1024.0) * (2.0f32).powi(e - 15),
+    }
+}
+
+/// [`half_to_f32`] of every bit pattern, built once (256 KiB): readback converts 8 M halves
+/// per 1080p frame.
+pub fn half_table() -> &'static [f32] {
+    static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| (0..=u16::MAX).map(half_to_f32).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn halves_decode_to_their_published_values() {
+        assert_eq!(half_to_f32(0x3c00), 1.0);
+        assert_eq!(half_to_f32(0xc000), -2.0);
+        assert_eq!(half_to_f32(0x7bff), 65504.0);
+        assert_eq!(half_to_f32(0x0001), 2.0f32.powi(-24));
+        assert_eq!(half_to_f32(0x3555), 0.333_251_95);
+        assert_eq!(half_to_f32(0x7c00), f32::INFINITY);
+        assert!(half_to_f32(0x7e00).is_nan());
+        assert_eq!(half_to_f32(0x8000), 0.0);
+    }
 
     #[test]
     fn unpacking_skips_the_row_padding() {

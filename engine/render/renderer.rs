@@ -1,5 +1,8 @@
-//! The renderer: uploads a scene, draws it with the forward pass into an HDR target and reads
-//! the frame back. Pipelines, meshes and targets are prepared lazily (on first use) and cached.
+//! The renderer: uploads a scene, draws it with the forward pass into a target of the format
+//! its outputs need, and reads the frame back. Pipelines (one per fragment variant, target
+//! format and depth use), descriptor sets, meshes, irradiance cubes and targets are created on
+//! first need and kept; a steady-state frame allocates nothing on the GPU: it rewrites the
+//! one uniform buffer, records and submits.
 #![forbid(unsafe_code)]
 
 use std::collections::HashMap;
@@ -7,21 +10,26 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::features::{choose_variant, FeatureSet, OutputNeeds, VariantChoice};
 use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms, PackedAmbient};
 use super::irradiance::IrradianceFilter;
 use super::readback::Readback;
 use super::shaders;
-use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
-use crate::frame::Frame;
+use super::targets::{Targets, DEPTH_FORMAT};
+use crate::frame::{DisplayImage, Frame};
 use crate::lighting::cubemap::Cubemap;
 use crate::lighting::environment::Environment;
-use crate::lighting::{AmbientKind, AmbientModel};
+use crate::lighting::AmbientKind;
+use crate::lighting::AmbientModel;
 use crate::scene::{Ambient, Mesh, Scene, MAX_LIGHTS};
+use crate::vk::shader::ShaderModuleInfo;
 use crate::vk::sync::{BufferState, ImageState};
 use crate::vk::{
     Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, GraphicsDesc, Image, ImageDesc,
     MemoryLocation, Program, RowPitch, Sampler, TimestampPool, VertexLayout, VkError,
 };
+
+pub use super::features::{ShaderSelection, TargetFormat};
 
 /// A failure while rendering.
 #[derive(Debug, thiserror::Error)]
@@ -38,21 +46,58 @@ pub enum RenderError {
     },
     #[error("{0}")]
     Unsupported(String),
+    #[error("no frame has been read back yet")]
+    NothingRead,
 }
 
-/// How the forward pass picks its fragment shader.
+/// How one frame is rendered: which fragment shader and which colour target.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ShaderSelection {
-    /// One variant per ambient model, compiled with only that model (`AMBIENT_MODEL` define).
-    Specialized,
-    /// The generic variant that switches on the uniform block's `ambient_model`.
-    Generic,
+pub struct FrameOptions {
+    pub selection: ShaderSelection,
+    pub format: TargetFormat,
+}
+
+impl FrameOptions {
+    /// The specialised variant into the cheapest target that serves `needs`.
+    pub fn for_outputs(needs: OutputNeeds) -> FrameOptions {
+        FrameOptions {
+            selection: ShaderSelection::Specialized,
+            format: TargetFormat::for_outputs(needs),
+        }
+    }
+}
+
+impl Default for FrameOptions {
+    /// Float output (what [`Renderer::render`] returns).
+    fn default() -> Self {
+        FrameOptions::for_outputs(OutputNeeds::FLOAT)
+    }
+}
+
+/// What a frame will run: the scene's features, the chosen fragment variant and the target.
+#[derive(Clone, Debug)]
+pub struct FramePlan {
+    pub features: FeatureSet,
+    pub variant: VariantChoice,
+    pub format: TargetFormat,
+    /// Whether the depth attachment is used (it is never stored).
+    pub depth: bool,
 }
 
 /// GPU time of each pass of the last frame, in milliseconds.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PassTimes {
     pub passes: Vec<(&'static str, f64)>,
+}
+
+impl PassTimes {
+    /// The time of pass `name`, if it ran.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.passes
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+    }
 }
 
 /// Identity of a GPU irradiance cube: the address of its source (kept alive in the cache).
@@ -68,6 +113,14 @@ enum CubeSource {
     Environment(Arc<Environment>),
 }
 
+/// A forward pipeline: fragment module, colour format, depth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    fragment: *const ShaderModuleInfo,
+    format: TargetFormat,
+    depth: bool,
+}
+
 struct GpuMesh {
     vertices: Buffer,
     indices: Buffer,
@@ -78,9 +131,15 @@ struct GpuMesh {
 pub struct Renderer {
     gpu: Gpu,
     selection: ShaderSelection,
-    programs: HashMap<Option<AmbientKind>, Program>,
+    pipelines: HashMap<PipelineKey, Program>,
+    /// Descriptor sets by pipeline and bound cube (they point at `uniforms`).
+    sets: HashMap<(PipelineKey, Option<CubeKey>), DescriptorSet>,
+    /// The per-frame uniform block, rewritten every frame (frames are synchronous).
+    uniforms: Buffer,
     meshes: HashMap<*const Mesh, (Arc<Mesh>, GpuMesh)>,
     targets: Option<Targets>,
+    /// Whether `targets` holds a frame read back since they were (re)created.
+    read: bool,
     sampler: Sampler,
     /// 1×1 black cube bound when the ambient model samples no cubemap.
     empty_cube: Image,
@@ -144,12 +203,12 @@ pub fn upload_cubemap(gpu: &Gpu, name: &str, map: &Cubemap) -> Result<Image, VkE
 }
 
 impl Renderer {
-    /// A renderer on `gpu` using specialized shaders.
+    /// A renderer on `gpu` using specialised shaders.
     pub fn new(gpu: &Gpu) -> Result<Renderer, RenderError> {
         Self::with_selection(gpu, ShaderSelection::Specialized)
     }
 
-    /// A renderer with an explicit shader selection.
+    /// A renderer whose [`Renderer::render`] uses `selection`.
     pub fn with_selection(gpu: &Gpu, selection: ShaderSelection) -> Result<Renderer, RenderError> {
         let black = Cubemap {
             size: 1,
@@ -158,9 +217,20 @@ impl Renderer {
         Ok(Renderer {
             gpu: gpu.clone(),
             selection,
-            programs: HashMap::new(),
+            pipelines: HashMap::new(),
+            sets: HashMap::new(),
+            uniforms: Buffer::new(
+                gpu,
+                &BufferDesc::new(
+                    "frame uniforms",
+                    std::mem::size_of::<FrameUniforms>() as u64,
+                    vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    MemoryLocation::CpuToGpu,
+                ),
+            )?,
             meshes: HashMap::new(),
             targets: None,
+            read: false,
             sampler: Sampler::linear_clamp(gpu, "irradiance sampler")?,
             empty_cube: upload_cubemap(gpu, "empty cube", &black)?,
             filter: None,
@@ -180,30 +250,46 @@ impl Renderer {
         &self.last_times
     }
 
-    fn program(&mut self, kind: AmbientKind) -> Result<&Program, RenderError> {
-        let key = match self.selection {
-            ShaderSelection::Specialized => Some(kind),
-            ShaderSelection::Generic => None,
+    /// Number of forward pipelines created so far.
+    pub fn pipeline_count(&self) -> usize {
+        self.pipelines.len()
+    }
+
+    /// What [`Renderer::draw`] would run for `scene` with `options` (no GPU work).
+    pub fn plan(scene: &Scene, options: &FrameOptions) -> FramePlan {
+        let needs = OutputNeeds {
+            display: !options.format.is_float(),
+            float: options.format.is_float(),
         };
-        if !self.programs.contains_key(&key) {
-            let variant = match key {
-                Some(k) => format!("ambient_{}", k.name()),
-                None => "default".to_string(),
-            };
+        let features = FeatureSet::of(scene, needs);
+        FramePlan {
+            variant: choose_variant(&features, options.selection),
+            features,
+            format: options.format,
+            depth: true,
+        }
+    }
+
+    fn pipeline(
+        &mut self,
+        key: PipelineKey,
+        fragment: &'static ShaderModuleInfo,
+    ) -> Result<(), RenderError> {
+        if !self.pipelines.contains_key(&key) {
             let program = Program::graphics(
                 &self.gpu,
                 &GraphicsDesc {
                     name: "forward",
                     vertex: shaders::module("forward.vert", "default"),
-                    fragment: shaders::module("forward.frag", &variant),
+                    fragment,
                     vertex_layout: vertex_layout(),
-                    color_format: COLOR_FORMAT,
-                    depth_format: Some(DEPTH_FORMAT),
+                    color_format: key.format.vk(),
+                    depth_format: key.depth.then_some(DEPTH_FORMAT),
                 },
             )?;
-            self.programs.insert(key, program);
+            self.pipelines.insert(key, program);
         }
-        Ok(&self.programs[&key])
+        Ok(())
     }
 
     fn upload_mesh(&mut self, name: &str, mesh: &Arc<Mesh>) -> Result<(), RenderError> {
@@ -247,14 +333,21 @@ impl Renderer {
         Ok(())
     }
 
-    fn targets(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
+    fn targets(
+        &mut self,
+        width: u32,
+        height: u32,
+        format: TargetFormat,
+        depth: bool,
+    ) -> Result<(), RenderError> {
         let fits = self
             .targets
             .as_ref()
-            .is_some_and(|t| t.width() == width && t.height() == height);
+            .is_some_and(|t| t.fits(width, height, format, depth));
         if !fits {
             self.targets = None;
-            self.targets = Some(Targets::new(&self.gpu, width, height)?);
+            self.read = false;
+            self.targets = Some(Targets::new(&self.gpu, width, height, format, depth)?);
         }
         Ok(())
     }
@@ -309,19 +402,99 @@ impl Renderer {
         self.cubes.len()
     }
 
-    /// Renders `scene` and returns the linear HDR frame (alpha = coverage).
+    /// Renders `scene` with this renderer's shader selection into a float target and returns
+    /// the linear HDR frame (alpha = coverage).
     pub fn render(&mut self, scene: &Scene) -> Result<Frame, RenderError> {
+        let options = FrameOptions {
+            selection: self.selection,
+            format: TargetFormat::Rgba32F,
+        };
+        self.render_with(scene, &options)?;
+        self.frame()
+    }
+
+    /// Renders `scene` and reads the frame back; take it with [`Renderer::frame`] or
+    /// [`Renderer::display_image`].
+    pub fn render_with(
+        &mut self,
+        scene: &Scene,
+        options: &FrameOptions,
+    ) -> Result<FramePlan, RenderError> {
+        self.frame_pass(scene, options, true)
+    }
+
+    /// Renders `scene` without reading it back (what a benchmark frame measures).
+    pub fn draw(
+        &mut self,
+        scene: &Scene,
+        options: &FrameOptions,
+    ) -> Result<FramePlan, RenderError> {
+        self.frame_pass(scene, options, false)
+    }
+
+    /// Reads back the target of the last [`Renderer::draw`] (or render) on its own.
+    pub fn read_back(&mut self) -> Result<(), RenderError> {
+        let targets = self.targets.as_ref().ok_or(RenderError::NothingRead)?;
+        self.gpu.submit("read back", |rec| {
+            targets.record_readback(rec);
+            Ok(())
+        })?;
+        self.read = true;
+        Ok(())
+    }
+
+    /// The linear float frame last read back.
+    pub fn frame(&self) -> Result<Frame, RenderError> {
+        self.read_targets().map(Targets::frame)
+    }
+
+    /// The display image (8-bit sRGB RGB) last read back.
+    pub fn display_image(&self) -> Result<DisplayImage, RenderError> {
+        self.read_targets().map(Targets::display_image)
+    }
+
+    fn read_targets(&self) -> Result<&Targets, RenderError> {
+        match &self.targets {
+            Some(t) if self.read => Ok(t),
+            _ => Err(RenderError::NothingRead),
+        }
+    }
+
+    fn frame_pass(
+        &mut self,
+        scene: &Scene,
+        options: &FrameOptions,
+        read_back: bool,
+    ) -> Result<FramePlan, RenderError> {
         if scene.lights.len() > MAX_LIGHTS {
             return Err(RenderError::TooManyLights(scene.lights.len()));
         }
+        let plan = Self::plan(scene, options);
         let (packed, cube_key) = self.prepare_ambient(&scene.ambient)?;
-        let kind = packed.0;
-        self.targets(scene.width, scene.height)?;
+        self.targets(scene.width, scene.height, plan.format, plan.depth)?;
         for o in &scene.objects {
             self.upload_mesh(&o.name, &o.mesh)?;
         }
-        self.program(kind)?;
-
+        let key = PipelineKey {
+            fragment: plan.variant.module,
+            format: plan.format,
+            depth: plan.depth,
+        };
+        self.pipeline(key, plan.variant.module)?;
+        let set_key = (key, cube_key);
+        if !self.sets.contains_key(&set_key) {
+            let cube = cube_key.map_or(&self.empty_cube, |k| &self.cubes[&k].1);
+            let set = DescriptorSet::new(
+                &self.gpu,
+                &self.pipelines[&key],
+                &[
+                    (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
+                    (1, DescriptorWrite::SampledImage(cube)),
+                    (2, DescriptorWrite::Sampler(&self.sampler)),
+                ],
+            )?;
+            self.sets.insert(set_key, set);
+        }
         let uniforms = FrameUniforms::with_packed_ambient(
             &scene.camera,
             scene.width,
@@ -329,36 +502,13 @@ impl Renderer {
             &scene.lights,
             packed,
         );
-        let uniform_buffer = Buffer::with_data(
-            &self.gpu,
-            "frame uniforms",
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            bytemuck::bytes_of(&uniforms),
-        )?;
-        let key = match self.selection {
-            ShaderSelection::Specialized => Some(kind),
-            ShaderSelection::Generic => None,
-        };
-        let program = &self.programs[&key];
-        let cube = cube_key.map_or(&self.empty_cube, |k| &self.cubes[&k].1);
-        let set = DescriptorSet::new(
-            &self.gpu,
-            program,
-            &[
-                (0, DescriptorWrite::UniformBuffer(&uniform_buffer)),
-                (1, DescriptorWrite::SampledImage(cube)),
-                (2, DescriptorWrite::Sampler(&self.sampler)),
-            ],
-        )?;
+        // The previous frame has completed (submissions are synchronous).
+        self.uniforms.write(0, bytemuck::bytes_of(&uniforms));
+
+        let program = &self.pipelines[&key];
+        let set = &self.sets[&set_key];
         let targets = self.targets.as_ref().expect("targets prepared above");
-        let draws: Vec<(&GpuMesh, DrawPush)> = scene
-            .objects
-            .iter()
-            .map(|o| {
-                let (_, m) = &self.meshes[&Arc::as_ptr(&o.mesh)];
-                (m, DrawPush::new(o.transform, &o.material))
-            })
-            .collect();
+        let meshes = &self.meshes;
         let clear = [
             scene.background.x,
             scene.background.y,
@@ -372,34 +522,47 @@ impl Renderer {
                 rec.write_timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
             }
             targets.begin(rec);
-            rec.begin_rendering(&targets.color, clear, Some(&targets.depth));
+            rec.begin_rendering(&targets.color, clear, targets.depth.as_ref());
             rec.bind_program(program);
-            rec.bind_set(&set);
-            for (mesh, push) in &draws {
-                rec.push_constants(push);
-                rec.bind_mesh(&mesh.vertices, &mesh.indices);
+            rec.bind_set(set);
+            let mut cull: Option<bool> = None;
+            let mut bound: Option<*const Mesh> = None;
+            for o in &scene.objects {
+                let mesh_key = Arc::as_ptr(&o.mesh);
+                let (_, mesh) = &meshes[&mesh_key];
+                if cull != Some(!o.two_sided) {
+                    rec.set_cull_back(!o.two_sided);
+                    cull = Some(!o.two_sided);
+                }
+                if bound != Some(mesh_key) {
+                    rec.bind_mesh(&mesh.vertices, &mesh.indices);
+                    bound = Some(mesh_key);
+                }
+                rec.push_constants(&DrawPush::new(o.transform, &o.material));
                 rec.draw_indexed(mesh.count);
             }
             rec.end_rendering();
             if let Some(ts) = timestamps {
                 rec.write_timestamp(ts, 1, vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT);
             }
-            targets.record_readback(rec);
-            if let Some(ts) = timestamps {
-                rec.write_timestamp(ts, 2, vk::PipelineStageFlags2::COPY);
+            if read_back {
+                targets.record_readback(rec);
+                if let Some(ts) = timestamps {
+                    rec.write_timestamp(ts, 2, vk::PipelineStageFlags2::COPY);
+                }
             }
             Ok(())
         })?;
+        self.read = read_back;
         if let Some(ts) = timestamps {
-            let t = ts.read_ns(3)?;
-            self.last_times = PassTimes {
-                passes: vec![
-                    ("forward", (t[1] - t[0]) / 1e6),
-                    ("readback", (t[2] - t[1]) / 1e6),
-                ],
-            };
+            let t = ts.read_ns(if read_back { 3 } else { 2 })?;
+            let mut passes = vec![("forward", (t[1] - t[0]) / 1e6)];
+            if read_back {
+                passes.push(("readback", (t[2] - t[1]) / 1e6));
+            }
+            self.last_times = PassTimes { passes };
         }
-        Ok(targets.frame())
+        Ok(plan)
     }
 }
 

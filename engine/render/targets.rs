@@ -1,53 +1,76 @@
-//! Offscreen render targets and their readback.
+//! Offscreen render targets (colour in the format the outputs need, optional depth) and their
+//! readback as display or float images.
 #![forbid(unsafe_code)]
 
 use ash::vk;
+use glam::Vec4;
 
-use super::readback::Readback;
-use crate::frame::Frame;
+use super::features::TargetFormat;
+use super::readback::{half_table, Readback};
+use crate::frame::{srgb8_to_linear, DisplayImage, Frame};
 use crate::vk::sync::ImageState;
 use crate::vk::{Gpu, Image, ImageDesc, Recorder, VkError};
 
-/// Colour format of the HDR target: 32-bit float so the comparison with the f64 reference is
-/// limited by shading, not storage.
-pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
-/// Depth format.
+/// Depth format (the reference stores depth as `f32` too).
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
-/// A colour + depth target of one size with its host-visible readback buffer.
+impl TargetFormat {
+    /// The Vulkan format.
+    pub fn vk(self) -> vk::Format {
+        match self {
+            TargetFormat::Rgba8Srgb => vk::Format::R8G8B8A8_SRGB,
+            TargetFormat::Rgba16F => vk::Format::R16G16B16A16_SFLOAT,
+            TargetFormat::Rgba32F => vk::Format::R32G32B32A32_SFLOAT,
+        }
+    }
+}
+
+/// A colour (+ depth) target of one size and format with its host-visible readback buffer.
 pub struct Targets {
     pub color: Image,
-    pub depth: Image,
+    pub depth: Option<Image>,
+    format: TargetFormat,
     readback: Readback,
 }
 
 impl Targets {
     /// Creates targets of `width × height` (checked against the device's limits).
-    pub fn new(gpu: &Gpu, width: u32, height: u32) -> Result<Targets, VkError> {
+    pub fn new(
+        gpu: &Gpu,
+        width: u32,
+        height: u32,
+        format: TargetFormat,
+        depth: bool,
+    ) -> Result<Targets, VkError> {
         let color = Image::new(
             gpu,
             &ImageDesc::new_2d(
-                "hdr color",
-                COLOR_FORMAT,
+                &format!("color {}", format.name()),
+                format.vk(),
                 width,
                 height,
                 vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             ),
         )?;
-        let depth = Image::new(
-            gpu,
-            &ImageDesc::new_2d(
-                "depth",
-                DEPTH_FORMAT,
-                width,
-                height,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-            ),
-        )?;
-        let readback = Readback::new(gpu, "hdr readback", &color)?;
+        let depth = if depth {
+            Some(Image::new(
+                gpu,
+                &ImageDesc::new_2d(
+                    "depth",
+                    DEPTH_FORMAT,
+                    width,
+                    height,
+                    vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                ),
+            )?)
+        } else {
+            None
+        };
+        let readback = Readback::new(gpu, "color readback", &color)?;
         Ok(Targets {
             color,
             depth,
+            format,
             readback,
         })
     }
@@ -62,23 +85,31 @@ impl Targets {
         self.color.height()
     }
 
-    /// Records the transitions into attachment states (contents discarded).
+    /// The colour format.
+    pub fn format(&self) -> TargetFormat {
+        self.format
+    }
+
+    /// Whether these targets serve a frame of this size, format and depth need.
+    pub fn fits(&self, width: u32, height: u32, format: TargetFormat, depth: bool) -> bool {
+        self.width() == width
+            && self.height() == height
+            && self.format == format
+            && self.depth.is_some() == depth
+    }
+
+    /// Records the transitions into attachment states (previous contents discarded: both
+    /// attachments are cleared on load).
     pub fn begin<'a>(&'a self, rec: &mut Recorder<'a>) {
-        rec.barrier(
-            &[
-                (
-                    &self.color,
-                    ImageState::Undefined,
-                    ImageState::ColorAttachment,
-                ),
-                (
-                    &self.depth,
-                    ImageState::Undefined,
-                    ImageState::DepthAttachment,
-                ),
-            ],
-            &[],
-        );
+        let mut images = vec![(
+            &self.color,
+            ImageState::Undefined,
+            ImageState::ColorAttachment,
+        )];
+        if let Some(d) = &self.depth {
+            images.push((d, ImageState::Undefined, ImageState::DepthAttachment));
+        }
+        rec.barrier(&images, &[]);
     }
 
     /// Records the copy of the colour target into the readback buffer.
@@ -87,12 +118,62 @@ impl Targets {
             .record(rec, &self.color, ImageState::ColorAttachment);
     }
 
-    /// The frame read back by the last submission that recorded [`Targets::record_readback`].
+    /// The linear float frame read back by the last submission that recorded
+    /// [`Targets::record_readback`] (alpha = coverage). An 8-bit target is decoded from
+    /// sRGB, so it holds only the display range [0, 1] at 8-bit precision.
     pub fn frame(&self) -> Frame {
+        let (width, height) = (self.width(), self.height());
+        let pixels = match self.format {
+            TargetFormat::Rgba32F => self.readback.texels(),
+            TargetFormat::Rgba16F => {
+                let table = half_table();
+                self.readback
+                    .rows()
+                    .flat_map(|row| {
+                        row.chunks_exact(8).map(|t| {
+                            let h: [u16; 4] = bytemuck::pod_read_unaligned(t);
+                            Vec4::from_array(h.map(|v| table[v as usize]))
+                        })
+                    })
+                    .collect()
+            }
+            TargetFormat::Rgba8Srgb => self
+                .readback
+                .rows()
+                .flat_map(|row| {
+                    row.chunks_exact(4).map(|t| {
+                        Vec4::new(
+                            srgb8_to_linear(t[0]),
+                            srgb8_to_linear(t[1]),
+                            srgb8_to_linear(t[2]),
+                            t[3] as f32 / 255.0,
+                        )
+                    })
+                })
+                .collect(),
+        };
         Frame {
-            width: self.width(),
-            height: self.height(),
-            pixels: self.readback.texels(),
+            width,
+            height,
+            pixels,
+        }
+    }
+
+    /// The display image (clamped, sRGB, 8-bit RGB) of the last readback. From an 8-bit
+    /// target this is the target's own bytes less alpha, one pass over the mapped buffer.
+    pub fn display_image(&self) -> DisplayImage {
+        let (width, height) = (self.width(), self.height());
+        match self.format {
+            TargetFormat::Rgba8Srgb => {
+                let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
+                for row in self.readback.rows() {
+                    for t in row.chunks_exact(4) {
+                        rgb.extend_from_slice(&t[..3]);
+                    }
+                }
+                DisplayImage { width, height, rgb }
+            }
+            _ => DisplayImage::from_frame(&self.frame()),
         }
     }
 }

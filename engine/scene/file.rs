@@ -83,6 +83,7 @@ pub fn default_scene() -> Scene {
         mesh: sphere.clone(),
         transform: object_transform(Vec3::new(x, 1.0, 0.0), Vec3::ZERO, Vec3::ONE),
         material,
+        two_sided: false,
     };
     let plane = Object {
         name: "floor".to_string(),
@@ -92,6 +93,7 @@ pub fn default_scene() -> Scene {
             diffuse: Vec3::new(0.55, 0.55, 0.5),
             ..Material::default()
         },
+        two_sided: true,
     };
     let objects = vec![
         plane,
@@ -217,6 +219,7 @@ struct ObjectSpec {
     translation: Option<[f32; 3]>,
     rotation_degrees: Option<[f32; 3]>,
     scale: Option<ScaleSpec>,
+    two_sided: Option<bool>,
     material: Option<MaterialSpec>,
 }
 
@@ -396,14 +399,17 @@ fn build_scene(ctx: &Ctx, spec: &SceneSpec) -> Result<Scene, SceneError> {
     let mut objects = Vec::new();
     let mut gltf_camera = None;
     let mut gltf_cache: HashMap<PathBuf, Arc<GltfScene>> = HashMap::new();
+    let mut builtin_cache: HashMap<(String, u32, u32), Arc<Mesh>> = HashMap::new();
     for (i, o) in spec.objects.iter().enumerate() {
         let field = format!("objects[{i}]");
-        match builtin_mesh(ctx, &field, o)? {
+        match builtin_mesh(ctx, &field, o, &mut builtin_cache)? {
             Some(mesh) => objects.push(Object {
                 name: o.name.clone().unwrap_or_else(|| o.mesh.clone()),
                 mesh,
                 transform: transform(ctx, &field, o)?,
                 material: material(ctx, &format!("{field}.material"), o.material.as_ref())?,
+                // The plane is an open surface: two-sided unless the file says otherwise.
+                two_sided: o.two_sided.unwrap_or(o.mesh == "plane"),
             }),
             None => {
                 let gltf = load_gltf_cached(ctx, &field, o, &mut gltf_cache)?;
@@ -427,6 +433,7 @@ fn build_scene(ctx: &Ctx, spec: &SceneSpec) -> Result<Scene, SceneError> {
                     mesh: g.mesh.clone(),
                     transform: t * g.transform,
                     material: mat.unwrap_or(g.material),
+                    two_sided: o.two_sided.unwrap_or(g.two_sided),
                 }));
                 lights.extend(gltf.lights.iter().map(|l| transform_light(*l, t)));
                 if gltf_camera.is_none() {
@@ -593,16 +600,23 @@ fn camera(ctx: &Ctx, c: &CameraSpec) -> Result<Camera, SceneError> {
 }
 
 /// `Some(mesh)` for the built-in shapes, `None` for a glTF path; checks `segments`/`rings`.
-fn builtin_mesh(ctx: &Ctx, field: &str, o: &ObjectSpec) -> Result<Option<Arc<Mesh>>, SceneError> {
+/// The built-in mesh an object names (`None` for a glTF path). Identical built-in meshes are
+/// shared through `cache`, so a scene of many spheres uploads one.
+fn builtin_mesh(
+    ctx: &Ctx,
+    field: &str,
+    o: &ObjectSpec,
+    cache: &mut HashMap<(String, u32, u32), Arc<Mesh>>,
+) -> Result<Option<Arc<Mesh>>, SceneError> {
     let present = [
         ("segments", o.segments.is_some()),
         ("rings", o.rings.is_some()),
     ];
-    let mesh = match o.mesh.as_str() {
+    let (key, make): ((String, u32, u32), fn(u32, u32) -> Mesh) = match o.mesh.as_str() {
         "sphere" => {
             let segments = count(ctx, &format!("{field}.segments"), o.segments, 64, 3)?;
             let rings = count(ctx, &format!("{field}.rings"), o.rings, 32, 2)?;
-            Mesh::sphere(segments, rings)
+            (("sphere".into(), segments, rings), Mesh::sphere)
         }
         "cube" | "plane" => {
             only_fields(
@@ -612,11 +626,12 @@ fn builtin_mesh(ctx: &Ctx, field: &str, o: &ObjectSpec) -> Result<Option<Arc<Mes
                 &[],
                 "a cube or plane mesh (segments and rings are for spheres)",
             )?;
-            if o.mesh == "cube" {
-                Mesh::cube()
+            let make: fn(u32, u32) -> Mesh = if o.mesh == "cube" {
+                |_, _| Mesh::cube()
             } else {
-                Mesh::plane()
-            }
+                |_, _| Mesh::plane()
+            };
+            ((o.mesh.clone(), 0, 0), make)
         }
         path if is_gltf_path(path) => {
             only_fields(
@@ -637,7 +652,13 @@ fn builtin_mesh(ctx: &Ctx, field: &str, o: &ObjectSpec) -> Result<Option<Arc<Mes
             ))
         }
     };
-    Ok(Some(Arc::new(mesh)))
+    let (a, b) = (key.1, key.2);
+    Ok(Some(
+        cache
+            .entry(key)
+            .or_insert_with(|| Arc::new(make(a, b)))
+            .clone(),
+    ))
 }
 
 fn is_gltf_path(path: &str) -> bool {

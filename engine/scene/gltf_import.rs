@@ -901,12 +901,18 @@ impl<'a> Importer<'a> {
                 let Some(m) = self.mesh(mi, pj, prim)? else {
                     continue;
                 };
-                let material = self.material(prim.material.map(|i| i.value()))?;
+                let material_index = prim.material.map(|i| i.value());
+                let material = self.material(material_index)?;
+                // glTF: a primitive without a material uses the default one, single-sided.
+                let two_sided = material_index
+                    .and_then(|i| root.materials.get(i))
+                    .is_some_and(|m| m.double_sided);
                 self.out.objects.push(Object {
                     name: format!("{node_name}/{mesh_name}/{pj}"),
                     mesh: m,
                     transform: world,
                     material,
+                    two_sided,
                 });
             }
         }

@@ -14,19 +14,23 @@ pub struct Mesh {
 impl Mesh {
     /// UV sphere of radius 1 at the origin, poles on ±Y; `segments` around (≥ 3),
     /// `rings` from pole to pole (≥ 2). Normals are the exact unit positions.
+    ///
+    /// Vertex `(i, j)` (ring `i` from the +Y pole, segment `j`) sits at `θ = πi/rings`,
+    /// `φ = 2πj/segments`, `(sin θ cos φ, cos θ, −sin θ sin φ)`; each quad splits along the
+    /// `(i, j)–(i+1, j+1)` diagonal and the degenerate pole triangles are skipped. This is the
+    /// tessellation of the wgpu peer's sphere-grid scene, vertex for vertex and in the same
+    /// triangle order, so both programs rasterize identical triangles.
     pub fn sphere(segments: u32, rings: u32) -> Mesh {
         let segments = segments.max(3);
         let rings = rings.max(2);
         let mut positions = Vec::new();
         for r in 0..=rings {
             let theta = std::f32::consts::PI * r as f32 / rings as f32;
+            let (st, ct) = theta.sin_cos();
             for s in 0..=segments {
                 let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-                positions.push(Vec3::new(
-                    theta.sin() * phi.sin(),
-                    theta.cos(),
-                    theta.sin() * phi.cos(),
-                ));
+                let (sp, cp) = phi.sin_cos();
+                positions.push(Vec3::new(st * cp, ct, -st * sp));
             }
         }
         let row = segments + 1;
@@ -36,11 +40,11 @@ impl Mesh {
                 let a = r * row + s;
                 let b = a + row;
                 // Counter-clockwise seen from outside.
-                if r != 0 {
-                    indices.extend_from_slice(&[a, b, a + 1]);
-                }
                 if r != rings - 1 {
-                    indices.extend_from_slice(&[a + 1, b, b + 1]);
+                    indices.extend_from_slice(&[a, b, b + 1]);
+                }
+                if r != 0 {
+                    indices.extend_from_slice(&[a, b + 1, a + 1]);
                 }
             }
         }

@@ -104,6 +104,10 @@ pub struct Object {
     pub mesh: Arc<Mesh>,
     pub transform: Mat4,
     pub material: Material,
+    /// Shaded on both sides, the normal turned toward the viewer on back faces (the built-in
+    /// plane, glTF `doubleSided`); otherwise one-sided: back faces are culled (the built-in
+    /// sphere and cube, single-sided glTF). conventions.md, "Faces".
+    pub two_sided: bool,
 }
 
 /// A complete scene, ready to render.

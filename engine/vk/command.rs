@@ -356,6 +356,18 @@ impl<'a> Recorder<'a> {
         };
     }
 
+    /// Sets the dynamic cull mode of the bound graphics program: back faces culled, or none.
+    pub fn set_cull_back(&mut self, cull_back: bool) {
+        let mode = if cull_back {
+            vk::CullModeFlags::BACK
+        } else {
+            vk::CullModeFlags::NONE
+        };
+        // SAFETY: recording state; graphics programs declare CULL_MODE dynamic, a core
+        // Vulkan 1.3 state (the device is created at 1.3).
+        unsafe { self.device().cmd_set_cull_mode(self.cb, mode) };
+    }
+
     /// Binds a vertex buffer at binding 0 and a `u32` index buffer.
     pub fn bind_mesh(&mut self, vertices: &'a Buffer, indices: &'a Buffer) {
         // SAFETY: both buffers live for 'a with the right usage (set at creation).

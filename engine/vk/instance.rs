@@ -14,21 +14,22 @@ pub(crate) const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 /// Whether to enable `VK_LAYER_KHRONOS_validation`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ValidationMode {
-    /// Enable it when installed (the default).
+    /// Enable it when installed.
     Auto,
-    /// Fail when it is not installed (tests use this).
+    /// Fail when it is not installed (the test suite uses this).
     Require,
-    /// Never enable it.
+    /// Never enable it (the default: the layer costs 50-100 ms per process and slows every
+    /// call).
     Disable,
 }
 
 impl ValidationMode {
-    /// Reads `AMBIT_VALIDATION` (`require`, `off`, `auto`; unset means `auto`).
+    /// Reads `AMBIT_VALIDATION` (`require`, `auto`, `off`; unset or empty means `off`).
     pub fn from_env() -> ValidationMode {
         match std::env::var("AMBIT_VALIDATION").as_deref() {
             Ok("require") | Ok("on") | Ok("1") => ValidationMode::Require,
-            Ok("off") | Ok("0") | Ok("disable") => ValidationMode::Disable,
-            _ => ValidationMode::Auto,
+            Ok("auto") => ValidationMode::Auto,
+            _ => ValidationMode::Disable,
         }
     }
 }

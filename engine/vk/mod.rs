@@ -22,6 +22,7 @@ mod instance;
 mod pipeline;
 mod query;
 mod resources;
+pub mod shader;
 pub mod sync;
 
 pub use ash::vk as raw;
@@ -32,4 +33,6 @@ pub use error::VkError;
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};
 pub use query::TimestampPool;
-pub use resources::{Buffer, BufferDesc, Image, ImageDesc, ImageKind, MemoryLocation, Sampler};
+pub use resources::{
+    texel_size, Buffer, BufferDesc, Image, ImageDesc, ImageKind, MemoryLocation, Sampler,
+};

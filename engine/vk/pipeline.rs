@@ -7,7 +7,7 @@ use ash::vk;
 
 use super::device::{Gpu, Shared};
 use super::error::{Check, VkError};
-use crate::render::shaders::{BindingKind, ShaderModuleInfo, ShaderStage};
+use super::shader::{BindingKind, ShaderModuleInfo, ShaderStage};
 
 /// Interleaved vertex attributes at binding 0: `(location, format, offset)`.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -152,7 +152,7 @@ impl Program {
             layout: vk::PipelineLayout::null(),
         };
         for m in modules {
-            let info = vk::ShaderModuleCreateInfo::default().code(m.words);
+            let info = vk::ShaderModuleCreateInfo::default().code(m.words());
             // SAFETY: the words are SPIR-V validated by naga at build time.
             let module = unsafe { shared.device.create_shader_module(&info, None) }
                 .check("vkCreateShaderModule")?;
@@ -208,8 +208,10 @@ impl Program {
         program
     }
 
-    /// Builds a graphics pipeline for dynamic rendering: triangle lists, no culling, depth test
-    /// `LESS` with writes when a depth format is given, one colour attachment without blending.
+    /// Builds a graphics pipeline for dynamic rendering: triangle lists, counter-clockwise front
+    /// faces, depth test `LESS` with writes when a depth format is given, one colour attachment
+    /// without blending. Viewport, scissor and cull mode are dynamic state
+    /// ([`super::Recorder::set_cull_back`]; the cull mode is core dynamic state in Vulkan 1.3).
     pub fn graphics(gpu: &Gpu, desc: &GraphicsDesc<'_>) -> Result<Program, VkError> {
         assert_eq!(
             desc.vertex.stage,
@@ -274,7 +276,11 @@ impl Program {
         let blend_att = [vk::PipelineColorBlendAttachmentState::default()
             .color_write_mask(vk::ColorComponentFlags::RGBA)];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_att);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic_states = [
+            vk::DynamicState::VIEWPORT,
+            vk::DynamicState::SCISSOR,
+            vk::DynamicState::CULL_MODE,
+        ];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let color_formats = [desc.color_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()

@@ -1,34 +1,57 @@
 // Direct light of the course's models (conventions.md "Lights"): Lambert diffuse plus Phong
 // specular with r = 2n(d·n) − d, following the lecture literally (specular is not gated by d·n).
-// Needs layout.glsl.
+// Needs layout.glsl and features.glsl (SPECULAR).
 
 float saturate1(float v) {
     return clamp(v, 0.0, 1.0);
 }
 
-// Phong lobe clamp(w_r·r)^γ with 0^γ = 0 (pow(0, γ) is undefined in GLSL).
+// Phong lobe clamp(w_r·r)^γ with 0^γ = 0 (pow(0, γ) is undefined in GLSL), so γ = 0 gives the
+// indicator of w_r·r > 0.
 float phong(vec3 w_r, vec3 r, float gamma) {
     float s = saturate1(dot(w_r, r));
     return s > 0.0 ? pow(s, gamma) : 0.0;
 }
 
-vec3 direct_light(Light light, vec3 x, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
-    vec3 d;
-    vec3 l = light.color;
-    if (light.kind == LIGHT_DIRECTIONAL) {
-        d = light.direction;
-    } else {
-        vec3 to_light = light.position - x;
-        float dist = length(to_light);
-        d = to_light / dist;
-        l *= pow(light.distance / dist, light.decay);
-        if (light.kind == LIGHT_SPOT) {
-            float cone = (dot(-d, light.direction) - light.cos_outer)
-                / (light.cos_inner - light.cos_outer);
-            l *= saturate1(cone);
-        }
-    }
+// l · (m_D clamp(d·n) + m_S clamp(w_r·r)^γ) for a light of radiance l from direction d.
+vec3 lambert_phong(vec3 l, vec3 d, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
     float dn = dot(d, n);
+    vec3 c = m_d * saturate1(dn);
+#if SPECULAR
     vec3 r = 2.0 * n * dn - d;
-    return l * (m_d * saturate1(dn) + m_s * phong(w_r, r, gamma));
+    c += m_s * phong(w_r, r, gamma);
+#endif
+    return l * c;
+}
+
+vec3 directional_light(Light light, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
+    return lambert_phong(light.color, light.direction, n, w_r, m_d, m_s, gamma);
+}
+
+vec3 point_light(Light light, vec3 x, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
+    vec3 to_light = light.position - x;
+    float dist = length(to_light);
+    vec3 d = to_light / dist;
+    vec3 l = light.color * pow(light.distance / dist, light.decay);
+    return lambert_phong(l, d, n, w_r, m_d, m_s, gamma);
+}
+
+vec3 spot_light(Light light, vec3 x, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
+    vec3 to_light = light.position - x;
+    float dist = length(to_light);
+    vec3 d = to_light / dist;
+    float cone = (dot(-d, light.direction) - light.cos_outer)
+        / (light.cos_inner - light.cos_outer);
+    vec3 l = light.color * pow(light.distance / dist, light.decay) * saturate1(cone);
+    return lambert_phong(l, d, n, w_r, m_d, m_s, gamma);
+}
+
+// Any light, by its kind (the generic light loop).
+vec3 direct_light(Light light, vec3 x, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
+    if (light.kind == LIGHT_DIRECTIONAL) {
+        return directional_light(light, n, w_r, m_d, m_s, gamma);
+    } else if (light.kind == LIGHT_POINT) {
+        return point_light(light, x, n, w_r, m_d, m_s, gamma);
+    }
+    return spot_light(light, x, n, w_r, m_d, m_s, gamma);
 }

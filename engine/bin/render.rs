@@ -1,0 +1,183 @@
+//! `ambit render`: one scene to PNG (and EXR) on the GPU or with the CPU reference, with
+//! `--explain` to show what the frame simulates and what it skips.
+
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+
+use ambit::frame::{DisplayImage, PngCompression};
+use ambit::render::{
+    FrameOptions, FramePlan, OutputNeeds, Renderer, ShaderSelection, TargetFormat,
+};
+use ambit::vk::{Gpu, GpuOptions};
+
+/// The parsed `render` arguments.
+pub struct RenderArgs<'a> {
+    pub scene: Option<&'a Path>,
+    pub out: &'a Path,
+    pub exr: Option<&'a Path>,
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub reference: bool,
+    pub explain: bool,
+    pub png_compression: &'a str,
+    pub format: &'a str,
+    pub variant: &'a str,
+}
+
+fn frame_options(args: &RenderArgs<'_>) -> Result<FrameOptions> {
+    let needs = OutputNeeds {
+        display: true,
+        float: args.exr.is_some(),
+    };
+    let mut options = FrameOptions::for_outputs(needs);
+    if args.format != "auto" {
+        options.format = TargetFormat::parse(args.format).with_context(|| {
+            format!(
+                "--format {}: expected auto, rgba8, rgba16f or rgba32f",
+                args.format
+            )
+        })?;
+        if args.exr.is_some() && !options.format.is_float() {
+            bail!("--format rgba8 cannot produce --exr (float output needs rgba16f or rgba32f)");
+        }
+    }
+    options.selection = match args.variant {
+        "specialized" => ShaderSelection::Specialized,
+        "uber" => ShaderSelection::Uber,
+        other => bail!("--variant {other}: expected specialized or uber"),
+    };
+    Ok(options)
+}
+
+/// Prints the feature set, the variant and why, the target, and what is skipped.
+fn explain(plan: &FramePlan) {
+    println!("feature set:");
+    for line in plan.features.to_string().lines() {
+        println!("  {line}");
+    }
+    println!(
+        "fragment variant: {} ({})",
+        plan.variant.module.variant,
+        plan.variant.selection.name()
+    );
+    for r in &plan.variant.reasons {
+        println!("  - {r}");
+    }
+    println!("colour target: {}", target_reason(plan));
+    println!(
+        "depth: D32_SFLOAT, cleared, tested and never stored; back faces culled on {} of {} objects",
+        plan.features.one_sided_objects,
+        plan.features.one_sided_objects + plan.features.two_sided_objects
+    );
+    if plan.variant.skipped.is_empty() {
+        println!("skipped: nothing");
+    } else {
+        println!("skipped:");
+        for s in &plan.variant.skipped {
+            println!("  - {s}");
+        }
+    }
+}
+
+fn target_reason(plan: &FramePlan) -> String {
+    match plan.format {
+        TargetFormat::Rgba8Srgb => {
+            "rgba8 (R8G8B8A8_SRGB): PNG only, the display encoding happens on write".into()
+        }
+        TargetFormat::Rgba16F => "rgba16f (R16G16B16A16_SFLOAT), as requested".into(),
+        TargetFormat::Rgba32F if plan.features.outputs.float => {
+            "rgba32f (R32G32B32A32_SFLOAT): the EXR keeps linear, unclamped f32 values".into()
+        }
+        TargetFormat::Rgba32F => "rgba32f (R32G32B32A32_SFLOAT), as requested".into(),
+    }
+}
+
+/// Renders one scene.
+pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
+    crate::check_output(args.out, "png", "--out")?;
+    if let Some(e) = args.exr {
+        crate::check_output(e, "exr", "--exr")?;
+    }
+    let png = PngCompression::parse(args.png_compression).with_context(|| {
+        format!(
+            "--png-compression {}: expected fast, default or best",
+            args.png_compression
+        )
+    })?;
+    let frame_options = frame_options(args)?;
+    let mut scene = crate::load_scene(args.scene)?;
+    for (flag, v) in [("--width", args.width), ("--height", args.height)] {
+        if v == Some(0) {
+            bail!("{flag} must be at least 1");
+        }
+    }
+    scene.width = args.width.unwrap_or(scene.width);
+    scene.height = args.height.unwrap_or(scene.height);
+    let name = args
+        .scene
+        .map_or("the built-in default scene".to_string(), |p| {
+            p.display().to_string()
+        });
+    if args.explain {
+        if args.reference {
+            println!("CPU reference: f64 shading of every term, no variants");
+        } else {
+            explain(&Renderer::plan(&scene, &frame_options));
+        }
+    }
+
+    let start = Instant::now();
+    let (display, float) = if args.reference {
+        let r = ambit::reference::render(&scene, &ambit::reference::ReferenceOptions::default())?;
+        (DisplayImage::from_frame(&r.frame), Some(r.frame))
+    } else {
+        let gpu = Gpu::new(options)?;
+        let limit = gpu.info().max_image_dimension_2d;
+        if scene.width > limit || scene.height > limit {
+            bail!(
+                "{}x{} exceeds the device's largest image ({limit}x{limit}); use --width/--height",
+                scene.width,
+                scene.height
+            );
+        }
+        let mut renderer = Renderer::new(&gpu)?;
+        renderer.render_with(&scene, &frame_options)?;
+        for (pass, ms) in &renderer.last_pass_times().passes {
+            log::info!("gpu pass {pass}: {ms:.3} ms");
+        }
+        if frame_options.format.is_float() {
+            let frame = renderer.frame()?;
+            (DisplayImage::from_frame(&frame), Some(frame))
+        } else {
+            (renderer.display_image()?, None)
+        }
+    };
+    let elapsed = start.elapsed();
+    display.save_png(args.out, png).context("writing the PNG")?;
+    if let Some(e) = args.exr {
+        float
+            .as_ref()
+            .expect("EXR output renders to a float target")
+            .save_exr(e)
+            .context("writing the EXR")?;
+    }
+    println!(
+        "rendered {name} at {}x{} with the {} in {:.1} ms",
+        scene.width,
+        scene.height,
+        if args.reference {
+            "CPU reference"
+        } else {
+            "GPU"
+        },
+        elapsed.as_secs_f64() * 1e3
+    );
+    println!("wrote {}", args.out.display());
+    if let Some(e) = args.exr {
+        println!("wrote {}", e.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
