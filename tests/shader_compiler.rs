@@ -102,6 +102,25 @@ fn variants_compile_with_their_defines() {
 }
 
 #[test]
+fn variant_products_enumerate_every_combination_and_leave_dashes_undefined() {
+    let text = "#version 450\n// @variants A=0|1 B=-|x|y\n// @variant solo S=2\n";
+    let v = variants(text);
+    let names: Vec<&str> = v.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        ["default", "A=0,B=-", "A=0,B=x", "A=0,B=y", "A=1,B=-", "A=1,B=x", "A=1,B=y", "solo"]
+    );
+    assert_eq!(v[1].1, vec![("A".to_string(), "0".to_string())]);
+    assert_eq!(
+        v[6].1,
+        vec![
+            ("A".to_string(), "1".to_string()),
+            ("B".to_string(), "y".to_string())
+        ]
+    );
+}
+
+#[test]
 fn the_engines_own_shaders_all_compile() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     for name in [

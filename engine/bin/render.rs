@@ -67,8 +67,16 @@ fn explain(plan: &FramePlan) {
         println!("  - {r}");
     }
     println!("colour target: {}", target_reason(plan));
+    if plan.depth {
+        println!("depth: D32_SFLOAT, cleared, tested and never stored");
+    } else {
+        println!(
+            "depth: none (every object is one-sided and convex, and their screen rectangles \
+             are disjoint: no pixel is covered twice)"
+        );
+    }
     println!(
-        "depth: D32_SFLOAT, cleared, tested and never stored; back faces culled on {} of {} objects",
+        "back faces culled on {} of {} objects",
         plan.features.one_sided_objects,
         plan.features.one_sided_objects + plan.features.two_sided_objects
     );

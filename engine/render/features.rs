@@ -240,6 +240,94 @@ impl fmt::Display for FeatureSet {
     }
 }
 
+/// Whether `mesh` is convex and closed as far as culling needs: every vertex lies on or
+/// behind the plane of every triangle (within a relative `1e-5`). Then, with back faces
+/// culled, no two of its front faces cover the same pixel. Meshes of more than
+/// [`CONVEXITY_MAX_TRIANGLES`] triangles are not examined (reported non-convex).
+pub fn is_convex(mesh: &crate::scene::Mesh) -> bool {
+    let tris = mesh.indices.len() / 3;
+    if !(4..=CONVEXITY_MAX_TRIANGLES).contains(&tris) || mesh.indices.len() % 3 != 0 {
+        return false;
+    }
+    let extent = mesh
+        .positions
+        .iter()
+        .fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+    let tolerance = 1e-5 * extent.max(f32::MIN_POSITIVE);
+    mesh.indices.chunks_exact(3).all(|t| {
+        let [a, b, c] = [0, 1, 2].map(|k| mesh.positions.get(t[k] as usize).copied());
+        let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+            return false;
+        };
+        let n = (b - a).cross(c - a);
+        let len = n.length();
+        if len == 0.0 {
+            // Degenerate triangles (the sphere's poles have none) cover nothing.
+            return true;
+        }
+        let n = n / len;
+        mesh.positions.iter().all(|p| n.dot(*p - a) <= tolerance)
+    })
+}
+
+/// The largest mesh [`is_convex`] examines (the check costs triangles × vertices).
+pub const CONVEXITY_MAX_TRIANGLES: usize = 20_000;
+
+/// Whether the frame needs a depth buffer at all. It does not when every object is one-sided
+/// with a convex mesh (`convex(i)` for object `i`) and the screen rectangles of the objects'
+/// bounding boxes (a pixel of margin, every corner in front of the camera) are pairwise
+/// disjoint: then no pixel is covered twice, and the depth test could never reject a
+/// fragment. The CPU reference keeps its depth test; the images agree exactly.
+pub fn depth_needed(scene: &Scene, convex: impl Fn(usize) -> bool) -> bool {
+    if scene.objects.len() > 256 {
+        return true;
+    }
+    let view_proj = scene
+        .camera
+        .view_projection(scene.width as f32 / scene.height as f32);
+    let mut rects = Vec::with_capacity(scene.objects.len());
+    for (i, o) in scene.objects.iter().enumerate() {
+        if o.two_sided || !convex(i) {
+            return true;
+        }
+        let (lo, hi) = o.mesh.positions.iter().fold(
+            (
+                glam::Vec3::splat(f32::INFINITY),
+                glam::Vec3::splat(f32::NEG_INFINITY),
+            ),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let mut r = [
+            f32::INFINITY,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        for k in 0..8 {
+            let corner = glam::Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            let clip = view_proj * o.transform * corner.extend(1.0);
+            if clip.w.is_nan() || clip.w <= 0.0 || !clip.is_finite() {
+                return true;
+            }
+            let (x, y) = (
+                (clip.x / clip.w * 0.5 + 0.5) * scene.width as f32,
+                (clip.y / clip.w * 0.5 + 0.5) * scene.height as f32,
+            );
+            r = [r[0].min(x), r[1].min(y), r[2].max(x), r[3].max(y)];
+        }
+        rects.push([r[0] - 1.0, r[1] - 1.0, r[2] + 1.0, r[3] + 1.0]);
+    }
+    rects.iter().enumerate().any(|(i, a)| {
+        rects[i + 1..]
+            .iter()
+            .any(|b| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3])
+    })
+}
+
 /// The fragment shader chosen for a frame, and why.
 #[derive(Clone, Debug)]
 pub struct VariantChoice {
@@ -357,6 +445,210 @@ pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoi
                 reasons,
                 skipped,
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::scene::parse_scene;
+
+    const CAMERA: &str =
+        "[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 45.0\n";
+
+    fn scene(body: &str) -> Scene {
+        let text = format!("{CAMERA}\n{body}");
+        parse_scene(&text, Path::new("t.toml"), Path::new(".")).unwrap()
+    }
+
+    fn light(kind: &str) -> String {
+        match kind {
+            "d" => "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [0.0, 1.0, 0.0]\n".into(),
+            "p" => "[[lights]]\ntype = \"point\"\ncolor = [1.0, 1.0, 1.0]\nposition = [0.0, 2.0, 0.0]\n".into(),
+            _ => "[[lights]]\ntype = \"spot\"\ncolor = [1.0, 1.0, 1.0]\nposition = [0.0, 2.0, 0.0]\ndirection = [0.0, -1.0, 0.0]\ncone_inner = 10.0\ncone_outer = 20.0\n".into(),
+        }
+    }
+
+    const MATTE_SPHERE: &str =
+        "[[objects]]\nmesh = \"sphere\"\n[objects.material]\ndiffuse = [0.5, 0.5, 0.5]\n";
+
+    #[test]
+    fn the_default_scene_has_every_term() {
+        let f = FeatureSet::of(&crate::scene::default_scene(), OutputNeeds::DISPLAY);
+        assert_eq!(
+            (f.directional_lights, f.point_lights, f.spot_lights),
+            (1, 1, 0)
+        );
+        assert!(f.specular && f.emission && !f.orthographic);
+        assert_eq!(f.ambient, AmbientKind::Hemispheric);
+        // Three closed spheres and the two-sided floor.
+        assert_eq!((f.one_sided_objects, f.two_sided_objects), (3, 1));
+        assert_eq!(f.light_set(), Some(110));
+        let v = choose_variant(&f, ShaderSelection::Specialized);
+        assert_eq!(
+            v.module.variant,
+            "AMBIENT_MODEL=2,LIGHT_SET=110,SPECULAR=1,EMISSION=1,ORTHOGRAPHIC=0"
+        );
+        assert!(v.skipped.is_empty(), "{:?}", v.skipped);
+    }
+
+    #[test]
+    fn unused_terms_are_compiled_out() {
+        let s = scene(&format!(
+            "{}{MATTE_SPHERE}[ambient]\nmodel = \"sh4\"\ncoefficients = [[0.1, 0.1, 0.1], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\n",
+            light("d")
+        ));
+        let f = FeatureSet::of(&s, OutputNeeds::DISPLAY);
+        assert!(!f.specular && !f.emission);
+        let v = choose_variant(&f, ShaderSelection::Specialized);
+        assert_eq!(v.module.define("SPECULAR"), Some("0"));
+        assert_eq!(v.module.define("EMISSION"), Some("0"));
+        assert_eq!(v.module.define("AMBIENT_MODEL"), Some("3"));
+        assert_eq!(v.module.define("LIGHT_SET"), Some("100"));
+        assert_eq!(v.skipped.len(), 2, "{:?}", v.skipped);
+    }
+
+    #[test]
+    fn specular_without_lights_and_ambient_without_m_a_are_skipped() {
+        let s = scene(
+            "[[objects]]\nmesh = \"cube\"\n[objects.material]\ndiffuse = [0.5, 0.5, 0.5]\nspecular = [1.0, 1.0, 1.0]\nambient = [0.0, 0.0, 0.0]\n[ambient]\nmodel = \"constant\"\ncolor = [1.0, 1.0, 1.0]\n",
+        );
+        let f = FeatureSet::of(&s, OutputNeeds::DISPLAY);
+        assert!(!f.specular, "no light to reflect");
+        assert_eq!(f.ambient, AmbientKind::None);
+        assert_eq!(f.scene_ambient, AmbientKind::Constant);
+        let v = choose_variant(&f, ShaderSelection::Specialized);
+        assert_eq!(v.module.define("AMBIENT_MODEL"), Some("0"));
+        assert_eq!(v.module.define("LIGHT_SET"), Some("0"));
+        assert!(
+            v.skipped.iter().any(|s| s.contains("m_A = 0")),
+            "{:?}",
+            v.skipped
+        );
+    }
+
+    #[test]
+    fn light_sets_beyond_the_unrolled_ones_use_the_generic_loop() {
+        for (kinds, unrolled) in [
+            ("dd", true),
+            ("dp", true),
+            ("ps", true),
+            ("ss", true),
+            ("ddd", false),
+            ("dps", false),
+        ] {
+            let lights: String = kinds.chars().map(|k| light(&k.to_string())).collect();
+            let f = FeatureSet::of(
+                &scene(&format!("{lights}{MATTE_SPHERE}")),
+                OutputNeeds::FLOAT,
+            );
+            let v = choose_variant(&f, ShaderSelection::Specialized);
+            assert_eq!(v.module.define("LIGHT_SET").is_some(), unrolled, "{kinds}");
+            // Still specialised on everything else.
+            assert_eq!(v.module.define("AMBIENT_MODEL"), Some("0"), "{kinds}");
+            assert_eq!(v.module.file, FORWARD_FRAGMENT);
+        }
+    }
+
+    #[test]
+    fn uber_and_floor_are_what_they_say() {
+        let f = FeatureSet::of(&crate::scene::default_scene(), OutputNeeds::DISPLAY);
+        let uber = choose_variant(&f, ShaderSelection::Uber).module;
+        assert_eq!((uber.variant, uber.defines.len()), ("default", 0));
+        let floor = choose_variant(&f, ShaderSelection::Floor).module;
+        assert_eq!(floor.define("FLOOR"), Some("1"));
+    }
+
+    #[test]
+    fn orthographic_and_two_sided_are_counted() {
+        let s = parse_scene(
+            "[camera]\nprojection = \"orthographic\"\nposition = [0.0, 5.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, -1.0]\nhalf_height = 2.0\n[[objects]]\nmesh = \"plane\"\n[[objects]]\nmesh = \"plane\"\ntwo_sided = false\n[[objects]]\nmesh = \"sphere\"\ntwo_sided = true\n",
+            Path::new("t.toml"),
+            Path::new("."),
+        )
+        .unwrap();
+        let f = FeatureSet::of(&s, OutputNeeds::DISPLAY);
+        assert!(f.orthographic);
+        assert_eq!((f.one_sided_objects, f.two_sided_objects), (1, 2));
+        let v = choose_variant(&f, ShaderSelection::Specialized);
+        assert_eq!(v.module.define("ORTHOGRAPHIC"), Some("1"));
+    }
+
+    #[test]
+    fn convexity_of_the_built_in_and_a_dented_mesh() {
+        use crate::scene::Mesh;
+        assert!(is_convex(&Mesh::sphere(64, 32)));
+        assert!(is_convex(&Mesh::sphere(5, 3)));
+        assert!(is_convex(&Mesh::cube()));
+        assert!(
+            !is_convex(&Mesh::plane()),
+            "too few triangles to enclose anything"
+        );
+        let mut dented = Mesh::cube();
+        // Push one corner of the +X face inward: the faces around it now see it in front.
+        let corner = dented.positions[0];
+        for p in dented.positions.iter_mut().filter(|p| **p == corner) {
+            *p *= 0.5;
+        }
+        assert!(!is_convex(&dented));
+    }
+
+    fn spheres(centres: &[[f32; 3]]) -> Scene {
+        let objects: String = centres
+            .iter()
+            .map(|c| {
+                format!(
+                    "[[objects]]\nmesh = \"sphere\"\nsegments = 16\nrings = 8\nscale = 0.8\ntranslation = [{}, {}, {}]\n",
+                    c[0], c[1], c[2]
+                )
+            })
+            .collect();
+        scene(&objects)
+    }
+
+    #[test]
+    fn depth_is_dropped_only_when_nothing_can_overlap() {
+        fn convex(s: &Scene) -> impl Fn(usize) -> bool + '_ {
+            move |i| is_convex(&s.objects[i].mesh)
+        }
+        let apart = spheres(&[[-2.0, 0.0, 0.0], [2.0, 0.0, 0.0]]);
+        assert!(!depth_needed(&apart, convex(&apart)));
+        // One behind the other on the view axis.
+        let behind = spheres(&[[0.0, 0.0, 0.0], [0.0, 0.0, -3.0]]);
+        assert!(depth_needed(&behind, convex(&behind)));
+        // Side by side but touching on screen.
+        let close = spheres(&[[-0.75, 0.0, 0.0], [0.75, 0.0, 0.0]]);
+        assert!(depth_needed(&close, convex(&close)));
+        // Behind the camera: not projectable, keep depth.
+        let back = spheres(&[[0.0, 0.0, 8.0]]);
+        assert!(depth_needed(&back, convex(&back)));
+        // A two-sided object always needs it, and so does the default scene's floor.
+        let default = crate::scene::default_scene();
+        assert!(depth_needed(&default, convex(&default)));
+        // A single convex object never does.
+        let one = spheres(&[[0.0, 0.0, 0.0]]);
+        assert!(!depth_needed(&one, convex(&one)));
+        assert!(depth_needed(&one, |_| false));
+    }
+
+    #[test]
+    fn the_target_format_follows_the_outputs() {
+        assert_eq!(
+            TargetFormat::for_outputs(OutputNeeds::DISPLAY),
+            TargetFormat::Rgba8Srgb
+        );
+        assert_eq!(
+            TargetFormat::for_outputs(OutputNeeds {
+                display: true,
+                float: true
+            }),
+            TargetFormat::Rgba32F
+        );
+        for f in TargetFormat::ALL {
+            assert_eq!(TargetFormat::parse(f.name()), Some(f));
         }
     }
 }

@@ -10,7 +10,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::features::{choose_variant, FeatureSet, OutputNeeds, VariantChoice};
+use super::features::{
+    choose_variant, depth_needed, is_convex, FeatureSet, OutputNeeds, VariantChoice,
+};
 use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms, PackedAmbient};
 use super::irradiance::IrradianceFilter;
 use super::readback::Readback;
@@ -80,7 +82,8 @@ pub struct FramePlan {
     pub features: FeatureSet,
     pub variant: VariantChoice,
     pub format: TargetFormat,
-    /// Whether the depth attachment is used (it is never stored).
+    /// Whether the frame uses a depth attachment (cleared, tested, never stored); see
+    /// [`depth_needed`].
     pub depth: bool,
 }
 
@@ -125,6 +128,8 @@ struct GpuMesh {
     vertices: Buffer,
     indices: Buffer,
     count: u32,
+    /// [`is_convex`], computed once at upload.
+    convex: bool,
 }
 
 /// Renders scenes offscreen on one [`Gpu`].
@@ -257,6 +262,14 @@ impl Renderer {
 
     /// What [`Renderer::draw`] would run for `scene` with `options` (no GPU work).
     pub fn plan(scene: &Scene, options: &FrameOptions) -> FramePlan {
+        Self::plan_with(scene, options, |i| is_convex(&scene.objects[i].mesh))
+    }
+
+    fn plan_with(
+        scene: &Scene,
+        options: &FrameOptions,
+        convex: impl Fn(usize) -> bool,
+    ) -> FramePlan {
         let needs = OutputNeeds {
             display: !options.format.is_float(),
             float: options.format.is_float(),
@@ -266,7 +279,7 @@ impl Renderer {
             variant: choose_variant(&features, options.selection),
             features,
             format: options.format,
-            depth: true,
+            depth: depth_needed(scene, convex),
         }
     }
 
@@ -328,6 +341,7 @@ impl Renderer {
                 bytemuck::cast_slice(&mesh.indices),
             )?,
             count: mesh.indices.len() as u32,
+            convex: is_convex(mesh),
         };
         self.meshes.insert(key, (mesh.clone(), gpu_mesh));
         Ok(())
@@ -469,12 +483,14 @@ impl Renderer {
         if scene.lights.len() > MAX_LIGHTS {
             return Err(RenderError::TooManyLights(scene.lights.len()));
         }
-        let plan = Self::plan(scene, options);
-        let (packed, cube_key) = self.prepare_ambient(&scene.ambient)?;
-        self.targets(scene.width, scene.height, plan.format, plan.depth)?;
         for o in &scene.objects {
             self.upload_mesh(&o.name, &o.mesh)?;
         }
+        let plan = Self::plan_with(scene, options, |i| {
+            self.meshes[&Arc::as_ptr(&scene.objects[i].mesh)].1.convex
+        });
+        let (packed, cube_key) = self.prepare_ambient(&scene.ambient)?;
+        self.targets(scene.width, scene.height, plan.format, plan.depth)?;
         let key = PipelineKey {
             fragment: plan.variant.module,
             format: plan.format,

@@ -45,7 +45,7 @@ impl Targets {
         let color = Image::new(
             gpu,
             &ImageDesc::new_2d(
-                &format!("color {}", format.name()),
+                format!("color {}", format.name()),
                 format.vk(),
                 width,
                 height,

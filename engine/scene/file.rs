@@ -399,7 +399,7 @@ fn build_scene(ctx: &Ctx, spec: &SceneSpec) -> Result<Scene, SceneError> {
     let mut objects = Vec::new();
     let mut gltf_camera = None;
     let mut gltf_cache: HashMap<PathBuf, Arc<GltfScene>> = HashMap::new();
-    let mut builtin_cache: HashMap<(String, u32, u32), Arc<Mesh>> = HashMap::new();
+    let mut builtin_cache: HashMap<MeshKey, Arc<Mesh>> = HashMap::new();
     for (i, o) in spec.objects.iter().enumerate() {
         let field = format!("objects[{i}]");
         match builtin_mesh(ctx, &field, o, &mut builtin_cache)? {
@@ -600,19 +600,22 @@ fn camera(ctx: &Ctx, c: &CameraSpec) -> Result<Camera, SceneError> {
 }
 
 /// `Some(mesh)` for the built-in shapes, `None` for a glTF path; checks `segments`/`rings`.
+/// A built-in mesh: its name and the sphere's segments and rings.
+type MeshKey = (String, u32, u32);
+
 /// The built-in mesh an object names (`None` for a glTF path). Identical built-in meshes are
 /// shared through `cache`, so a scene of many spheres uploads one.
 fn builtin_mesh(
     ctx: &Ctx,
     field: &str,
     o: &ObjectSpec,
-    cache: &mut HashMap<(String, u32, u32), Arc<Mesh>>,
+    cache: &mut HashMap<MeshKey, Arc<Mesh>>,
 ) -> Result<Option<Arc<Mesh>>, SceneError> {
     let present = [
         ("segments", o.segments.is_some()),
         ("rings", o.rings.is_some()),
     ];
-    let (key, make): ((String, u32, u32), fn(u32, u32) -> Mesh) = match o.mesh.as_str() {
+    let (key, make): (MeshKey, fn(u32, u32) -> Mesh) = match o.mesh.as_str() {
         "sphere" => {
             let segments = count(ctx, &format!("{field}.segments"), o.segments, 64, 3)?;
             let rings = count(ctx, &format!("{field}.rings"), o.rings, 32, 2)?;

@@ -1,0 +1,395 @@
+//! The fast-frame paths against the uber variant and the CPU reference (validation on):
+//! every specialised variant and target format on every sample scene, back-face culling and
+//! two-sided shading seen from both sides, the floor variant's constant, and the sphere-grid
+//! frame against the wgpu peer's PNG.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use ambit::compare::{compare, write_failure_images, Tolerance};
+use ambit::frame::{srgb8_to_linear, Frame};
+use ambit::reference::ReferenceOptions;
+use ambit::render::{FrameOptions, Renderer, ShaderSelection, TargetFormat};
+use ambit::scene::file::{load_scene, parse_scene};
+use ambit::scene::Scene;
+use glam::{Vec3, Vec4};
+
+fn failure_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/test-failures")
+}
+
+fn sample_scenes() -> Vec<(String, Scene)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("samples/scenes");
+    let have_data = ambit::testdata::dir().is_some();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    paths.sort();
+    assert!(paths.len() >= 9, "sample scenes missing: {paths:?}");
+    paths
+        .into_iter()
+        .filter(|p| have_data || !std::fs::read_to_string(p).unwrap().contains("shared/data"))
+        .map(|p| {
+            let mut scene = load_scene(&p).unwrap();
+            let aspect = scene.width as f32 / scene.height as f32;
+            scene.width = 160;
+            scene.height = (160.0 / aspect).round() as u32;
+            (p.file_stem().unwrap().to_string_lossy().into_owned(), scene)
+        })
+        .collect()
+}
+
+fn render(
+    renderer: &mut Renderer,
+    scene: &Scene,
+    selection: ShaderSelection,
+    format: TargetFormat,
+) -> Frame {
+    renderer
+        .render_with(scene, &FrameOptions { selection, format })
+        .unwrap();
+    renderer.frame().unwrap()
+}
+
+/// Largest `|a − b| / max(1, |b|)` over every channel (alpha included).
+fn max_rel(a: &Frame, b: &Frame) -> f32 {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs() / q[c].abs().max(1.0)))
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        for (name, scene) in sample_scenes() {
+            let uber = render(
+                &mut renderer,
+                &scene,
+                ShaderSelection::Uber,
+                TargetFormat::Rgba32F,
+            );
+            let spec32 = render(
+                &mut renderer,
+                &scene,
+                ShaderSelection::Specialized,
+                TargetFormat::Rgba32F,
+            );
+            let spec16 = render(
+                &mut renderer,
+                &scene,
+                ShaderSelection::Specialized,
+                TargetFormat::Rgba16F,
+            );
+            renderer
+                .render_with(
+                    &scene,
+                    &FrameOptions {
+                        selection: ShaderSelection::Specialized,
+                        format: TargetFormat::Rgba8Srgb,
+                    },
+                )
+                .unwrap();
+            let spec8 = renderer.display_image().unwrap();
+            renderer
+                .render_with(
+                    &scene,
+                    &FrameOptions {
+                        selection: ShaderSelection::Uber,
+                        format: TargetFormat::Rgba8Srgb,
+                    },
+                )
+                .unwrap();
+            let uber8 = renderer.display_image().unwrap();
+
+            // Same math in another arrangement: f32 rounding only.
+            let e = max_rel(&spec32, &uber);
+            assert!(
+                e <= 2e-6,
+                "{name}: specialised vs uber (rgba32f) differ by {e:e}"
+            );
+            // Half floats keep 11 significant bits; Vulkan lets the conversion round to nearest
+            // or toward zero (llvmpipe truncates), so the error is under one unit in the last
+            // place: relative ≤ 2^-10 (+ the subnormal spacing).
+            for (h, f) in spec16.pixels.iter().zip(&spec32.pixels) {
+                for c in 0..4 {
+                    let bound = f[c].abs() * 2f32.powi(-10) + 2f32.powi(-24);
+                    assert!(
+                        (h[c] - f[c]).abs() <= bound,
+                        "{name}: rgba16f {} vs {}",
+                        h[c],
+                        f[c]
+                    );
+                }
+            }
+            // The display targets: within one code of each other and of the float frame's own
+            // display encoding.
+            let float_display = ambit::frame::DisplayImage::from_frame(&uber);
+            for (what, img) in [("specialised", &spec8), ("uber", &uber8)] {
+                let worst = img
+                    .rgb
+                    .iter()
+                    .zip(&float_display.rgb)
+                    .map(|(a, b)| a.abs_diff(*b))
+                    .max()
+                    .unwrap();
+                assert!(
+                    worst <= 1,
+                    "{name}: {what} rgba8 is {worst} codes off the float frame"
+                );
+            }
+            // And the 8-bit frame against the CPU reference under the documented policy.
+            let reference = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
+            let frame8 = Frame {
+                width: spec8.width,
+                height: spec8.height,
+                pixels: spec8
+                    .rgb
+                    .chunks_exact(3)
+                    .zip(&spec32.pixels)
+                    .map(|(c, f)| {
+                        Vec4::new(
+                            srgb8_to_linear(c[0]),
+                            srgb8_to_linear(c[1]),
+                            srgb8_to_linear(c[2]),
+                            f.w,
+                        )
+                    })
+                    .collect(),
+            };
+            let report = compare(
+                &frame8,
+                &reference.frame,
+                &Tolerance::default(),
+                Some(&reference.edge_mask),
+            )
+            .unwrap();
+            if !report.passed {
+                let _ = write_failure_images(
+                    &failure_dir(),
+                    &format!("fast-{name}"),
+                    &frame8,
+                    &reference.frame,
+                );
+            }
+            assert!(report.passed, "{name}: rgba8 frame vs reference:\n{report}");
+        }
+    });
+}
+
+#[test]
+fn the_floor_variant_writes_the_diffuse_colour_where_covered() {
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let scene = ambit::scene::default_scene();
+        let mut small = scene.clone();
+        small.width = 96;
+        small.height = 54;
+        let floor = render(
+            &mut renderer,
+            &small,
+            ShaderSelection::Floor,
+            TargetFormat::Rgba32F,
+        );
+        let reference = ambit::reference::render(&small, &ReferenceOptions::default()).unwrap();
+        let mut covered = 0;
+        for (i, p) in floor.pixels.iter().enumerate() {
+            let id = reference.object_id[i];
+            if reference.edge_mask[i] {
+                continue;
+            }
+            let expected = if id == ambit::reference::BACKGROUND {
+                small.background.extend(0.0)
+            } else {
+                covered += 1;
+                small.objects[id as usize].material.diffuse.extend(1.0)
+            };
+            assert_eq!(*p, expected, "pixel {i}");
+        }
+        assert!(covered > 1000, "{covered}");
+    });
+}
+
+/// A unit sphere (one-sided) and a plane (two-sided) at the origin seen from `eye`, lit by
+/// a directional light toward `toward_light`.
+fn facing_scene(eye: Vec3, toward_light: Vec3, mesh: &str, two_sided: Option<bool>) -> Scene {
+    let two = two_sided.map_or(String::new(), |b| format!("two_sided = {b}\n"));
+    let text = format!(
+        r#"
+[output]
+width = 64
+height = 64
+background = [0.1, 0.2, 0.3]
+[camera]
+projection = "perspective"
+position = [{}, {}, {}]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov_y_degrees = 60.0
+near = 0.05
+[[lights]]
+type = "directional"
+color = [1.0, 1.0, 1.0]
+direction = [{}, {}, {}]
+[[objects]]
+mesh = "{mesh}"
+{two}[objects.material]
+diffuse = [0.8, 0.6, 0.4]
+"#,
+        eye.x, eye.y, eye.z, toward_light.x, toward_light.y, toward_light.z
+    );
+    parse_scene(&text, Path::new("facing.toml"), Path::new(".")).unwrap()
+}
+
+#[test]
+fn back_faces_are_culled_or_shaded_from_behind_like_the_reference() {
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let above = Vec3::new(0.0, 3.0, 0.0);
+        let below = Vec3::new(0.0, -3.0, 0.0);
+        let up = Vec3::Y;
+        let down = Vec3::NEG_Y;
+        let m_d = Vec3::new(0.8, 0.6, 0.4);
+        // (scene, expected colour at the centre pixel: None = background)
+        let cases = [
+            // The plane is two-sided: from below, its normal turns to −Y and the light from
+            // below lights it fully; the light from above leaves it black.
+            (
+                "plane from above, lit from above",
+                facing_scene(above, up, "plane", None),
+                Some(m_d),
+            ),
+            (
+                "plane from below, lit from below",
+                facing_scene(below, down, "plane", None),
+                Some(m_d),
+            ),
+            (
+                "plane from below, lit from above",
+                facing_scene(below, up, "plane", None),
+                Some(Vec3::ZERO),
+            ),
+            // Made one-sided, the plane vanishes from below.
+            (
+                "one-sided plane from below",
+                facing_scene(below, down, "plane", Some(false)),
+                None,
+            ),
+            (
+                "one-sided plane from above",
+                facing_scene(above, up, "plane", Some(false)),
+                Some(m_d),
+            ),
+            // A closed sphere seen from inside shows nothing (its faces all face away).
+            (
+                "sphere from inside",
+                facing_scene(Vec3::new(0.0, 0.2, 0.0), up, "sphere", None),
+                None,
+            ),
+            // Made two-sided, its inside shows: the bottom's outward normal −Y turns to +Y,
+            // toward the viewer and the light.
+            (
+                "two-sided sphere from inside",
+                facing_scene(Vec3::new(0.0, 0.2, 0.0), up, "sphere", Some(true)),
+                Some(m_d),
+            ),
+            (
+                "sphere from outside",
+                facing_scene(above, up, "sphere", None),
+                Some(m_d),
+            ),
+        ];
+        for (name, scene, expected) in cases {
+            let gpu_frame = render(
+                &mut renderer,
+                &scene,
+                ShaderSelection::Specialized,
+                TargetFormat::Rgba32F,
+            );
+            let reference = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
+            let centre = gpu_frame.at(32, 32);
+            match expected {
+                None => assert_eq!(centre, scene.background.extend(0.0), "{name}"),
+                Some(c) => {
+                    assert_eq!(centre.w, 1.0, "{name}: not covered");
+                    assert!(
+                        (centre.truncate() - c).abs().max_element() < 1e-3,
+                        "{name}: {centre} vs {c}"
+                    );
+                }
+            }
+            let report = compare(
+                &gpu_frame,
+                &reference.frame,
+                &Tolerance::default(),
+                Some(&reference.edge_mask),
+            )
+            .unwrap();
+            assert!(report.passed, "{name}: GPU vs reference:\n{report}");
+            assert_eq!(
+                reference.frame.at(32, 32).w,
+                centre.w,
+                "{name}: coverage differs"
+            );
+        }
+    });
+}
+
+#[test]
+fn sphere_grid_matches_the_wgpu_peer_within_one_code() {
+    let peer = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/peers/wgpu-bench/sphere-grid-1080.png");
+    if !peer.exists() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "{} is missing",
+            peer.display()
+        );
+        eprintln!("skipped: {} is missing", peer.display());
+        return;
+    }
+    let expected = image::open(&peer).unwrap().to_rgb8();
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let scene = load_scene(
+            &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("samples/scenes/sphere_grid.toml"),
+        )
+        .unwrap();
+        assert_eq!((scene.width, scene.height), expected.dimensions());
+        renderer
+            .render_with(
+                &scene,
+                &FrameOptions::for_outputs(ambit::render::OutputNeeds::DISPLAY),
+            )
+            .unwrap();
+        let ours = renderer.display_image().unwrap();
+        let mut worst = 0;
+        let mut differing = 0;
+        for (a, b) in ours.rgb.iter().zip(expected.as_raw()) {
+            let d = a.abs_diff(*b);
+            worst = worst.max(d);
+            differing += (d > 0) as usize;
+        }
+        assert!(
+            worst <= 1,
+            "sphere-grid differs from the peer by up to {worst}/255"
+        );
+        // Coverage and shading agree: most bytes are identical.
+        assert!(differing * 20 < ours.rgb.len(), "{differing} bytes differ");
+        // The peer's documented check pixel: (960, 540) is (178, 163, 143).
+        let i = (540 * 1920 + 960) * 3;
+        let centre = [ours.rgb[i], ours.rgb[i + 1], ours.rgb[i + 2]];
+        assert!(
+            centre
+                .iter()
+                .zip([178u8, 163, 143])
+                .all(|(a, b)| a.abs_diff(b) <= 1),
+            "{centre:?}"
+        );
+    });
+}
