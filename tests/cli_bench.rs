@@ -129,7 +129,7 @@ fn explain_names_the_variant_the_target_and_what_is_skipped() {
         "ambient model: sh9",
         "objects: 35 one-sided (back faces culled), 0 two-sided",
         "AMBIENT_MODEL=4,LIGHT_SET=100,SPECULAR=1,EMISSION=0,ORTHOGRAPHIC=0",
-        "rgba8 (R8G8B8A8_SRGB)",
+        "rgba16f (R16G16B16A16_SFLOAT): PNG only",
         "emission (every material has m_E = 0)",
     ] {
         assert!(t.contains(needle), "missing {needle:?} in:\n{t}");

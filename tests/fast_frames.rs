@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use ambit::compare::{compare, write_failure_images, Tolerance};
 use ambit::frame::{srgb8_to_linear, Frame};
 use ambit::reference::ReferenceOptions;
-use ambit::render::{FrameOptions, Renderer, ShaderSelection, TargetFormat};
+use ambit::render::{FrameOptions, OutputNeeds, Renderer, ShaderSelection, TargetFormat};
 use ambit::scene::file::{load_scene, parse_scene};
 use ambit::scene::Scene;
 use glam::{Vec3, Vec4};
@@ -86,27 +86,6 @@ fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
                 ShaderSelection::Specialized,
                 TargetFormat::Rgba16F,
             );
-            renderer
-                .render_with(
-                    &scene,
-                    &FrameOptions {
-                        selection: ShaderSelection::Specialized,
-                        format: TargetFormat::Rgba8Srgb,
-                    },
-                )
-                .unwrap();
-            let spec8 = renderer.display_image().unwrap();
-            renderer
-                .render_with(
-                    &scene,
-                    &FrameOptions {
-                        selection: ShaderSelection::Uber,
-                        format: TargetFormat::Rgba8Srgb,
-                    },
-                )
-                .unwrap();
-            let uber8 = renderer.display_image().unwrap();
-
             // Same math in another arrangement: f32 rounding only.
             let e = max_rel(&spec32, &uber);
             assert!(
@@ -127,23 +106,33 @@ fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
                     );
                 }
             }
-            // The display targets: within one code of each other and of the float frame's own
-            // display encoding.
+            // The display images of every target and variant: within one code of the float
+            // frame's own display encoding.
             let float_display = ambit::frame::DisplayImage::from_frame(&uber);
-            for (what, img) in [("specialised", &spec8), ("uber", &uber8)] {
-                let worst = img
-                    .rgb
-                    .iter()
-                    .zip(&float_display.rgb)
-                    .map(|(a, b)| a.abs_diff(*b))
-                    .max()
-                    .unwrap();
-                assert!(
-                    worst <= 1,
-                    "{name}: {what} rgba8 is {worst} codes off the float frame"
-                );
+            for format in [TargetFormat::Rgba8Srgb, TargetFormat::Rgba16F] {
+                for selection in [ShaderSelection::Specialized, ShaderSelection::Uber] {
+                    renderer
+                        .render_with(&scene, &FrameOptions { selection, format })
+                        .unwrap();
+                    let img = renderer.display_image().unwrap();
+                    let worst = img
+                        .rgb
+                        .iter()
+                        .zip(&float_display.rgb)
+                        .map(|(a, b)| a.abs_diff(*b))
+                        .max()
+                        .unwrap();
+                    assert!(
+                        worst <= 1,
+                        "{name}: {format:?} {selection:?} is {worst} codes off the float frame"
+                    );
+                }
             }
-            // And the 8-bit frame against the CPU reference under the documented policy.
+            // What `render` writes for a PNG, against the CPU reference under the policy.
+            renderer
+                .render_with(&scene, &FrameOptions::for_outputs(OutputNeeds::DISPLAY))
+                .unwrap();
+            let spec8 = renderer.display_image().unwrap();
             let reference = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
             let frame8 = Frame {
                 width: spec8.width,
@@ -177,7 +166,7 @@ fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
                     &reference.frame,
                 );
             }
-            assert!(report.passed, "{name}: rgba8 frame vs reference:\n{report}");
+            assert!(report.passed, "{name}: PNG frame vs reference:\n{report}");
         }
     });
 }
@@ -362,10 +351,7 @@ fn sphere_grid_matches_the_wgpu_peer_within_one_code() {
         .unwrap();
         assert_eq!((scene.width, scene.height), expected.dimensions());
         renderer
-            .render_with(
-                &scene,
-                &FrameOptions::for_outputs(ambit::render::OutputNeeds::DISPLAY),
-            )
+            .render_with(&scene, &FrameOptions::for_outputs(OutputNeeds::DISPLAY))
             .unwrap();
         let ours = renderer.display_image().unwrap();
         let mut worst = 0;

@@ -11,7 +11,7 @@ use serde_json::{json, Value};
 
 use ambit::bench::{paired_ratios, run, BenchCase, BenchConfig, CaseResult};
 use ambit::frame::PngCompression;
-use ambit::render::{FrameOptions, Renderer, ShaderSelection, TargetFormat};
+use ambit::render::{FrameOptions, OutputNeeds, Renderer, ShaderSelection, TargetFormat};
 use ambit::stats::Summary;
 use ambit::vk::{Gpu, GpuOptions};
 
@@ -86,7 +86,7 @@ pub fn bench(options: &GpuOptions, args: &BenchArgs<'_>) -> Result<ExitCode> {
         for format in &formats {
             for &selection in &variants {
                 // `auto`: what `render` picks for a PNG.
-                let format = format.unwrap_or(TargetFormat::Rgba8Srgb);
+                let format = format.unwrap_or(TargetFormat::for_outputs(OutputNeeds::DISPLAY));
                 cases.push(BenchCase {
                     scene_name: name.clone(),
                     scene: scene.clone(),

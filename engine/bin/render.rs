@@ -40,8 +40,11 @@ fn frame_options(args: &RenderArgs<'_>) -> Result<FrameOptions> {
                 args.format
             )
         })?;
-        if args.exr.is_some() && !options.format.is_float() {
-            bail!("--format rgba8 cannot produce --exr (float output needs rgba16f or rgba32f)");
+        if args.exr.is_some() && options.format != TargetFormat::Rgba32F {
+            bail!(
+                "--format {} cannot produce --exr (the EXR holds 32-bit floats: use rgba32f or auto)",
+                args.format
+            );
         }
     }
     options.selection = match args.variant {
@@ -92,10 +95,11 @@ fn explain(plan: &FramePlan) {
 
 fn target_reason(plan: &FramePlan) -> String {
     match plan.format {
-        TargetFormat::Rgba8Srgb => {
-            "rgba8 (R8G8B8A8_SRGB): PNG only, the display encoding happens on write".into()
-        }
-        TargetFormat::Rgba16F => "rgba16f (R16G16B16A16_SFLOAT), as requested".into(),
+        TargetFormat::Rgba8Srgb => "rgba8 (R8G8B8A8_SRGB), as requested".into(),
+        TargetFormat::Rgba16F => "rgba16f (R16G16B16A16_SFLOAT): PNG only, half floats \
+                                  encoded to sRGB through a table on readback (faster on \
+                                  lavapipe than sRGB on write)"
+            .into(),
         TargetFormat::Rgba32F if plan.features.outputs.float => {
             "rgba32f (R32G32B32A32_SFLOAT): the EXR keeps linear, unclamped f32 values".into()
         }

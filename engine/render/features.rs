@@ -58,14 +58,16 @@ impl TargetFormat {
         TargetFormat::Rgba32F,
     ];
 
-    /// The cheapest format that serves `needs`: 8-bit sRGB when only a display image is
-    /// wanted, 32-bit float as soon as float output is (half floats would round EXR values
-    /// to 11 significant bits and overflow above 65504).
+    /// The fastest format that serves `needs` (measured on lavapipe, README "Fast frames"):
+    /// half floats when only a display image is wanted (llvmpipe's sRGB encoding on write
+    /// costs more than writing halves and encoding them on readback through a table), 32-bit
+    /// float as soon as float output is (halves would round EXR values to 11 significant bits
+    /// and overflow above 65504).
     pub fn for_outputs(needs: OutputNeeds) -> TargetFormat {
         if needs.float {
             TargetFormat::Rgba32F
         } else {
-            TargetFormat::Rgba8Srgb
+            TargetFormat::Rgba16F
         }
     }
 
@@ -274,22 +276,25 @@ pub fn is_convex(mesh: &crate::scene::Mesh) -> bool {
 pub const CONVEXITY_MAX_TRIANGLES: usize = 20_000;
 
 /// Whether the frame needs a depth buffer at all. It does not when every object is one-sided
-/// with a convex mesh (`convex(i)` for object `i`) and the screen rectangles of the objects'
-/// bounding boxes (a pixel of margin, every corner in front of the camera) are pairwise
-/// disjoint: then no pixel is covered twice, and the depth test could never reject a
-/// fragment. The CPU reference keeps its depth test; the images agree exactly.
+/// with a convex mesh (`convex(i)` for object `i`) and the screen rectangles that bound the
+/// objects' bounding spheres (exact tangent bounds, a pixel of margin, every sphere wholly in
+/// front of the camera) are pairwise disjoint: then no pixel is covered twice, and the depth
+/// test could never reject a fragment. The CPU reference keeps its depth test; the images
+/// agree exactly.
 pub fn depth_needed(scene: &Scene, convex: impl Fn(usize) -> bool) -> bool {
     if scene.objects.len() > 256 {
         return true;
     }
-    let view_proj = scene
-        .camera
-        .view_projection(scene.width as f32 / scene.height as f32);
+    let aspect = scene.width as f32 / scene.height as f32;
+    let view = scene.camera.view();
+    let proj = scene.camera.projection(aspect);
+    let (w, h) = (scene.width as f32, scene.height as f32);
     let mut rects = Vec::with_capacity(scene.objects.len());
     for (i, o) in scene.objects.iter().enumerate() {
-        if o.two_sided || !convex(i) {
+        if o.two_sided || !convex(i) || o.mesh.positions.is_empty() {
             return true;
         }
+        // Bounding sphere in view space: about the transformed box centre.
         let (lo, hi) = o.mesh.positions.iter().fold(
             (
                 glam::Vec3::splat(f32::INFINITY),
@@ -297,35 +302,67 @@ pub fn depth_needed(scene: &Scene, convex: impl Fn(usize) -> bool) -> bool {
             ),
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
         );
-        let mut r = [
-            f32::INFINITY,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NEG_INFINITY,
-        ];
-        for k in 0..8 {
-            let corner = glam::Vec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
-            let clip = view_proj * o.transform * corner.extend(1.0);
-            if clip.w.is_nan() || clip.w <= 0.0 || !clip.is_finite() {
-                return true;
-            }
-            let (x, y) = (
-                (clip.x / clip.w * 0.5 + 0.5) * scene.width as f32,
-                (clip.y / clip.w * 0.5 + 0.5) * scene.height as f32,
-            );
-            r = [r[0].min(x), r[1].min(y), r[2].max(x), r[3].max(y)];
+        let to_view = view * o.transform;
+        let c = to_view.transform_point3((lo + hi) * 0.5);
+        let r = o
+            .mesh
+            .positions
+            .iter()
+            .map(|p| to_view.transform_point3(*p).distance(c))
+            .fold(0.0f32, f32::max)
+            * (1.0 + 1e-5);
+        let Some(ndc) = sphere_ndc_bounds(c, r, &scene.camera.projection, proj) else {
+            return true;
+        };
+        let px = |x: f32| (x * 0.5 + 0.5) * w;
+        let py = |y: f32| (y * 0.5 + 0.5) * h;
+        let (x0, x1) = (px(ndc[0]).min(px(ndc[2])), px(ndc[0]).max(px(ndc[2])));
+        let (y0, y1) = (py(ndc[1]).min(py(ndc[3])), py(ndc[1]).max(py(ndc[3])));
+        if ![x0, x1, y0, y1].iter().all(|v| v.is_finite()) {
+            return true;
         }
-        rects.push([r[0] - 1.0, r[1] - 1.0, r[2] + 1.0, r[3] + 1.0]);
+        rects.push([x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0]);
     }
     rects.iter().enumerate().any(|(i, a)| {
         rects[i + 1..]
             .iter()
             .any(|b| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3])
     })
+}
+
+/// NDC bounds `[x0, y0, x1, y1]` of a view-space sphere (centre `c`, radius `r`, camera
+/// looking down −Z); `None` unless the sphere lies wholly in front of the camera.
+fn sphere_ndc_bounds(
+    c: glam::Vec3,
+    r: f32,
+    projection: &Projection,
+    proj: glam::Mat4,
+) -> Option<[f32; 4]> {
+    let d = -c.z;
+    match projection {
+        Projection::Orthographic { .. } => {
+            let a = proj.project_point3(c - glam::Vec3::new(r, r, 0.0));
+            let b = proj.project_point3(c + glam::Vec3::new(r, r, 0.0));
+            Some([a.x, a.y, b.x, b.y])
+        }
+        Projection::Perspective { .. } => {
+            if d - r <= 0.0 {
+                return None;
+            }
+            // Slopes m = x/d of the two tangent lines in the plane of the axis and the centre:
+            // m = (c·d ± r·sqrt(c² + d² − r²)) / (d² − r²).
+            let slopes = |cx: f32| {
+                let root = r * (cx * cx + d * d - r * r).sqrt();
+                let den = d * d - r * r;
+                ((cx * d - root) / den, (cx * d + root) / den)
+            };
+            let (mx0, mx1) = slopes(c.x);
+            let (my0, my1) = slopes(c.y);
+            // Clip x = P00·x + P20·z (P20 = 0), w = −z = d: ndc = P00·m (likewise y).
+            let (sx, sy) = (proj.x_axis.x, proj.y_axis.y);
+            Some([sx * mx0, sy * my0, sx * mx1, sy * my1])
+        }
+    }
 }
 
 /// The fragment shader chosen for a frame, and why.
@@ -638,7 +675,7 @@ mod tests {
     fn the_target_format_follows_the_outputs() {
         assert_eq!(
             TargetFormat::for_outputs(OutputNeeds::DISPLAY),
-            TargetFormat::Rgba8Srgb
+            TargetFormat::Rgba16F
         );
         assert_eq!(
             TargetFormat::for_outputs(OutputNeeds {

@@ -128,6 +128,18 @@ pub fn half_table() -> &'static [f32] {
     TABLE.get_or_init(|| (0..=u16::MAX).map(half_to_f32).collect())
 }
 
+/// The display code (`encode_srgb8`: clamp, sRGB, 8-bit) of every half-float bit pattern,
+/// built once (64 KiB): an RGBA16F target becomes a PNG in one table lookup per channel.
+pub fn half_srgb8_table() -> &'static [u8] {
+    static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        half_table()
+            .iter()
+            .map(|&v| crate::frame::encode_srgb8(v))
+            .collect()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

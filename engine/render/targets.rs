@@ -6,7 +6,7 @@ use ash::vk;
 use glam::Vec4;
 
 use super::features::TargetFormat;
-use super::readback::{half_table, Readback};
+use super::readback::{half_srgb8_table, half_table, Readback};
 use crate::frame::{srgb8_to_linear, DisplayImage, Frame};
 use crate::vk::sync::ImageState;
 use crate::vk::{Gpu, Image, ImageDesc, Recorder, VkError};
@@ -159,8 +159,9 @@ impl Targets {
         }
     }
 
-    /// The display image (clamped, sRGB, 8-bit RGB) of the last readback. From an 8-bit
-    /// target this is the target's own bytes less alpha, one pass over the mapped buffer.
+    /// The display image (clamped, sRGB, 8-bit RGB) of the last readback, in one pass over the
+    /// mapped buffer: an 8-bit target's own bytes less alpha; a half-float target through a
+    /// table of every half's display code.
     pub fn display_image(&self) -> DisplayImage {
         let (width, height) = (self.width(), self.height());
         match self.format {
@@ -173,7 +174,20 @@ impl Targets {
                 }
                 DisplayImage { width, height, rgb }
             }
-            _ => DisplayImage::from_frame(&self.frame()),
+            TargetFormat::Rgba16F => {
+                let table = half_srgb8_table();
+                let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
+                for row in self.readback.rows() {
+                    for t in row.chunks_exact(8) {
+                        for c in 0..3 {
+                            let h = u16::from_le_bytes([t[2 * c], t[2 * c + 1]]);
+                            rgb.push(table[h as usize]);
+                        }
+                    }
+                }
+                DisplayImage { width, height, rgb }
+            }
+            TargetFormat::Rgba32F => DisplayImage::from_frame(&self.frame()),
         }
     }
 }
