@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use crate::frame::{DisplayImage, PngCompression};
+use crate::frame::PngCompression;
 use crate::render::{FrameOptions, RenderError, Renderer};
 use crate::scene::Scene;
 use crate::stats::{median, Summary};
@@ -60,7 +60,7 @@ pub struct CaseResult {
     /// The first frame of the case: pipeline creation, uploads and the driver's lazy shader
     /// compilation included.
     pub first_frame_ms: f64,
-    /// Median time to copy the target to the host and convert it to the output's pixels.
+    /// Median time to copy the target to the host and convert it to the PNG's pixels.
     pub readback_ms: f64,
     /// Median time to encode the PNG in memory.
     pub encode_ms: f64,
@@ -150,11 +150,7 @@ pub fn run(
             renderer.draw(&case.scene, &case.options)?;
             let t = Instant::now();
             renderer.read_back()?;
-            let image = if case.options.format.is_float() {
-                DisplayImage::from_frame(&renderer.frame()?)
-            } else {
-                renderer.display_image()?
-            };
+            let image = renderer.display_image()?;
             read.push(ms_since(t));
             let t = Instant::now();
             let png = image

@@ -160,7 +160,7 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
         for (pass, ms) in &renderer.last_pass_times().passes {
             log::info!("gpu pass {pass}: {ms:.3} ms");
         }
-        if frame_options.format.is_float() {
+        if args.exr.is_some() {
             let frame = renderer.frame()?;
             (DisplayImage::from_frame(&frame), Some(frame))
         } else {
