@@ -379,3 +379,40 @@ fn sphere_grid_matches_the_wgpu_peer_within_one_code() {
         );
     });
 }
+
+#[test]
+fn steady_state_frames_create_no_vulkan_objects() {
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let mut scene = ambit::scene::default_scene();
+        scene.width = 64;
+        scene.height = 36;
+        let options = FrameOptions::for_outputs(OutputNeeds::DISPLAY);
+        renderer.render_with(&scene, &options).unwrap();
+        let first = gpu.object_counts();
+        assert!(first.pipelines >= 1 && first.buffers >= 3 && first.command_buffers >= 1);
+        for _ in 0..3 {
+            renderer.draw(&scene, &options).unwrap();
+            renderer.render_with(&scene, &options).unwrap();
+            renderer.read_back().unwrap();
+        }
+        assert_eq!(gpu.object_counts(), first, "steady-state frames allocated");
+        // A moved camera and new light colours are uniforms only.
+        scene.camera.position.x += 0.5;
+        renderer.render_with(&scene, &options).unwrap();
+        assert_eq!(gpu.object_counts(), first);
+        // Another variant is one more pipeline (and its descriptor set), made once.
+        let uber = FrameOptions {
+            selection: ShaderSelection::Uber,
+            ..options
+        };
+        renderer.render_with(&scene, &uber).unwrap();
+        let with_uber = gpu.object_counts();
+        assert_eq!(with_uber.pipelines, first.pipelines + 1);
+        assert_eq!(with_uber.descriptor_sets, first.descriptor_sets + 1);
+        renderer.render_with(&scene, &uber).unwrap();
+        renderer.render_with(&scene, &options).unwrap();
+        assert_eq!(gpu.object_counts(), with_uber);
+        assert_eq!(renderer.pipeline_count(), 2);
+    });
+}

@@ -2,6 +2,8 @@
 //! readback as display or float images.
 #![forbid(unsafe_code)]
 
+use std::cell::Cell;
+
 use ash::vk;
 use glam::Vec4;
 
@@ -31,6 +33,9 @@ pub struct Targets {
     pub depth: Option<Image>,
     format: TargetFormat,
     readback: Readback,
+    /// The colour image's state after the last recorded command (submissions are
+    /// synchronous, so it is also the state when the next recording starts).
+    color_state: Cell<ImageState>,
 }
 
 impl Targets {
@@ -72,6 +77,7 @@ impl Targets {
             depth,
             format,
             readback,
+            color_state: Cell::new(ImageState::Undefined),
         })
     }
 
@@ -110,12 +116,19 @@ impl Targets {
             images.push((d, ImageState::Undefined, ImageState::DepthAttachment));
         }
         rec.barrier(&images, &[]);
+        self.color_state.set(ImageState::ColorAttachment);
     }
 
-    /// Records the copy of the colour target into the readback buffer.
+    /// Records the copy of the colour target (rendered by an earlier [`Targets::begin`], in
+    /// this submission or a previous one) into the readback buffer.
+    ///
+    /// # Panics
+    /// If nothing was rendered into the target yet (a programming error).
     pub fn record_readback<'a>(&'a self, rec: &mut Recorder<'a>) {
-        self.readback
-            .record(rec, &self.color, ImageState::ColorAttachment);
+        let from = self.color_state.get();
+        assert_ne!(from, ImageState::Undefined, "read back before rendering");
+        self.readback.record(rec, &self.color, from);
+        self.color_state.set(ImageState::TransferSrc);
     }
 
     /// The linear float frame read back by the last submission that recorded

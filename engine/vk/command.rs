@@ -3,7 +3,7 @@
 use ash::vk;
 
 use super::descriptor::DescriptorSet;
-use super::device::{Gpu, Shared};
+use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
 use super::pipeline::Program;
 use super::query::TimestampPool;
@@ -32,27 +32,52 @@ impl Gpu {
     ) -> Result<T, VkError> {
         let shared = &*self.shared;
         let device = &shared.device;
-        let pool = shared
+        let mut state = shared
             .command_pool
             .lock()
             .unwrap_or_else(|p| p.into_inner());
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(*pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: the pool is externally synchronized by its mutex, held until the end.
-        let cb = unsafe { device.allocate_command_buffers(&alloc) }
-            .check("vkAllocateCommandBuffers")?[0];
-        let free = |cb| {
-            // SAFETY: the buffer is not pending (never submitted, or waited for).
-            unsafe { device.free_command_buffers(*pool, &[cb]) }
+        // Reuse the idle command buffer and fence of the last submission, or make them.
+        let (cb, fence) = match state.spare.take() {
+            Some(pair) => pair,
+            None => {
+                let alloc = vk::CommandBufferAllocateInfo::default()
+                    .command_pool(state.pool)
+                    .level(vk::CommandBufferLevel::PRIMARY)
+                    .command_buffer_count(1);
+                // SAFETY: the pool is externally synchronized by its mutex, held until the end.
+                let cb = unsafe { device.allocate_command_buffers(&alloc) }
+                    .check("vkAllocateCommandBuffers")?[0];
+                Counters::bump(&shared.counters.command_buffers);
+                // SAFETY: valid device.
+                match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) } {
+                    Ok(f) => {
+                        Counters::bump(&shared.counters.fences);
+                        (cb, f)
+                    }
+                    Err(e) => {
+                        // SAFETY: never submitted.
+                        unsafe { device.free_command_buffers(state.pool, &[cb]) };
+                        return Err(VkError::from_result("vkCreateFence", e));
+                    }
+                }
+            }
+        };
+        let pool = state.pool;
+        let discard = |cb, fence| {
+            // SAFETY: the buffer is not pending (never submitted, or waited for, or the device
+            // is idle after an error); the fence is not in use by a pending submission.
+            unsafe {
+                device.free_command_buffers(pool, &[cb]);
+                device.destroy_fence(fence, None);
+            }
         };
         shared.set_name(cb, label);
         let begin = vk::CommandBufferBeginInfo::default()
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: freshly allocated buffer in the initial state.
+        // SAFETY: the buffer is initial or executable-and-idle; the pool was created with
+        // RESET_COMMAND_BUFFER, so beginning resets it implicitly.
         if let Err(e) = unsafe { device.begin_command_buffer(cb, &begin) } {
-            free(cb);
+            discard(cb, fence);
             return Err(VkError::from_result("vkBeginCommandBuffer", e));
         }
         let mut rec = Recorder {
@@ -67,27 +92,19 @@ impl Gpu {
         let value = match (result, ended) {
             (Ok(v), Ok(())) => v,
             (Err(e), _) => {
-                free(cb);
+                discard(cb, fence);
                 return Err(e);
             }
             (Ok(_), Err(e)) => {
-                free(cb);
+                discard(cb, fence);
                 return Err(VkError::from_result("vkEndCommandBuffer", e));
-            }
-        };
-        // SAFETY: valid device.
-        let fence = match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) } {
-            Ok(f) => f,
-            Err(e) => {
-                free(cb);
-                return Err(VkError::from_result("vkCreateFence", e));
             }
         };
         let cbs = [cb];
         let submit = vk::SubmitInfo::default().command_buffers(&cbs);
         let queue = shared.queue.lock().unwrap_or_else(|p| p.into_inner());
         // SAFETY: the queue is externally synchronized by its mutex; the command buffer is
-        // executable; we wait on the fence before freeing anything.
+        // executable; the fence is unsignalled; we wait on it before reusing anything.
         let outcome = unsafe {
             device
                 .queue_submit(*queue, &[submit], fence)
@@ -99,14 +116,21 @@ impl Gpu {
                 })
         };
         drop(queue);
-        if outcome.is_err() {
-            // SAFETY: wait for whatever may still run before freeing what it uses.
-            let _ = unsafe { device.device_wait_idle() };
+        // SAFETY: the submission has completed, so the fence can be reset.
+        let reset =
+            outcome.and_then(|()| unsafe { device.reset_fences(&[fence]) }.check("vkResetFences"));
+        match reset {
+            Ok(()) => {
+                state.spare = Some((cb, fence));
+                Ok(value)
+            }
+            Err(e) => {
+                // SAFETY: wait for whatever may still run before freeing what it uses.
+                let _ = unsafe { device.device_wait_idle() };
+                discard(cb, fence);
+                Err(e)
+            }
         }
-        // SAFETY: the work has completed (or the device is idle after an error).
-        unsafe { device.destroy_fence(fence, None) };
-        free(cb);
-        outcome.map(|()| value)
     }
 }
 

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::device::{Gpu, Shared};
+use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
 use super::pipeline::Program;
 use super::resources::{Buffer, Image, Sampler};
@@ -104,6 +104,7 @@ impl DescriptorSet {
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool)
             .set_layouts(&layouts);
+        Counters::bump(&set.shared.counters.descriptor_sets);
         // SAFETY: the pool was sized for exactly this layout.
         set.raw = unsafe { set.shared.device.allocate_descriptor_sets(&alloc) }
             .check("vkAllocateDescriptorSets")?[0];

@@ -2,6 +2,7 @@
 
 use std::ffi::CStr;
 use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
@@ -46,13 +47,62 @@ pub struct DeviceInfo {
     pub validation: bool,
 }
 
+/// How many Vulkan objects of each kind the engine has created on a device (destroyed ones
+/// included): steady-state frames must leave these unchanged.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ObjectCounts {
+    pub buffers: u64,
+    pub images: u64,
+    pub descriptor_sets: u64,
+    pub pipelines: u64,
+    pub command_buffers: u64,
+    pub fences: u64,
+}
+
+/// The live counters behind [`ObjectCounts`].
+#[derive(Debug, Default)]
+pub(crate) struct Counters {
+    pub buffers: AtomicU64,
+    pub images: AtomicU64,
+    pub descriptor_sets: AtomicU64,
+    pub pipelines: AtomicU64,
+    pub command_buffers: AtomicU64,
+    pub fences: AtomicU64,
+}
+
+impl Counters {
+    pub fn bump(counter: &AtomicU64) {
+        counter.fetch_add(1, Ordering::Relaxed);
+    }
+
+    fn snapshot(&self) -> ObjectCounts {
+        let get = |c: &AtomicU64| c.load(Ordering::Relaxed);
+        ObjectCounts {
+            buffers: get(&self.buffers),
+            images: get(&self.images),
+            descriptor_sets: get(&self.descriptor_sets),
+            pipelines: get(&self.pipelines),
+            command_buffers: get(&self.command_buffers),
+            fences: get(&self.fences),
+        }
+    }
+}
+
+/// The command pool with the command buffer and fence kept between submissions (both idle
+/// when stored: the fence unsignalled, the buffer reset by its next `vkBeginCommandBuffer`).
+pub(crate) struct CommandState {
+    pub pool: vk::CommandPool,
+    pub spare: Option<(vk::CommandBuffer, vk::Fence)>,
+}
+
 /// The device core shared by every resource (see the module invariants in `vk`).
 pub(crate) struct Shared {
     pub instance: Instance,
     pub device: ash::Device,
     pub debug_device: Option<ash::ext::debug_utils::Device>,
     pub queue: Mutex<vk::Queue>,
-    pub command_pool: Mutex<vk::CommandPool>,
+    pub command_pool: Mutex<CommandState>,
+    pub counters: Counters,
     pub allocator: ManuallyDrop<Mutex<Allocator>>,
     pub info: DeviceInfo,
 }
@@ -84,11 +134,15 @@ impl Drop for Shared {
         // idle no command buffer is pending. Teardown follows creation in reverse.
         unsafe {
             let _ = self.device.device_wait_idle();
-            let pool = *self
+            let state = self
                 .command_pool
                 .get_mut()
                 .unwrap_or_else(|p| p.into_inner());
-            self.device.destroy_command_pool(pool, None);
+            if let Some((_, fence)) = state.spare.take() {
+                self.device.destroy_fence(fence, None);
+            }
+            // Frees the spare command buffer too.
+            self.device.destroy_command_pool(state.pool, None);
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
             self.instance.destroy();
@@ -335,7 +389,8 @@ impl Gpu {
             device,
             debug_device,
             queue: Mutex::new(queue),
-            command_pool: Mutex::new(pool),
+            command_pool: Mutex::new(CommandState { pool, spare: None }),
+            counters: Counters::default(),
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             info,
         };
@@ -343,6 +398,11 @@ impl Gpu {
         Ok(Gpu {
             shared: Arc::new(shared),
         })
+    }
+
+    /// How many objects of each kind were created on this device so far.
+    pub fn object_counts(&self) -> ObjectCounts {
+        self.shared.counters.snapshot()
     }
 
     /// The selected device and its limits.

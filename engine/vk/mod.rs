@@ -28,7 +28,7 @@ pub mod sync;
 pub use ash::vk as raw;
 pub use command::{Recorder, RowPitch};
 pub use descriptor::{DescriptorSet, DescriptorWrite};
-pub use device::{DeviceInfo, Gpu, GpuOptions};
+pub use device::{DeviceInfo, Gpu, GpuOptions, ObjectCounts};
 pub use error::VkError;
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::device::{Gpu, Shared};
+use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
 use super::shader::{BindingKind, ShaderModuleInfo, ShaderStage};
 
@@ -305,6 +305,7 @@ impl Program {
                 .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
         }
         .map_err(|(_, e)| VkError::from_result("vkCreateGraphicsPipelines", e))?;
+        Counters::bump(&shared.counters.pipelines);
         Ok(Self::finish(
             gpu,
             partial,
@@ -344,6 +345,7 @@ impl Program {
                 .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
         }
         .map_err(|(_, e)| VkError::from_result("vkCreateComputePipelines", e))?;
+        Counters::bump(&shared.counters.pipelines);
         Ok(Self::finish(
             gpu,
             partial,

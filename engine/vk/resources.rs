@@ -5,7 +5,7 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 
-use super::device::{Gpu, Shared};
+use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
 
 /// Where a resource's memory lives.
@@ -98,6 +98,7 @@ impl Buffer {
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid device and create info (non-zero size, caller's usage flags).
         let raw = unsafe { shared.device.create_buffer(&info, None) }.check("vkCreateBuffer")?;
+        Counters::bump(&shared.counters.buffers);
         // SAFETY: `raw` is a live buffer of this device.
         let requirements = unsafe { shared.device.get_buffer_memory_requirements(raw) };
         let allocation = match allocate(&shared, &desc.name, requirements, desc.location, true) {
@@ -329,6 +330,7 @@ impl Image {
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid device; extent checked against limits above.
         let raw = unsafe { shared.device.create_image(&info, None) }.check("vkCreateImage")?;
+        Counters::bump(&shared.counters.images);
         let mut image = Image {
             shared,
             raw,
