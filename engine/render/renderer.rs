@@ -289,6 +289,7 @@ impl Renderer {
         fragment: &'static ShaderModuleInfo,
     ) -> Result<(), RenderError> {
         if !self.pipelines.contains_key(&key) {
+            let start = std::time::Instant::now();
             let program = Program::graphics(
                 &self.gpu,
                 &GraphicsDesc {
@@ -300,6 +301,13 @@ impl Renderer {
                     depth_format: key.depth.then_some(DEPTH_FORMAT),
                 },
             )?;
+            log::debug!(
+                "forward pipeline {} ({}, depth {}): created in {:.2} ms",
+                fragment.variant,
+                key.format.name(),
+                key.depth,
+                start.elapsed().as_secs_f64() * 1e3
+            );
             self.pipelines.insert(key, program);
         }
         Ok(())
