@@ -87,7 +87,8 @@ pub fn encode_srgb8(v: f32) -> u8 {
 /// PNG compression effort.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PngCompression {
-    /// Fastest encoding (fdeflate), larger files: the default, for regression runs.
+    /// Fastest encoding (fdeflate, the Avg filter), larger files: the default, for regression
+    /// runs.
     #[default]
     Fast,
     /// zlib's default level.
@@ -136,7 +137,9 @@ impl DisplayImage {
         use image::codecs::png::{CompressionType, FilterType, PngEncoder};
         use image::ImageEncoder;
         let (level, filter) = match compression {
-            PngCompression::Fast => (CompressionType::Fast, FilterType::Adaptive),
+            // Measured on a 1080p frame: Avg encodes in 14 ms to 765 KB, Adaptive in 26 ms to
+            // 729 KB; zlib's default level takes 170-380 ms whatever the filter.
+            PngCompression::Fast => (CompressionType::Fast, FilterType::Avg),
             PngCompression::Default => (CompressionType::Default, FilterType::Adaptive),
             PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
         };
