@@ -146,7 +146,9 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
         let r = ambit::reference::render(&scene, &ambit::reference::ReferenceOptions::default())?;
         (DisplayImage::from_frame(&r.frame), Some(r.frame))
     } else {
+        let t = Instant::now();
         let gpu = Gpu::new(options)?;
+        log::info!("device opened in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
         let limit = gpu.info().max_image_dimension_2d;
         if scene.width > limit || scene.height > limit {
             bail!(
@@ -155,8 +157,13 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
                 scene.height
             );
         }
+        let t = Instant::now();
         let mut renderer = Renderer::new(&gpu)?;
         renderer.render_with(&scene, &frame_options)?;
+        log::info!(
+            "first frame (pipeline, uploads, shader JIT, readback) in {:.1} ms",
+            t.elapsed().as_secs_f64() * 1e3
+        );
         for (pass, ms) in &renderer.last_pass_times().passes {
             log::info!("gpu pass {pass}: {ms:.3} ms");
         }
@@ -168,7 +175,9 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
         }
     };
     let elapsed = start.elapsed();
+    let t = Instant::now();
     display.save_png(args.out, png).context("writing the PNG")?;
+    log::info!("PNG encoded and written in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     if let Some(e) = args.exr {
         float
             .as_ref()
