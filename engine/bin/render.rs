@@ -137,7 +137,12 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
         if args.reference {
             println!("CPU reference: f64 shading of every term, no variants");
         } else {
-            explain(&Renderer::plan(&scene, &frame_options));
+            let mut plan = Renderer::plan(&scene, &frame_options);
+            plan.features.outputs = OutputNeeds {
+                display: true,
+                float: args.exr.is_some(),
+            };
+            explain(&plan);
         }
     }
 

@@ -270,9 +270,10 @@ impl Renderer {
         options: &FrameOptions,
         convex: impl Fn(usize) -> bool,
     ) -> FramePlan {
+        // What the target can serve: a display image always, float pixels from rgba32f.
         let needs = OutputNeeds {
-            display: !options.format.is_float(),
-            float: options.format.is_float(),
+            display: true,
+            float: options.format == TargetFormat::Rgba32F,
         };
         let features = FeatureSet::of(scene, needs);
         FramePlan {
