@@ -118,7 +118,7 @@ fn explain_names_the_variant_the_target_and_what_is_skipped() {
     let o = ambit()
         .arg("render")
         .arg(sample("sphere_grid.toml"))
-        .args(["--width", "64", "--height", "36", "--explain", "--out"])
+        .args(["--width", "640", "--height", "360", "--explain", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -131,6 +131,8 @@ fn explain_names_the_variant_the_target_and_what_is_skipped() {
         "AMBIENT_MODEL=4,LIGHT_SET=100,SPECULAR=1,EMISSION=0,ORTHOGRAPHIC=0",
         "rgba16f (R16G16B16A16_SFLOAT): PNG only",
         "emission (every material has m_E = 0)",
+        "outputs: display (PNG) only",
+        "depth: none",
     ] {
         assert!(t.contains(needle), "missing {needle:?} in:\n{t}");
     }

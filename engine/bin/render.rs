@@ -182,7 +182,10 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
     let elapsed = start.elapsed();
     let t = Instant::now();
     display.save_png(args.out, png).context("writing the PNG")?;
-    log::info!("PNG encoded and written in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    log::info!(
+        "PNG encoded and written in {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     if let Some(e) = args.exr {
         float
             .as_ref()
