@@ -159,6 +159,7 @@ fn emit(
     let mut bindings = String::new();
     let mut push = String::from("None");
     let mut blocks = String::new();
+    let mut storage = String::new();
     let mut workgroup = [1u32; 3];
     if let Some(ep) = module.entry_points.first() {
         workgroup = ep.workgroup_size;
@@ -191,9 +192,14 @@ fn emit(
                     b.group, b.binding, var_name
                 )
                 .unwrap();
-                if matches!(space, naga::AddressSpace::Uniform) {
+                let target = match space {
+                    naga::AddressSpace::Uniform => Some(&mut blocks),
+                    naga::AddressSpace::Storage { .. } => Some(&mut storage),
+                    _ => None,
+                };
+                if let Some(target) = target {
                     writeln!(
-                        blocks,
+                        target,
                         "        ({}, {}, {}),",
                         b.group,
                         b.binding,
@@ -219,6 +225,7 @@ fn emit(
          workgroup_size: {workgroup:?},\n    \
          bindings: &[\n{bindings}    ],\n    push_constants: {push},\n    \
          uniform_blocks: &[\n{blocks}    ],\n    \
+         storage_blocks: &[\n{storage}    ],\n    \
          spirv: &SpirvBytes(*include_bytes!({spv:?})),\n}};\n"
     )
     .unwrap();

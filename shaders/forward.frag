@@ -29,7 +29,7 @@ const uint SPOT_LIGHTS = uint(LIGHT_SET) % 10u;
 
 #ifdef FLOOR
 void main() {
-    out_color = vec4(draw.diffuse_shininess.xyz, 1.0);
+    out_color = vec4(objects.materials[draw.object].diffuse_shininess.xyz, 1.0);
 }
 #else
 void main() {
@@ -51,9 +51,10 @@ void main() {
         : normalize(frame.camera_position - x);
 #endif
 #endif
-    vec3 m_d = draw.diffuse_shininess.xyz;
-    vec3 m_s = draw.specular.xyz;
-    float gamma = draw.diffuse_shininess.w;
+    Material material = objects.materials[draw.object];
+    vec3 m_d = material.diffuse_shininess.xyz;
+    vec3 m_s = material.specular.xyz;
+    float gamma = material.diffuse_shininess.w;
     vec3 c = vec3(0.0);
 #ifdef LIGHT_SET
     for (uint i = 0u; i < DIR_LIGHTS; i++) {
@@ -72,13 +73,13 @@ void main() {
 #endif
 #ifdef AMBIENT_MODEL
 #if AMBIENT_MODEL != 0
-    c += ambient_radiance(uint(AMBIENT_MODEL), n) * draw.ambient.xyz;
+    c += ambient_radiance(uint(AMBIENT_MODEL), n) * material.ambient.xyz;
 #endif
 #else
-    c += ambient_radiance(frame.ambient_model, n) * draw.ambient.xyz;
+    c += ambient_radiance(frame.ambient_model, n) * material.ambient.xyz;
 #endif
 #if EMISSION
-    c += draw.emission.xyz;
+    c += material.emission.xyz;
 #endif
     out_color = vec4(c, 1.0);
 }

@@ -3,7 +3,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use ambit::render::gpu_layout::{DrawPush, FrameUniforms, GpuLight};
+use ambit::render::gpu_layout::{DrawPush, FrameUniforms, GpuLight, GpuMaterial};
 use ambit::render::shaders::{generated, BindingKind, BlockLayout};
 use ambit::scene::MAX_LIGHTS;
 
@@ -61,10 +61,8 @@ fn frame_members() -> Vec<(&'static str, usize)> {
 fn push_members() -> Vec<(&'static str, usize)> {
     vec![
         ("model", offset_of!(DrawPush, model)),
-        ("diffuse_shininess", offset_of!(DrawPush, diffuse_shininess)),
-        ("specular", offset_of!(DrawPush, specular)),
-        ("emission", offset_of!(DrawPush, emission)),
-        ("ambient", offset_of!(DrawPush, ambient)),
+        ("normal_matrix", offset_of!(DrawPush, normal_matrix)),
+        ("object", offset_of!(DrawPush, object)),
     ]
 }
 
@@ -140,6 +138,77 @@ fn draw_push_constants_match_every_module_that_declares_them() {
 }
 
 #[test]
+fn the_materials_buffer_matches_every_module_that_declares_it() {
+    let members = [
+        (
+            "materials[].diffuse_shininess",
+            offset_of!(GpuMaterial, diffuse_shininess),
+        ),
+        ("materials[].specular", offset_of!(GpuMaterial, specular)),
+        ("materials[].emission", offset_of!(GpuMaterial, emission)),
+        ("materials[].ambient", offset_of!(GpuMaterial, ambient)),
+    ];
+    let mut seen = 0;
+    for module in generated::ALL {
+        for (set, binding, block) in module.storage_blocks {
+            if block.type_name != "Materials" {
+                continue;
+            }
+            seen += 1;
+            let who = format!("{} ({})", module.file, module.variant);
+            assert_eq!((*set, *binding), (0, 3), "{who}");
+            let array = block.member("materials[]").expect("materials array");
+            assert_eq!(
+                array.stride as usize,
+                size_of::<GpuMaterial>(),
+                "{who}: stride"
+            );
+            for (path, offset) in members {
+                let m = block
+                    .member(path)
+                    .unwrap_or_else(|| panic!("{who}: no {path}"));
+                assert_eq!(m.offset as usize, offset, "{who}: offset of {path}");
+            }
+        }
+    }
+    // The vertex shader and every fragment variant.
+    assert!(seen >= 600, "{seen}");
+}
+
+#[test]
+fn the_cpu_normal_matrix_is_the_signed_cofactor() {
+    use glam::{Mat4, Quat, Vec3};
+    // Mirrored and non-uniformly scaled: the normal of the plane x = 1 stays outward.
+    let m = Mat4::from_scale_rotation_translation(
+        Vec3::new(-2.0, 3.0, 0.5),
+        Quat::from_rotation_y(0.7),
+        Vec3::new(1.0, 2.0, 3.0),
+    );
+    let push = DrawPush::new(m, 7);
+    assert_eq!(push.object, 7);
+    let n = |c: usize| {
+        Vec3::new(
+            push.normal_matrix[c][0],
+            push.normal_matrix[c][1],
+            push.normal_matrix[c][2],
+        )
+    };
+    let normal_matrix = glam::Mat3::from_cols(n(0), n(1), n(2));
+    // cofactor(M)·sign(det M) = |det M| · M^-T.
+    let m3 = glam::Mat3::from_mat4(m);
+    let expected = m3.inverse().transpose() * m3.determinant().abs();
+    assert!((normal_matrix - expected)
+        .abs()
+        .to_cols_array()
+        .iter()
+        .all(|e| *e < 1e-5));
+    // Any tangent t of a surface stays perpendicular to the transformed normal.
+    let (t, normal) = (Vec3::new(0.3, -0.2, 0.9), Vec3::new(0.9, 0.3, 0.0));
+    let t = t - normal * t.dot(normal) / normal.length_squared();
+    assert!((m3 * t).dot(normal_matrix * normal).abs() < 1e-5);
+}
+
+#[test]
 fn forward_fragment_bindings_are_the_uniforms_and_the_irradiance_cube() {
     let m = ambit::render::shaders::module("forward.frag", "default");
     let kinds: Vec<_> = m
@@ -150,6 +219,7 @@ fn forward_fragment_bindings_are_the_uniforms_and_the_irradiance_cube() {
     assert!(kinds.contains(&(0, 0, BindingKind::UniformBuffer)));
     assert!(kinds.contains(&(0, 1, BindingKind::SampledImage)));
     assert!(kinds.contains(&(0, 2, BindingKind::Sampler)));
+    assert!(kinds.contains(&(0, 3, BindingKind::StorageBuffer)));
 }
 
 #[test]

@@ -29,6 +29,18 @@ pub const PROJECTION_ORTHOGRAPHIC: u32 = 1;
 pub struct DrawPush {
     /// Model → world, column-major.
     pub model: [[f32; 4]; 4],
+    /// `cofactor(M) · sign(det M)` of the model's 3×3 part, column-major, columns padded to
+    /// 16 bytes (`mat3` in the push-constant layout): transforms normals.
+    pub normal_matrix: [[f32; 4]; 3],
+    /// Index of the object's entry in the materials storage buffer.
+    pub object: u32,
+    pub _pad: [u32; 3],
+}
+
+/// One object's material in the storage buffer (set 0, binding 3, std430, 64 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuMaterial {
     /// `m_D` in xyz, `γ` in w.
     pub diffuse_shininess: [f32; 4],
     /// `m_S` in xyz.
@@ -85,8 +97,11 @@ pub struct FrameUniforms {
 const _: () = {
     use std::mem::{offset_of, size_of};
     assert!(size_of::<DrawPush>() == 128);
-    assert!(offset_of!(DrawPush, diffuse_shininess) == 64);
-    assert!(offset_of!(DrawPush, ambient) == 112);
+    assert!(offset_of!(DrawPush, normal_matrix) == 64);
+    assert!(offset_of!(DrawPush, object) == 112);
+    assert!(size_of::<GpuMaterial>() == 64);
+    assert!(offset_of!(GpuMaterial, specular) == 16);
+    assert!(offset_of!(GpuMaterial, ambient) == 48);
     assert!(size_of::<GpuLight>() == 64);
     assert!(offset_of!(GpuLight, color) == 16);
     assert!(offset_of!(GpuLight, direction) == 32);
@@ -106,10 +121,37 @@ fn v4(v: Vec3, w: f32) -> [f32; 4] {
 }
 
 impl DrawPush {
-    /// Packs one object's transform and material.
-    pub fn new(model: Mat4, material: &Material) -> DrawPush {
+    /// Packs one object's transform and its index in the materials buffer.
+    pub fn new(model: Mat4, object: u32) -> DrawPush {
+        let m = glam::Mat3::from_mat4(model);
+        let cofactor = [
+            m.y_axis.cross(m.z_axis),
+            m.z_axis.cross(m.x_axis),
+            m.x_axis.cross(m.y_axis),
+        ];
+        // det M = x · (y × z); its sign keeps normals outward under mirroring, and as GLSL's
+        // sign(0) = 0 a singular matrix gives zero normals, like the CPU reference.
+        let det = m.x_axis.dot(cofactor[0]);
+        let sign = if det > 0.0 {
+            1.0
+        } else if det < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
         DrawPush {
             model: model.to_cols_array_2d(),
+            normal_matrix: cofactor.map(|c| v4(c * sign, 0.0)),
+            object,
+            _pad: [0; 3],
+        }
+    }
+}
+
+impl GpuMaterial {
+    /// Packs one material.
+    pub fn new(material: &Material) -> GpuMaterial {
+        GpuMaterial {
             diffuse_shininess: v4(material.diffuse, material.shininess),
             specular: v4(material.specular, 0.0),
             emission: v4(material.emission, 0.0),

@@ -13,7 +13,7 @@ use ash::vk;
 use super::features::{
     choose_variant, depth_needed, is_convex, FeatureSet, OutputNeeds, VariantChoice,
 };
-use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms, PackedAmbient};
+use super::gpu_layout::{pack_ambient, DrawPush, FrameUniforms, GpuMaterial, PackedAmbient};
 use super::irradiance::IrradianceFilter;
 use super::readback::Readback;
 use super::shaders;
@@ -141,6 +141,10 @@ pub struct Renderer {
     sets: HashMap<(PipelineKey, Option<CubeKey>), DescriptorSet>,
     /// The per-frame uniform block, rewritten every frame (frames are synchronous).
     uniforms: Buffer,
+    /// One [`GpuMaterial`] per object, rewritten every frame; grown (and the descriptor sets
+    /// rebuilt) only when a scene has more objects than it holds.
+    materials: Buffer,
+    material_capacity: usize,
     meshes: HashMap<*const Mesh, (Arc<Mesh>, GpuMesh)>,
     targets: Option<Targets>,
     /// Whether `targets` holds a frame read back since they were (re)created.
@@ -233,6 +237,8 @@ impl Renderer {
                     MemoryLocation::CpuToGpu,
                 ),
             )?,
+            materials: Self::materials_buffer(gpu, 64)?,
+            material_capacity: 64,
             meshes: HashMap::new(),
             targets: None,
             read: false,
@@ -243,6 +249,37 @@ impl Renderer {
             timestamps: TimestampPool::new(gpu, 3)?,
             last_times: PassTimes::default(),
         })
+    }
+
+    fn materials_buffer(gpu: &Gpu, capacity: usize) -> Result<Buffer, VkError> {
+        Buffer::new(
+            gpu,
+            &BufferDesc::new(
+                "object materials",
+                (capacity * std::mem::size_of::<GpuMaterial>()) as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::CpuToGpu,
+            ),
+        )
+    }
+
+    /// Writes every object's material, growing the buffer (and dropping the descriptor sets
+    /// that point at the old one) when the scene has more objects than it holds.
+    fn write_materials(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        let needed = scene.objects.len().max(1);
+        if needed > self.material_capacity {
+            let capacity = needed.next_power_of_two();
+            self.sets.clear();
+            self.materials = Self::materials_buffer(&self.gpu, capacity)?;
+            self.material_capacity = capacity;
+        }
+        let packed: Vec<GpuMaterial> = scene
+            .objects
+            .iter()
+            .map(|o| GpuMaterial::new(&o.material))
+            .collect();
+        self.materials.write(0, bytemuck::cast_slice(&packed));
+        Ok(())
     }
 
     /// The GPU this renderer draws on.
@@ -506,6 +543,8 @@ impl Renderer {
             depth: plan.depth,
         };
         self.pipeline(key, plan.variant.module)?;
+        // The previous frame has completed (submissions are synchronous).
+        self.write_materials(scene)?;
         let set_key = (key, cube_key);
         if !self.sets.contains_key(&set_key) {
             let cube = cube_key.map_or(&self.empty_cube, |k| &self.cubes[&k].1);
@@ -516,6 +555,7 @@ impl Renderer {
                     (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
                     (1, DescriptorWrite::SampledImage(cube)),
                     (2, DescriptorWrite::Sampler(&self.sampler)),
+                    (3, DescriptorWrite::StorageBuffer(&self.materials)),
                 ],
             )?;
             self.sets.insert(set_key, set);
@@ -552,7 +592,7 @@ impl Renderer {
             rec.bind_set(set);
             let mut cull: Option<bool> = None;
             let mut bound: Option<*const Mesh> = None;
-            for o in &scene.objects {
+            for (index, o) in scene.objects.iter().enumerate() {
                 let mesh_key = Arc::as_ptr(&o.mesh);
                 let (_, mesh) = &meshes[&mesh_key];
                 if cull != Some(!o.two_sided) {
@@ -563,7 +603,7 @@ impl Renderer {
                     rec.bind_mesh(&mesh.vertices, &mesh.indices);
                     bound = Some(mesh_key);
                 }
-                rec.push_constants(&DrawPush::new(o.transform, &o.material));
+                rec.push_constants(&DrawPush::new(o.transform, index as u32));
                 rec.draw_indexed(mesh.count);
             }
             rec.end_rendering();

@@ -71,6 +71,8 @@ pub struct ShaderModuleInfo {
     pub push_constants: Option<BlockLayout>,
     /// `(set, binding, layout)` of each uniform block.
     pub uniform_blocks: &'static [(u32, u32, BlockLayout)],
+    /// `(set, binding, layout)` of each storage block (std430).
+    pub storage_blocks: &'static [(u32, u32, BlockLayout)],
     /// The SPIR-V module, native-endian words as bytes.
     pub spirv: &'static SpirvBytes<[u8]>,
 }
