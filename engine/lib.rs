@@ -9,6 +9,7 @@
 //! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
 //! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
+//! - [`regress`]: regression suites, their goldens, policy and reports (no GPU code).
 //! - [`testdata`]: where tests find the shared data.
 //!
 //! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
@@ -18,6 +19,7 @@ pub mod compare;
 pub mod frame;
 pub mod lighting;
 pub mod reference;
+pub mod regress;
 pub mod render;
 pub mod scene;
 pub mod testdata;

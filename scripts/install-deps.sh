@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs the system packages ambit needs at run time and in tests, when they are missing:
-# the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver) and the Khronos validation layer.
+# the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver) and the Khronos validation layer,
+# and chromium, in which tests/regress_suite.rs opens the HTML report of `ambit regress`.
 # Run as root to install; otherwise it only reports what is missing.
 set -euo pipefail
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers)
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers chromium)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

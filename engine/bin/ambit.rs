@@ -1,6 +1,8 @@
 //! The `ambit` command line: render scenes on the GPU or with the CPU reference, compare
 //! images, fit and probe ambient models, and describe the device.
 
+mod regress;
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -87,6 +89,9 @@ enum Command {
     Ambient(AmbientCommand),
     /// Describe the selected Vulkan device, driver, limits and validation.
     Info,
+    /// Render a suite of scenes and compare each with its golden image (exit 0 all pass,
+    /// 1 any fails, 2 the suite is broken).
+    Regress(regress::RegressArgs),
 }
 
 #[derive(Subcommand)]
@@ -180,6 +185,7 @@ fn one_line(e: &anyhow::Error) -> String {
 fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Command::Info => info(cli),
+        Command::Regress(args) => Ok(regress::run(args, &gpu_options(cli))),
         Command::Ambient(AmbientCommand::Fit {
             env,
             model,

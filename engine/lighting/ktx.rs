@@ -102,6 +102,10 @@ pub fn r11g11b10_to_rgb(p: u32) -> Vec3 {
     )
 }
 
+/// Largest accepted face size (texels): bigger headers are rejected before any arithmetic or
+/// allocation depends on them.
+pub const MAX_FACE_SIZE: u32 = 16384;
+
 /// Reads mip 0 of a KTX 1.1 `GL_R11F_G11F_B10F` cubemap.
 pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
     if !is_ktx1(bytes) {
@@ -130,6 +134,11 @@ pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
             "not a square cubemap ({width}x{height}x{depth}, {faces} faces, {layers} layers)"
         ));
     }
+    if width > MAX_FACE_SIZE {
+        return Err(format!(
+            "face size {width} is larger than the {MAX_FACE_SIZE} texels supported"
+        ));
+    }
     let mut at = 64 + kv_bytes as usize;
     let image_size = r.u32(at)? as usize;
     at += 4;
@@ -141,6 +150,9 @@ pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
             "mip 0 imageSize {image_size} does not match {n}x{n} faces of 4-byte texels"
         ));
     }
+    // Check that all six faces are there before allocating for them (the header's size is
+    // untrusted: a 16384² cube would need 19 GB).
+    r.slice(at, 6 * face_bytes)?;
     let mut cube = Cubemap::filled(width, Vec3::ZERO);
     for face in 0..6 {
         let data = r.slice(at, face_bytes)?;
@@ -179,6 +191,11 @@ pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, String> {
     if faces != 6 || layers > 1 || depth > 1 || width != height || width == 0 {
         return Err(format!(
             "not a square cubemap ({width}x{height}x{depth}, {faces} faces, {layers} layers)"
+        ));
+    }
+    if width > MAX_FACE_SIZE {
+        return Err(format!(
+            "face size {width} is larger than the {MAX_FACE_SIZE} texels supported"
         ));
     }
     // Level index starts after the 48-byte header and the 32-byte index.
