@@ -18,7 +18,11 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 /// Runs `f` on another thread; fails the test when it takes longer than `limit` (a hang).
-fn within<T: Send + 'static>(what: &str, limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
+fn within<T: Send + 'static>(
+    what: &str,
+    limit: Duration,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> T {
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         let _ = tx.send(f());
@@ -43,7 +47,8 @@ fn gltf_files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn reason_class(reason: &str) -> String {
     let mut words = Vec::new();
     for w in reason.split_whitespace() {
-        if w.chars().any(|c| c.is_ascii_digit() || c == '"' || c == '/' || c == '`')
+        if w.chars()
+            .any(|c| c.is_ascii_digit() || c == '"' || c == '/' || c == '`')
             || words.len() == 4
         {
             break;
@@ -81,9 +86,11 @@ fn khronos_validator_corpus_loads_or_is_rejected_by_reason() {
             .expect("every corpus file has a report");
         valid += usize::from(errors == 0);
         let p = path.clone();
-        let outcome = within(&path.display().to_string(), Duration::from_secs(20), move || {
-            load_gltf(&p)
-        });
+        let outcome = within(
+            &path.display().to_string(),
+            Duration::from_secs(20),
+            move || load_gltf(&p),
+        );
         match outcome {
             Ok(_) => loaded += 1,
             Err(e) => {
@@ -118,7 +125,8 @@ fn khronos_validator_corpus_loads_or_is_rejected_by_reason() {
 /// A flat (uncompressed) Radiance HDR of `w × h` grey texels with `header_w × header_h` in
 /// its header.
 fn hdr_bytes(w: u32, h: u32, header_w: u64, header_h: u64) -> Vec<u8> {
-    let mut b = format!("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y {header_h} +X {header_w}\n").into_bytes();
+    let mut b =
+        format!("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y {header_h} +X {header_w}\n").into_bytes();
     for _ in 0..w * h {
         b.extend([128, 128, 128, 129]);
     }
@@ -126,10 +134,26 @@ fn hdr_bytes(w: u32, h: u32, header_w: u64, header_h: u64) -> Vec<u8> {
 }
 
 fn ktx1_bytes(n: u32, image_size: u32, texels: usize) -> Vec<u8> {
-    let mut b = vec![0xAB, b'K', b'T', b'X', b' ', b'1', b'1', 0xBB, b'\r', b'\n', 0x1A, b'\n'];
+    let mut b = vec![
+        0xAB, b'K', b'T', b'X', b' ', b'1', b'1', 0xBB, b'\r', b'\n', 0x1A, b'\n',
+    ];
     // endianness, glType, glTypeSize, glFormat, glInternalFormat, glBaseInternalFormat,
     // width, height, depth, layers, faces, mips, kv bytes
-    for v in [0x0403_0201u32, 0x8C3B, 4, 0x1907, 0x8C3A, 0x1907, n, n, 0, 0, 6, 1, 0] {
+    for v in [
+        0x0403_0201u32,
+        0x8C3B,
+        4,
+        0x1907,
+        0x8C3A,
+        0x1907,
+        n,
+        n,
+        0,
+        0,
+        6,
+        1,
+        0,
+    ] {
         b.extend(v.to_le_bytes());
     }
     b.extend(image_size.to_le_bytes());
@@ -142,7 +166,9 @@ fn ktx1_bytes(n: u32, image_size: u32, texels: usize) -> Vec<u8> {
 }
 
 fn ktx2_bytes(n: u32, texels: &[[f32; 4]], level_len: u64) -> Vec<u8> {
-    let mut b = vec![0xAB, b'K', b'T', b'X', b' ', b'2', b'0', 0xBB, b'\r', b'\n', 0x1A, b'\n'];
+    let mut b = vec![
+        0xAB, b'K', b'T', b'X', b' ', b'2', b'0', 0xBB, b'\r', b'\n', 0x1A, b'\n',
+    ];
     for v in [109u32, 4, n, n, 0, 0, 6, 1, 0] {
         b.extend(v.to_le_bytes());
     }
@@ -161,14 +187,20 @@ fn ktx2_bytes(n: u32, texels: &[[f32; 4]], level_len: u64) -> Vec<u8> {
 /// Checks that loading `path` fails with one line naming it and containing `needle`, fast.
 fn rejects(path: &Path, needle: &str) {
     let p = path.to_path_buf();
-    let r = within(&path.display().to_string(), Duration::from_secs(20), move || {
-        environment::load(&p).map(|_| ())
-    });
+    let r = within(
+        &path.display().to_string(),
+        Duration::from_secs(20),
+        move || environment::load(&p).map(|_| ()),
+    );
     let e = r.expect_err(&format!("{} loaded", path.display()));
     let text = e.to_string();
     assert!(text.starts_with(&path.display().to_string()), "{text}");
     assert!(!text.contains('\n'), "{text}");
-    assert!(text.contains(needle), "{}: missing {needle:?} in {text}", path.display());
+    assert!(
+        text.contains(needle),
+        "{}: missing {needle:?} in {text}",
+        path.display()
+    );
 }
 
 #[test]
@@ -189,13 +221,20 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
     let good_ktx2 = ktx2_bytes(3, &texels, 6 * 9 * 16);
     environment::load(&write("good.ktx2", &good_ktx2)).expect("good KTX2");
     let good_exr = dir.join("good.exr");
-    ambit::frame::Frame::filled(8, 4, glam::Vec4::splat(0.5)).save_exr(&good_exr).unwrap();
+    ambit::frame::Frame::filled(8, 4, glam::Vec4::splat(0.5))
+        .save_exr(&good_exr)
+        .unwrap();
     environment::load(&good_exr).expect("good EXR");
     let exr = std::fs::read(&good_exr).unwrap();
 
     // Truncations at many points of every format.
     let mut count = 0;
-    for (ext, bytes) in [("hdr", &good_hdr), ("ktx", &good_ktx1), ("ktx2", &good_ktx2), ("exr", &exr)] {
+    for (ext, bytes) in [
+        ("hdr", &good_hdr),
+        ("ktx", &good_ktx1),
+        ("ktx2", &good_ktx2),
+        ("exr", &exr),
+    ] {
         let step = (bytes.len() / 23).max(1);
         for n in (0..bytes.len()).step_by(step) {
             rejects(&write(&format!("cut{n}.{ext}"), &bytes[..n]), "");
@@ -205,22 +244,58 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
     eprintln!("{count} truncated environments rejected");
 
     // Wrong sizes: headers that promise more than the file holds.
-    rejects(&write("short.hdr", &hdr_bytes(8, 2, 8, 4)), "cannot read environment");
-    rejects(&write("short.ktx", &ktx1_bytes(4, 4 * one_face as u32, 5 * one_face)), "truncated");
-    rejects(&write("size.ktx", &ktx1_bytes(4, 12, 6 * one_face)), "imageSize 12");
-    rejects(&write("short.ktx2", &ktx2_bytes(3, &texels[..40], 6 * 9 * 16)), "truncated");
-    rejects(&write("len.ktx2", &ktx2_bytes(3, &texels, 100)), "level 0 holds 100 bytes");
+    rejects(
+        &write("short.hdr", &hdr_bytes(8, 2, 8, 4)),
+        "cannot read environment",
+    );
+    rejects(
+        &write(
+            "short.ktx",
+            &ktx1_bytes(4, 4 * one_face as u32, 5 * one_face),
+        ),
+        "truncated",
+    );
+    rejects(
+        &write("size.ktx", &ktx1_bytes(4, 12, 6 * one_face)),
+        "imageSize 12",
+    );
+    rejects(
+        &write("short.ktx2", &ktx2_bytes(3, &texels[..40], 6 * 9 * 16)),
+        "truncated",
+    );
+    rejects(
+        &write("len.ktx2", &ktx2_bytes(3, &texels, 100)),
+        "level 0 holds 100 bytes",
+    );
     // Absurd dimensions: rejected before any allocation they would imply.
-    rejects(&write("huge.hdr", &hdr_bytes(8, 4, 1 << 20, 1 << 20)), "cannot read environment");
+    rejects(
+        &write("huge.hdr", &hdr_bytes(8, 4, 1 << 20, 1 << 20)),
+        "cannot read environment",
+    );
     rejects(&write("zero.hdr", &hdr_bytes(0, 0, 0, 0)), "");
-    rejects(&write("huge.ktx", &ktx1_bytes(16384, 1 << 30, 16)), "truncated");
-    rejects(&write("vast.ktx", &ktx1_bytes(u32::MAX, 0, 16)), "larger than the 16384");
-    rejects(&write("vast.ktx2", &ktx2_bytes(u32::MAX, &texels, u64::MAX)), "larger than the 16384");
-    rejects(&write("huge.ktx2", &ktx2_bytes(16384, &texels, 6 << 32)), "truncated");
+    rejects(
+        &write("huge.ktx", &ktx1_bytes(16384, 1 << 30, 16)),
+        "truncated",
+    );
+    rejects(
+        &write("vast.ktx", &ktx1_bytes(u32::MAX, 0, 16)),
+        "larger than the 16384",
+    );
+    rejects(
+        &write("vast.ktx2", &ktx2_bytes(u32::MAX, &texels, u64::MAX)),
+        "larger than the 16384",
+    );
+    rejects(
+        &write("huge.ktx2", &ktx2_bytes(16384, &texels, 6 << 32)),
+        "truncated",
+    );
     // NaN and infinite texels name the texel.
     let mut nan = texels.clone();
     nan[9 * 2 + 4][1] = f32::NAN;
-    rejects(&write("nan.ktx2", &ktx2_bytes(3, &nan, 6 * 9 * 16)), "face +Y texel (1, 1)");
+    rejects(
+        &write("nan.ktx2", &ktx2_bytes(3, &nan, 6 * 9 * 16)),
+        "face +Y texel (1, 1)",
+    );
     let mut f = ambit::frame::Frame::filled(8, 4, glam::Vec4::splat(0.5));
     f.pixels[8 + 3].x = f32::INFINITY;
     let inf_exr = dir.join("inf.exr");
@@ -232,7 +307,10 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
     // Not an environment at all.
     rejects(&write("text.hdr", b"hello"), "cannot read environment");
     rejects(&write("text.ktx", b"hello"), "not a KTX file");
-    rejects(&write("env.tiff", b"II*\0"), "unsupported environment extension");
+    rejects(
+        &write("env.tiff", b"II*\0"),
+        "unsupported environment extension",
+    );
 }
 
 /// A scene whose environment is broken fails naming the scene file, the field and the
@@ -249,7 +327,10 @@ fn scenes_with_broken_environments_name_both_files() {
     .unwrap();
     let e = ambit::scene::load_scene(&scene).unwrap_err().to_string();
     assert!(e.starts_with(&scene.display().to_string()), "{e}");
-    assert!(e.contains("ambient.environment") && e.contains("bad.ktx2"), "{e}");
+    assert!(
+        e.contains("ambient.environment") && e.contains("bad.ktx2"),
+        "{e}"
+    );
     assert!(!e.contains('\n'));
     let out = dir.join("f.png");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_ambit"))
@@ -290,7 +371,10 @@ fn mutated_sample_scenes_load_or_fail_in_one_line() {
             continue;
         }
         let bytes = text.as_bytes();
-        let mut variants: Vec<Vec<u8>> = (0..bytes.len()).step_by(17).map(|n| bytes[..n].to_vec()).collect();
+        let mut variants: Vec<Vec<u8>> = (0..bytes.len())
+            .step_by(17)
+            .map(|n| bytes[..n].to_vec())
+            .collect();
         for at in (0..bytes.len()).step_by(13) {
             for flip in [b'=', b'[', b'"', b'-', b'9', b'\n', b'x'] {
                 let mut v = bytes.to_vec();
@@ -299,7 +383,9 @@ fn mutated_sample_scenes_load_or_fail_in_one_line() {
             }
         }
         for v in variants {
-            let Ok(t) = String::from_utf8(v) else { continue };
+            let Ok(t) = String::from_utf8(v) else {
+                continue;
+            };
             match ambit::scene::parse_scene(&t, file, &dir) {
                 Ok(_) => ok += 1,
                 Err(e) => {

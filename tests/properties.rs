@@ -47,7 +47,10 @@ fn value() -> impl Strategy<Value = String> {
         (-5i64..5000).prop_map(|v| v.to_string()),
         prop::collection::vec(-10.0f64..10.0, 0..5).prop_map(|v| format!(
             "[{}]",
-            v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
+            v.iter()
+                .map(|x| format!("{x:?}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         )),
         "[a-z_]{0,10}".prop_map(|s| format!("\"{s}\"")),
         Just("\"sphere\"".to_string()),
@@ -59,19 +62,55 @@ fn value() -> impl Strategy<Value = String> {
 
 fn key() -> impl Strategy<Value = &'static str> {
     prop::sample::select(vec![
-        "width", "height", "background", "projection", "position", "target", "up",
-        "fov_y_degrees", "half_height", "near", "far", "mesh", "segments", "rings",
-        "translation", "rotation_degrees", "scale", "diffuse", "specular", "shininess",
-        "emission", "ambient", "type", "color", "direction", "distance", "decay",
-        "cone_inner", "cone_outer", "model", "sky", "ground", "coefficients", "preset",
-        "resolution", "name", "bogus",
+        "width",
+        "height",
+        "background",
+        "projection",
+        "position",
+        "target",
+        "up",
+        "fov_y_degrees",
+        "half_height",
+        "near",
+        "far",
+        "mesh",
+        "segments",
+        "rings",
+        "translation",
+        "rotation_degrees",
+        "scale",
+        "diffuse",
+        "specular",
+        "shininess",
+        "emission",
+        "ambient",
+        "type",
+        "color",
+        "direction",
+        "distance",
+        "decay",
+        "cone_inner",
+        "cone_outer",
+        "model",
+        "sky",
+        "ground",
+        "coefficients",
+        "preset",
+        "resolution",
+        "name",
+        "bogus",
     ])
 }
 
 fn table() -> impl Strategy<Value = &'static str> {
     prop::sample::select(vec![
-        "[output]", "[camera]", "[[objects]]", "[objects.material]", "[[lights]]",
-        "[ambient]", "",
+        "[output]",
+        "[camera]",
+        "[[objects]]",
+        "[objects.material]",
+        "[[lights]]",
+        "[ambient]",
+        "",
     ])
 }
 
@@ -157,9 +196,9 @@ proptest! {
                 0 if kind == 0 => 0x0403_0201,
                 4 if kind == 0 => 0x8C3A,
                 0 => [109, 97, 122][(*v as usize / 2) % 3],
-                5 | 6 if kind == 0 => small,
+                6 | 7 if kind == 0 => small,
                 2 | 3 => small,
-                9 if kind == 0 => 6,
+                10 if kind == 0 => 6,
                 6 => 6,
                 _ => v % 4,
             };

@@ -43,7 +43,11 @@ fn repo() -> PathBuf {
 
 /// A small scene: a sphere of a colour chosen by `k` on a plane, hemispheric ambient.
 fn scene_toml(k: usize, width: u32, height: u32) -> String {
-    let c = [(k * 37 % 10) as f32 / 10.0, (k * 53 % 10) as f32 / 10.0, 0.3];
+    let c = [
+        (k * 37 % 10) as f32 / 10.0,
+        (k * 53 % 10) as f32 / 10.0,
+        0.3,
+    ];
     format!(
         r#"[output]
 width = {width}
@@ -85,7 +89,11 @@ ground = [0.1, 0.08, 0.05]
 fn synthetic_suite(name: &str, n: usize, width: u32, height: u32) -> PathBuf {
     let dir = temp_dir(name);
     for k in 0..n {
-        std::fs::write(dir.join(format!("s{k:02}.toml")), scene_toml(k, width, height)).unwrap();
+        std::fs::write(
+            dir.join(format!("s{k:02}.toml")),
+            scene_toml(k, width, height),
+        )
+        .unwrap();
     }
     dir
 }
@@ -150,12 +158,18 @@ fn repository_suite_matches_its_goldens() {
         assert!(g["passed"].as_bool().unwrap());
         if s["name"] == "emission" {
             assert!(s["exr"]["passed"].as_bool().unwrap());
-            assert_eq!((s["width"].as_u64(), s["height"].as_u64()), (Some(64), Some(36)));
+            assert_eq!(
+                (s["width"].as_u64(), s["height"].as_u64()),
+                (Some(64), Some(36))
+            );
         }
     }
     let junit = std::fs::read_to_string(out.join("j.xml")).unwrap();
     assert_eq!(junit.matches("<testcase ").count(), 9);
-    assert!(junit.contains("tests=\"9\" failures=\"0\" errors=\"0\""), "{junit}");
+    assert!(
+        junit.contains("tests=\"9\" failures=\"0\" errors=\"0\""),
+        "{junit}"
+    );
 }
 
 #[test]
@@ -168,7 +182,11 @@ fn missing_goldens_fail_and_update_writes_only_what_changed() {
     assert_eq!(o.status.code(), Some(1), "{stdout}");
     assert_eq!(stdout.matches("no golden PNG").count(), 4, "{stdout}");
     assert!(stdout.contains("--update"), "{stdout}");
-    assert_eq!(snapshot(&suite), before, "a run without --update wrote to the suite");
+    assert_eq!(
+        snapshot(&suite),
+        before,
+        "a run without --update wrote to the suite"
+    );
 
     let o = run(ambit().arg("regress").arg(&suite).arg("--update"));
     let stdout = text(&o.stdout);
@@ -180,7 +198,11 @@ fn missing_goldens_fail_and_update_writes_only_what_changed() {
 
     // Now everything passes bit for bit (the frames are deterministic).
     let out = temp_dir("update-out");
-    let o = run(ambit().arg("regress").arg(&suite).arg("--json").arg(out.join("r.json")));
+    let o = run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .arg("--json")
+        .arg(out.join("r.json")));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
     for s in json(&out.join("r.json"))["scenes"].as_array().unwrap() {
         assert!(s["golden"]["psnr_db"].is_null(), "not identical: {s}");
@@ -191,7 +213,11 @@ fn missing_goldens_fail_and_update_writes_only_what_changed() {
     ambit::frame::Frame::filled(48, 32, glam::Vec4::new(1.0, 0.0, 1.0, 1.0))
         .save_png(&spoiled)
         .unwrap();
-    let o = run(ambit().arg("regress").arg(&suite).arg("--json").arg(out.join("r.json")));
+    let o = run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .arg("--json")
+        .arg(out.join("r.json")));
     assert_eq!(o.status.code(), Some(1));
     let v = json(&out.join("r.json"));
     assert_eq!(summary(&v), (4, 3, 1, 0));
@@ -209,7 +235,11 @@ fn missing_goldens_fail_and_update_writes_only_what_changed() {
         .unwrap();
     let o = run(ambit().arg("regress").arg(&suite));
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stdout).contains("image sizes differ"), "{}", text(&o.stdout));
+    assert!(
+        text(&o.stdout).contains("image sizes differ"),
+        "{}",
+        text(&o.stdout)
+    );
 }
 
 /// Every broken suite exits 2 with one line naming the file, the field and the reason.
@@ -218,14 +248,46 @@ fn broken_suites_exit_2_naming_file_field_and_reason() {
     let dir = temp_dir("broken");
     std::fs::write(dir.join("a.toml"), scene_toml(0, 16, 16)).unwrap();
     let cases: &[(&str, &str, &str)] = &[
-        ("unknown.toml", "[[scenes]]\nfile = \"a.toml\"\ncolour = 1\n", "scenes[0]"),
-        ("tol.toml", "[[scenes]]\nfile = \"a.toml\"\ntolerance = -1\n", "scenes[0].tolerance: must be in 0..=255"),
-        ("nan.toml", "[defaults]\nmin_psnr = nan\n[[scenes]]\nfile = \"a.toml\"\n", "defaults.min_psnr: must be finite"),
-        ("size.toml", "[[scenes]]\nfile = \"a.toml\"\nwidth = 0\n", "scenes[0].width"),
-        ("out.toml", "[[scenes]]\nfile = \"a.toml\"\noutputs = [\"tiff\"]\n", "scenes[0].outputs[0]: unknown output"),
-        ("dup.toml", "[[scenes]]\nfile = \"a.toml\"\n[[scenes]]\nfile = \"a.toml\"\n", "scenes[1].name: \"a\" is also the name of scenes[0]"),
-        ("missing.toml", "[[scenes]]\nfile = \"nope.toml\"\n", "scenes[0].file: scene file"),
-        ("badname.toml", "[[scenes]]\nfile = \"a.toml\"\nname = \"../x\"\n", "scenes[0].name"),
+        (
+            "unknown.toml",
+            "[[scenes]]\nfile = \"a.toml\"\ncolour = 1\n",
+            "scenes[0]",
+        ),
+        (
+            "tol.toml",
+            "[[scenes]]\nfile = \"a.toml\"\ntolerance = -1\n",
+            "scenes[0].tolerance: must be in 0..=255",
+        ),
+        (
+            "nan.toml",
+            "[defaults]\nmin_psnr = nan\n[[scenes]]\nfile = \"a.toml\"\n",
+            "defaults.min_psnr: must be finite",
+        ),
+        (
+            "size.toml",
+            "[[scenes]]\nfile = \"a.toml\"\nwidth = 0\n",
+            "scenes[0].width",
+        ),
+        (
+            "out.toml",
+            "[[scenes]]\nfile = \"a.toml\"\noutputs = [\"tiff\"]\n",
+            "scenes[0].outputs[0]: unknown output",
+        ),
+        (
+            "dup.toml",
+            "[[scenes]]\nfile = \"a.toml\"\n[[scenes]]\nfile = \"a.toml\"\n",
+            "scenes[1].name: \"a\" is also the name of scenes[0]",
+        ),
+        (
+            "missing.toml",
+            "[[scenes]]\nfile = \"nope.toml\"\n",
+            "scenes[0].file: scene file",
+        ),
+        (
+            "badname.toml",
+            "[[scenes]]\nfile = \"a.toml\"\nname = \"../x\"\n",
+            "scenes[0].name",
+        ),
         ("empty.toml", "", "scenes: the suite lists no scenes"),
         ("syntax.toml", "[[scenes]\nfile = 3", "TOML syntax"),
         ("type.toml", "[[scenes]]\nfile = 3\n", "scenes[0].file"),
@@ -236,7 +298,11 @@ fn broken_suites_exit_2_naming_file_field_and_reason() {
         let o = run(ambit().arg("regress").arg(&path));
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{name}: not one line: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{name}: not one line: {err}"
+        );
         assert!(err.starts_with("error: "), "{name}: {err}");
         assert!(err.contains(&path.display().to_string()), "{name}: {err}");
         assert!(err.contains(needle), "{name}: missing {needle:?} in {err}");
@@ -248,7 +314,10 @@ fn broken_suites_exit_2_naming_file_field_and_reason() {
         vec!["--filter", "zzz"],
         vec!["--jobs", "0"],
     ] {
-        let o = run(ambit().arg("regress").arg(dir.join("a.toml").parent().unwrap()).args(&args));
+        let o = run(ambit()
+            .arg("regress")
+            .arg(dir.join("a.toml").parent().unwrap())
+            .args(&args));
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
         assert_eq!(text(&o.stderr).trim_end().lines().count(), 1);
     }
@@ -315,18 +384,34 @@ fn shards_partition_the_suite_and_filters_select_by_glob() {
     assert_eq!(union, whole, "the shards are disjoint and cover the suite");
     // The same shard twice is the same slice.
     let again = out.join("again.json");
-    run(ambit().arg("regress").arg(&suite).args(["--shard", "2/3", "--json"]).arg(&again));
+    run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .args(["--shard", "2/3", "--json"])
+        .arg(&again));
     assert_eq!(names(&json(&again)), names(&json(&out.join("shard2.json"))));
     // A shard may be empty (more shards than scenes) and still succeeds.
     let o = run(ambit().arg("regress").arg(&suite).args(["--shard", "9/9"]));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 
     let f = out.join("filter.json");
-    run(ambit().arg("regress").arg(&suite).args(["--filter", "s0?", "--json"]).arg(&f));
+    run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .args(["--filter", "s0?", "--json"])
+        .arg(&f));
     assert_eq!(names(&json(&f)).len(), 7);
-    run(ambit().arg("regress").arg(&suite).args(["--filter", "*3", "--json"]).arg(&f));
+    run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .args(["--filter", "*3", "--json"])
+        .arg(&f));
     assert_eq!(names(&json(&f)), vec!["s03"]);
-    run(ambit().arg("regress").arg(&suite).args(["--filter", "05", "--json"]).arg(&f));
+    run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .args(["--filter", "05", "--json"])
+        .arg(&f));
     assert_eq!(names(&json(&f)), vec!["s05"]);
 }
 
@@ -343,7 +428,11 @@ fn frames_are_bit_identical_across_runs_and_thread_counts() {
         "emission.toml",
     ];
     if ambit::testdata::dir().is_some() {
-        scenes.extend(["environment_cubemap.toml", "environment_sh9.toml", "gltf_box.toml"]);
+        scenes.extend([
+            "environment_cubemap.toml",
+            "environment_sh9.toml",
+            "gltf_box.toml",
+        ]);
     }
     for scene in scenes {
         let path = repo().join("samples/scenes").join(scene);
@@ -416,8 +505,15 @@ fn sigint_during_update_leaves_every_file_whole() {
     let status = child.wait().unwrap();
     let mut err = String::new();
     std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
-    assert!(!err.contains("vulkan:") && !err.contains("panicked"), "{err}");
-    assert_eq!(status.code(), Some(130), "not interrupted mid-run: {err}\n{rest:?}");
+    assert!(
+        !err.contains("vulkan:") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "not interrupted mid-run: {err}\n{rest:?}"
+    );
     assert!(err.contains("interrupted after"), "{err}");
 
     no_temp_files(&suite);
@@ -432,7 +528,10 @@ fn sigint_during_update_leaves_every_file_whole() {
         if *bytes == before[name] {
             kept += 1;
         } else {
-            assert!(*bytes == after[name], "{name} is neither the old nor the new golden");
+            assert!(
+                *bytes == after[name],
+                "{name} is neither the old nor the new golden"
+            );
             updated += 1;
         }
     }
@@ -536,20 +635,40 @@ fn html_report_loads_in_headless_chromium() {
     let attr = |m: &str, a: &str| {
         attribute(&dom, m, a).unwrap_or_else(|| panic!("no {a} on {m} in:\n{dom}"))
     };
-    assert_eq!(attr("id=\"selfcheck\"", "data-done"), "1", "the page's script did not run");
-    assert_eq!(attr("id=\"selfcheck\"", "data-broken"), "0", "images failed to decode");
+    assert_eq!(
+        attr("id=\"selfcheck\"", "data-done"),
+        "1",
+        "the page's script did not run"
+    );
+    assert_eq!(
+        attr("id=\"selfcheck\"", "data-broken"),
+        "0",
+        "images failed to decode"
+    );
     assert_eq!(
         attr("id=\"selfcheck\"", "data-images"),
         expected_images.to_string()
     );
-    for (key, want) in [("total", total), ("passed", passed), ("failed", failed), ("errors", errors)] {
-        assert_eq!(attr("id=\"summary\"", &format!("data-{key}")), want.to_string(), "{key}");
+    for (key, want) in [
+        ("total", total),
+        ("passed", passed),
+        ("failed", failed),
+        ("errors", errors),
+    ] {
+        assert_eq!(
+            attr("id=\"summary\"", &format!("data-{key}")),
+            want.to_string(),
+            "{key}"
+        );
     }
     // The shown text agrees with the attributes, and failures come first.
     assert!(dom.contains(&format!("{passed} passed")) && dom.contains(&format!("{failed} failed")));
     let first_pass = dom.find("class=\"pass\"").unwrap();
     for id in ["scene-s01", "scene-s04"] {
-        assert!(dom.find(id).unwrap() < first_pass, "{id} is not listed before the passes");
+        assert!(
+            dom.find(id).unwrap() < first_pass,
+            "{id} is not listed before the passes"
+        );
     }
     // And a screenshot renders (kept beside the report).
     let shot = out.join("report.png");

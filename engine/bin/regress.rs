@@ -94,7 +94,10 @@ fn check_parent(path: &Path, flag: &str) -> Result<()> {
         );
     }
     if path.is_dir() {
-        bail!("{flag} {}: is a folder, expected a file name", path.display());
+        bail!(
+            "{flag} {}: is a folder, expected a file name",
+            path.display()
+        );
     }
     Ok(())
 }
@@ -148,14 +151,23 @@ impl Judging<'_> {
             entry,
             &r.frame,
             &goldens,
-            reference.as_ref().map(|f| (&f.frame, f.edge_mask.as_slice())),
+            reference
+                .as_ref()
+                .map(|f| (&f.frame, f.edge_mask.as_slice())),
             r.render_ms,
         );
         if self.interrupted.load(Ordering::SeqCst) {
             return result;
         }
         if let Some(dir) = self.report_dir {
-            if let Err(e) = self.write_images(dir, entry, &r.frame, &goldens, reference.as_ref().map(|f| &f.frame), &mut result) {
+            if let Err(e) = self.write_images(
+                dir,
+                entry,
+                &r.frame,
+                &goldens,
+                reference.as_ref().map(|f| &f.frame),
+                &mut result,
+            ) {
                 result.messages.push(format!("report: {e}"));
                 result.status = Status::Error;
             }
@@ -191,7 +203,10 @@ impl Judging<'_> {
             result.images.diff = Some(diff);
         }
         if let Some(rf) = reference {
-            let (rp, rd) = (image_path(name, "reference"), image_path(name, "reference-diff"));
+            let (rp, rd) = (
+                image_path(name, "reference"),
+                image_path(name, "reference-diff"),
+            );
             rf.save_png(&dir.join(&rp))?;
             ambit::compare::write_diff_png(&dir.join(&rd), frame, rf)?;
             result.images.reference = Some(rp);
@@ -272,8 +287,10 @@ fn run_suite(args: &RegressArgs, options: &GpuOptions) -> Result<ExitCode> {
         progress: &progress,
     };
     let (done_tx, done_rx) = channel::<SceneResult>();
+    let next = AtomicUsize::new(0);
+    let (work_tx, work_rx) = sync_channel::<Rendered>(jobs);
+    let work_rx = Mutex::new(work_rx);
     std::thread::scope(|s| {
-        let next = AtomicUsize::new(0);
         let (load_tx, load_rx) = sync_channel::<(usize, Result<Scene, String>)>(jobs);
         for _ in 0..jobs {
             let (tx, next, entries, interner, interrupted) =
@@ -290,8 +307,6 @@ fn run_suite(args: &RegressArgs, options: &GpuOptions) -> Result<ExitCode> {
             });
         }
         drop(load_tx);
-        let (work_tx, work_rx) = sync_channel::<Rendered>(jobs);
-        let work_rx = Mutex::new(work_rx);
         for _ in 0..jobs {
             let (rx, tx, judging) = (&work_rx, done_tx.clone(), &judging);
             s.spawn(move || loop {

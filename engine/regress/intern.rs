@@ -48,7 +48,10 @@ fn canonical<T: PartialEq>(
 ) -> Arc<T> {
     let mut table = table.lock().unwrap_or_else(|p| p.into_inner());
     let bucket = table.entry(hash).or_default();
-    if let Some(found) = bucket.iter().find(|c| Arc::ptr_eq(c, value) || ***c == **value) {
+    if let Some(found) = bucket
+        .iter()
+        .find(|c| Arc::ptr_eq(c, value) || ***c == **value)
+    {
         return found.clone();
     }
     bucket.push(value.clone());

@@ -134,10 +134,7 @@ pub fn metrics_line(r: &Report) -> String {
     } else {
         "inf".to_string()
     };
-    format!(
-        "max {max:.0}/255, PSNR {psnr}, {} px over",
-        r.pixels_over
-    )
+    format!("max {max:.0}/255, PSNR {psnr}, {} px over", r.pixels_over)
 }
 
 /// Goldens as found on disk for one entry.
@@ -199,7 +196,11 @@ pub fn judge(
         match compare(frame, golden, &tolerance, mask) {
             Ok(r) => {
                 if !r.passed {
-                    messages.push(format!("{}: {what} differs: {}", path.display(), metrics_line(&r)));
+                    messages.push(format!(
+                        "{}: {what} differs: {}",
+                        path.display(),
+                        metrics_line(&r)
+                    ));
                 }
                 Some(r)
             }
@@ -216,9 +217,8 @@ pub fn judge(
     } else {
         None
     };
-    let reference = reference.and_then(|(r, mask)| {
-        check("CPU reference", &entry.scene, Some(r), Some(mask))
-    });
+    let reference =
+        reference.and_then(|(r, mask)| check("CPU reference", &entry.scene, Some(r), Some(mask)));
     SceneResult {
         name: entry.name.clone(),
         scene: entry.scene.clone(),

@@ -33,11 +33,11 @@ impl Summary {
         let count = |f: &dyn Fn(&SceneResult) -> bool| results.iter().filter(|r| f(r)).count();
         Summary {
             total: results.len(),
-            passed: count(&|r| r.status == Status::Pass),
-            failed: count(&|r| r.status == Status::Fail),
-            errors: count(&|r| r.status == Status::Error),
-            added: count(&|r| r.update == Some(Update::Added)),
-            updated: count(&|r| r.update == Some(Update::Updated)),
+            passed: count(&|r: &SceneResult| r.status == Status::Pass),
+            failed: count(&|r: &SceneResult| r.status == Status::Fail),
+            errors: count(&|r: &SceneResult| r.status == Status::Error),
+            added: count(&|r: &SceneResult| r.update == Some(Update::Added)),
+            updated: count(&|r: &SceneResult| r.update == Some(Update::Updated)),
         }
     }
 }
@@ -262,7 +262,12 @@ pub fn html(run: &Run) -> String {
             let _ = write!(
                 h,
                 "<div>{}×{}, {:.1} ms, tolerance {}/255, max fraction {}, min PSNR {} dB</div>",
-                r.width, r.height, r.render_ms, r.policy.tolerance, r.policy.max_fraction, r.policy.min_psnr
+                r.width,
+                r.height,
+                r.render_ms,
+                r.policy.tolerance,
+                r.policy.max_fraction,
+                r.policy.min_psnr
             );
         }
         match r.update {
@@ -277,10 +282,14 @@ pub fn html(run: &Run) -> String {
             }
             h.push_str("</ul>");
         }
-        let rows: Vec<String> = [("PNG", &r.golden), ("EXR", &r.exr), ("reference", &r.reference)]
-            .iter()
-            .filter_map(|(w, m)| m.as_ref().map(|m| metrics_html(w, m)))
-            .collect();
+        let rows: Vec<String> = [
+            ("PNG", &r.golden),
+            ("EXR", &r.exr),
+            ("reference", &r.reference),
+        ]
+        .iter()
+        .filter_map(|(w, m)| m.as_ref().map(|m| metrics_html(w, m)))
+        .collect();
         if !rows.is_empty() {
             let _ = write!(
                 h,
@@ -364,7 +373,11 @@ pub fn junit(run: &Run) -> String {
             }
         }
         if let Some(g) = &r.golden {
-            let _ = write!(x, "\n      <system-out>{}</system-out>", escape(&metrics_line(g)));
+            let _ = write!(
+                x,
+                "\n      <system-out>{}</system-out>",
+                escape(&metrics_line(g))
+            );
         }
         x.push_str(if r.status == Status::Pass && r.golden.is_none() {
             "</testcase>\n"

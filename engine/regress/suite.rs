@@ -187,7 +187,8 @@ fn read_dir_sorted(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
         .map_err(|e| SceneError::file_level(dir, format!("cannot read the folder: {e}")))?;
     let mut paths = Vec::new();
     for e in entries {
-        let e = e.map_err(|e| SceneError::file_level(dir, format!("cannot read the folder: {e}")))?;
+        let e =
+            e.map_err(|e| SceneError::file_level(dir, format!("cannot read the folder: {e}")))?;
         paths.push(e.path());
     }
     paths.sort();
@@ -296,16 +297,17 @@ struct Checked {
 
 fn check_settings(file: &Path, at: &str, s: &Settings) -> Result<Checked, SceneError> {
     let err = |field: &str, reason: String| SceneError::new(file, format!("{at}{field}"), reason);
-    let number = |field: &str, v: Option<f64>, lo: f64, hi: f64| -> Result<Option<f32>, SceneError> {
-        match v {
-            None => Ok(None),
-            Some(v) if !v.is_finite() => Err(err(field, format!("must be finite (got {v})"))),
-            Some(v) if v < lo || v > hi => {
-                Err(err(field, format!("must be in {lo}..={hi} (got {v})")))
+    let number =
+        |field: &str, v: Option<f64>, lo: f64, hi: f64| -> Result<Option<f32>, SceneError> {
+            match v {
+                None => Ok(None),
+                Some(v) if !v.is_finite() => Err(err(field, format!("must be finite (got {v})"))),
+                Some(v) if v < lo || v > hi => {
+                    Err(err(field, format!("must be in {lo}..={hi} (got {v})")))
+                }
+                Some(v) => Ok(Some(v as f32)),
             }
-            Some(v) => Ok(Some(v as f32)),
-        }
-    };
+        };
     let size = |field: &str, v: Option<i64>| -> Result<Option<u32>, SceneError> {
         match v {
             None => Ok(None),
@@ -375,7 +377,11 @@ pub fn parse_suite(text: &str, file: &Path) -> Result<Suite, SceneError> {
         let at = format!("scenes[{i}].");
         let c = check_settings(file, &at, &s.settings())?;
         if s.file.is_empty() {
-            return Err(SceneError::new(file, format!("{at}file"), "must not be empty"));
+            return Err(SceneError::new(
+                file,
+                format!("{at}file"),
+                "must not be empty",
+            ));
         }
         let scene = dir.join(&s.file);
         if !scene.is_file() {

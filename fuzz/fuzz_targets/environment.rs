@@ -7,10 +7,16 @@ use ambit::lighting::ktx;
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(c) = ktx::read_ktx1(data) {
-        assert!(c.faces.iter().all(|f| f.len() == (c.size * c.size) as usize));
+        assert!(c
+            .faces
+            .iter()
+            .all(|f| f.len() == (c.size * c.size) as usize));
     }
     if let Ok(c) = ktx::read_ktx2(data) {
-        assert!(c.faces.iter().all(|f| f.len() == (c.size * c.size) as usize));
+        assert!(c
+            .faces
+            .iter()
+            .all(|f| f.len() == (c.size * c.size) as usize));
     }
     let dir = std::env::temp_dir().join(format!("ambit-fuzz-env-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
