@@ -53,6 +53,7 @@ fn scene_toml(k: usize, width: u32, height: u32) -> String {
 width = {width}
 height = {height}
 [camera]
+projection = "perspective"
 position = [0.0, 1.2, 4.0]
 target = [0.0, 0.5, 0.0]
 fov_y_degrees = 40.0

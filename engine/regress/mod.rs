@@ -122,7 +122,8 @@ impl SceneResult {
             Some(Update::Updated) => " (golden updated)",
             None => "",
         };
-        format!("{:5} {}{update}: {detail}", self.status.label(), self.name)
+        let sep = if detail.is_empty() { "" } else { ": " };
+        format!("{:5} {}{update}{sep}{detail}", self.status.label(), self.name)
     }
 }
 
