@@ -330,7 +330,7 @@ fn scenes_with_broken_environments_name_both_files() {
     let scene = dir.join("s.toml");
     std::fs::write(
         &scene,
-        "[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n[ambient]\nmodel = \"sh9\"\nenvironment = \"bad.ktx2\"\n",
+        "[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 40.0\n[ambient]\nmodel = \"sh9\"\nenvironment = \"bad.ktx2\"\n",
     )
     .unwrap();
     let e = ambit::scene::load_scene(&scene).unwrap_err().to_string();

@@ -123,7 +123,11 @@ impl SceneResult {
             None => "",
         };
         let sep = if detail.is_empty() { "" } else { ": " };
-        format!("{:5} {}{update}{sep}{detail}", self.status.label(), self.name)
+        format!(
+            "{:5} {}{update}{sep}{detail}",
+            self.status.label(),
+            self.name
+        )
     }
 }
 
