@@ -9,7 +9,9 @@ cd "$(dirname "$0")/.."
 n=${1:-100}
 shift || true
 [ "${1:-}" = "--" ] && shift
-cargo build --release --quiet
+# AMBIT_BIN=target/debug/ambit times another build of the binary.
+bin=${AMBIT_BIN:-target/release/ambit}
+[ -z "${AMBIT_BIN:-}" ] && cargo build --release --quiet
 dir=$(mktemp -d "${TMPDIR:-/tmp}/ambit-bench-XXXXXX")
 trap 'rm -rf "$dir"' EXIT
 models=(none constant hemispheric sh4 sh9 six_direction)
@@ -33,6 +35,7 @@ width = 320
 height = 240
 background = [0.02, 0.02, 0.03]
 [camera]
+projection = "perspective"
 position = [0.0, 1.6, 5.0]
 target = [0.0, 0.6, 0.0]
 fov_y_degrees = 40.0
@@ -75,8 +78,8 @@ $amb
 TOML
 done
 echo "generated $n scenes at 320x240 in $dir"
-target/release/ambit regress "$dir" --update "$@" > /dev/null
+"$bin" regress "$dir" --update "$@" | tail -2
 start=$(date +%s.%N)
-target/release/ambit regress "$dir" "$@" | tail -1
+"$bin" regress "$dir" "$@" | tail -1
 end=$(date +%s.%N)
 awk "BEGIN { printf \"ambit regress, %d scenes at 320x240: %.1f s wall\n\", $n, $end - $start }"
