@@ -10,6 +10,7 @@
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
 //! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
 //! - [`bench`], [`stats`]: interleaved frame benchmarks and their statistics.
+//! - [`regress`]: regression suites, their goldens, policy and reports (no GPU code).
 //! - [`testdata`]: where tests find the shared data.
 //!
 //! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
@@ -20,6 +21,7 @@ pub mod compare;
 pub mod frame;
 pub mod lighting;
 pub mod reference;
+pub mod regress;
 pub mod render;
 pub mod scene;
 pub mod stats;

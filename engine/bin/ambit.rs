@@ -2,6 +2,7 @@
 //! images, fit and probe ambient models, and describe the device.
 
 mod bench;
+mod regress;
 mod render;
 
 use std::path::{Path, PathBuf};
@@ -133,6 +134,9 @@ enum Command {
     Ambient(AmbientCommand),
     /// Describe the selected Vulkan device, driver, limits and validation.
     Info,
+    /// Render a suite of scenes and compare each with its golden image (exit 0 all pass,
+    /// 1 any fails, 2 the suite is broken).
+    Regress(regress::RegressArgs),
 }
 
 #[derive(Subcommand)]
@@ -226,6 +230,7 @@ fn one_line(e: &anyhow::Error) -> String {
 fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Command::Info => info(cli),
+        Command::Regress(args) => Ok(regress::run(args, &gpu_options(cli))),
         Command::Ambient(AmbientCommand::Fit {
             env,
             model,
