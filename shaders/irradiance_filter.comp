@@ -1,28 +1,45 @@
 #version 450
 // Irradiance cubemap filter: for the centre direction n of each output texel,
-//   l_A(n) = (1/π) Σ_k L_k · max(0, n·ω_k) · ΔΩ_k
-// over the environment's samples (direction ω_k, exact solid angle ΔΩ_k, radiance L_k), the
-// exact convolution with the clamped cosine. Mirrors engine/lighting/irradiance.rs.
+//   l_A(n) = (1/π) Σ_k max(0, n·M_k)            (per channel)
+// over the environment's nodes k. A node carries, per channel c, the first moment
+// M_kc = Σ L_c ΔΩ ω of the samples it stands for (direction ω, exact solid angle ΔΩ,
+// radiance L), and the sign s_kc of their radiance. For a single sample this is the exact
+// convolution term L·max(0, n·ω)·ΔΩ (s·max(0, s·n·M) keeps negative radiance exact too); for
+// a node of the downsampling pyramid it is exact whenever the node lies wholly on one side of
+// n's horizon (engine/lighting/pyramid.rs). Mirrors engine/lighting/irradiance.rs.
+//
+// One dispatch handles the nodes [first, first + count), count ≤ the CPU's chunk size, and
+// adds to the running sum kept in the output image (flags bit 0: add to what is there;
+// bit 1: last chunk, scale by 1/π). Long sums are split over dispatches because llvmpipe stops
+// every loop after 65535 iterations without a word (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS).
 // The output cube is written through a 2D-array view (naga cannot store to imageCube).
 #include "cube.glsl"
+// @variant nested NESTED=1u
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-struct EnvSample {
-    vec4 dir_solid_angle;
-    vec4 radiance;
+struct EnvNode {
+    vec4 r;
+    vec4 g;
+    vec4 b;
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Environment {
-    EnvSample samples[];
+    EnvNode nodes[];
 } env;
 
 layout(rgba32f, set = 0, binding = 1) uniform image2DArray irradiance;
 
 layout(push_constant) uniform FilterPush {
     uint resolution;
-    uint sample_count;
+    uint first;
+    uint count;
+    uint flags;
 } params;
+
+float term(vec4 m, vec3 n) {
+    return m.w * max(m.w * dot(n, m.xyz), 0.0);
+}
 
 void main() {
     uvec3 id = gl_GlobalInvocationID;
@@ -32,10 +49,26 @@ void main() {
     float size = float(params.resolution);
     vec3 n = cube_face_dir(id.z, (float(id.x) + 0.5) / size, (float(id.y) + 0.5) / size);
     vec3 sum = vec3(0.0);
-    for (uint k = 0u; k < params.sample_count; k++) {
-        vec4 ds = env.samples[k].dir_solid_angle;
-        float c = max(dot(n, ds.xyz), 0.0);
-        sum += env.samples[k].radiance.rgb * (c * ds.w);
+    if ((params.flags & 1u) != 0u) {
+        sum = imageLoad(irradiance, ivec3(id)).rgb;
     }
-    imageStore(irradiance, ivec3(id), vec4(sum * 0.31830988618379067, 1.0));
+#ifdef NESTED
+    // Measurement variant: the same sum as nested loops of at most 4096 iterations each.
+    for (uint block = 0u; block < params.count; block += 4096u) {
+        uint end = min(block + 4096u, params.count);
+        for (uint k = block; k < end; k++) {
+            EnvNode node = env.nodes[params.first + k];
+            sum += vec3(term(node.r, n), term(node.g, n), term(node.b, n));
+        }
+    }
+#else
+    for (uint k = 0u; k < params.count; k++) {
+        EnvNode node = env.nodes[params.first + k];
+        sum += vec3(term(node.r, n), term(node.g, n), term(node.b, n));
+    }
+#endif
+    if ((params.flags & 2u) != 0u) {
+        sum *= 0.31830988618379067;
+    }
+    imageStore(irradiance, ivec3(id), vec4(sum, 1.0));
 }

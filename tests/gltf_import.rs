@@ -632,3 +632,54 @@ fn materials_map_metallic_roughness_and_emissive_strength() {
     );
     assert_eq!(m.ambient, None);
 }
+
+/// Node hierarchies that are not trees are rejected naming the file and the node, whether the
+/// scene reaches the cycle or not; assimp's RecursiveNodes (0 → 1 → 0) among them.
+#[test]
+fn node_cycles_and_shared_children_are_rejected_naming_the_node() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "cycle_unreachable",
+            r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+               "nodes":[{"name":"root"},{"name":"a","children":[2]},{"name":"b","children":[1]}]}"#,
+            "the node hierarchy has a cycle: nodes[1] (\"a\") is its own ancestor",
+        ),
+        (
+            "cycle_no_scene",
+            r#"{"asset":{"version":"2.0"},"nodes":[{"children":[1]},{"children":[0]}]}"#,
+            "the node hierarchy has a cycle: nodes[0] is its own ancestor",
+        ),
+        (
+            "self_child",
+            r#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],
+               "nodes":[{"name":"loop","children":[0]}]}"#,
+            "nodes[0].children[0]: the node hierarchy has a cycle: nodes[0] (\"loop\") is its own child",
+        ),
+        (
+            "two_parents",
+            r#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[0,1]}],
+               "nodes":[{"children":[2]},{"children":[2]},{"name":"leaf"}]}"#,
+            "nodes[1].children[0]: nodes[2] (\"leaf\") is a child of both nodes[0] and nodes[1]",
+        ),
+    ];
+    for (name, json, want) in cases {
+        let (path, r) = load_text(name, json);
+        let e = r.err().unwrap_or_else(|| panic!("{name}: loaded"));
+        let text = e.to_string();
+        assert!(
+            text.starts_with(&path.display().to_string()) && text.contains(want),
+            "{name}: {text}"
+        );
+        assert!(!text.contains('\n'), "{name}: one line: {text}");
+    }
+    let Some(root) = ambit::testdata::dir() else {
+        return;
+    };
+    let path = root.join("assimp-gltf2-tests/RecursiveNodes/RecursiveNodes.gltf");
+    let text = load_gltf(&path).err().expect("RecursiveNodes loads").to_string();
+    assert!(
+        text.starts_with(&path.display().to_string())
+            && text.contains("cycle: nodes[0] is its own ancestor"),
+        "{text}"
+    );
+}

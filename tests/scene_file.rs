@@ -256,10 +256,26 @@ fn sh_and_six_direction_ambients_parse_in_lecture_order() {
         "{CAMERA}\n[ambient]\nmodel = \"six_direction\"\npreset = \"lecture\"\n"
     ))
     .expect("preset");
+    // The lecture's shader constants cxp, cxn, cyp, cyn, czp, czn (conventions.md), typed
+    // here independently of the engine's table.
+    let lecture = [
+        [1.0, 0.5, 0.5],
+        [0.9, 0.6, 0.4],
+        [0.3, 1.0, 1.0],
+        [0.5, 0.5, 0.5],
+        [0.8, 0.2, 0.4],
+        [0.3, 0.6, 0.7],
+    ]
+    .map(Vec3::from_array);
     assert_eq!(
         preset.ambient,
-        Ambient::Model(AmbientModel::lecture_six_direction())
+        Ambient::Model(AmbientModel::SixDirection(lecture))
     );
+    // l_A at +y is c+y exactly; at (1, 1, 0)/√2 half of c+x plus half of c+y.
+    let model = AmbientModel::SixDirection(lecture);
+    assert_eq!(model.eval(Vec3::Y), Vec3::new(0.3, 1.0, 1.0));
+    let diag = model.eval(Vec3::new(1.0, 1.0, 0.0).normalize());
+    assert!((diag - Vec3::new(0.65, 0.75, 0.75)).abs().max_element() < 1e-6, "{diag}");
     let keys = ambit::lighting::ambient::SIX_DIRECTION_KEYS;
     let six: String = keys
         .iter()
@@ -339,7 +355,7 @@ fn bad_inputs_name_the_field_and_reason() {
         case("cone on a point light", "[[lights]]\ntype = \"point\"\ncolor = [1.0, 1.0, 1.0]\nposition = [0.0, 1.0, 0.0]\ncone_inner = 3.0\n", "lights[0].cone_inner", "not used by a point light"),
         case("missing position", "[[lights]]\ntype = \"point\"\ncolor = [1.0, 1.0, 1.0]\n", "lights[0].position", "missing"),
         case("negative decay", "[[lights]]\ntype = \"point\"\ncolor = [1.0, 1.0, 1.0]\nposition = [0.0, 1.0, 0.0]\ndecay = -1.0\n", "lights[0].decay", ">= 0"),
-        case("shininess", "[[objects]]\nmesh = \"cube\"\n[[objects]]\nmesh = \"cube\"\n[objects.material]\nshininess = -3\n", "objects[1].material.shininess", "must be > 0 (got -3)"),
+        case("shininess", "[[objects]]\nmesh = \"cube\"\n[[objects]]\nmesh = \"cube\"\n[objects.material]\nshininess = -3\n", "objects[1].material.shininess", "must be >= 0 (got -3)"),
         case("zero scale", "[[objects]]\nmesh = \"cube\"\nscale = [1.0, 0.0, 1.0]\n", "objects[0].scale", "nonzero"),
         case("scale of wrong type", "[[objects]]\nmesh = \"cube\"\nscale = \"big\"\n", "objects[0].scale", "a number or an array of 3 numbers"),
         case("segments on a cube", "[[objects]]\nmesh = \"cube\"\nsegments = 8\n", "objects[0].segments", "not used"),
@@ -388,7 +404,7 @@ fn error_display_is_one_line_naming_file_field_and_reason() {
     ));
     assert_eq!(
         e.to_string(),
-        "scenes/a.toml: objects[1].material.shininess: must be > 0 (got -3)"
+        "scenes/a.toml: objects[1].material.shininess: must be >= 0 (got -3)"
     );
 }
 

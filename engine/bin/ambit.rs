@@ -22,6 +22,26 @@ use ambit::render::Renderer;
 use ambit::scene::Ambient;
 use ambit::scene::Scene;
 use ambit::vk::{Gpu, GpuOptions, ValidationMode};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// A spinner on stderr naming the current step of a long command. It appears only once the
+/// command has run for a second, and only when stderr is a terminal (indicatif hides it
+/// otherwise), so quick commands, pipes and tests see nothing.
+fn progress() -> ProgressBar {
+    let bar = ProgressBar::hidden();
+    if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} ({elapsed})") {
+        bar.set_style(style);
+    }
+    let shown = bar.clone();
+    std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_secs(1));
+        if !shown.is_finished() {
+            shown.set_draw_target(ProgressDrawTarget::stderr());
+            shown.enable_steady_tick(std::time::Duration::from_millis(100));
+        }
+    });
+    bar
+}
 
 #[derive(Parser)]
 #[command(
@@ -329,6 +349,8 @@ fn render(
     if let Some(e) = exr {
         check_output(e, "exr", "--exr")?;
     }
+    let bar = progress();
+    bar.set_message("loading the scene");
     let mut scene = load_scene(scene_path)?;
     for (flag, v) in [("--width", width), ("--height", height)] {
         if v == Some(0) {
@@ -342,6 +364,11 @@ fn render(
     });
 
     let start = Instant::now();
+    bar.set_message(if reference {
+        "rendering with the CPU reference"
+    } else {
+        "rendering on the GPU"
+    });
     let frame: Frame = if reference {
         let r = ambit::reference::render(&scene, &ambit::reference::ReferenceOptions::default())?;
         r.frame
@@ -363,10 +390,12 @@ fn render(
         frame
     };
     let elapsed = start.elapsed();
+    bar.set_message("writing");
     frame.save_png(out).context("writing the PNG")?;
     if let Some(e) = exr {
         frame.save_exr(e).context("writing the EXR")?;
     }
+    bar.finish_and_clear();
     println!(
         "rendered {name} at {}x{} with the {} in {:.1} ms",
         scene.width,
@@ -470,9 +499,18 @@ fn ambient_fit(
     let kind = parse_model(model)?;
     check_resolution(options.cubemap_resolution)?;
     let window = window.map(parse_window).transpose()?.unwrap_or_default();
+    let bar = progress();
+    bar.set_message(format!("loading {}", env.display()));
     let environment = load_environment(env)?;
     let options = FitOptions { window, ..*options };
+    bar.set_message(format!(
+        "fitting {} to {} samples",
+        kind.name(),
+        environment.samples.len()
+    ));
     let result = fit(&environment, kind, &options)?;
+    drop(environment);
+    bar.finish_and_clear();
     let value = serde_json::to_value(&result)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&value)?);
@@ -531,6 +569,8 @@ fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
         bail!("--width {}: must be in 2..=16384", req.width);
     }
     check_resolution(req.resolution)?;
+    let bar = progress();
+    bar.set_message("loading");
     // The ambient term to probe, and the environment it came from when there is one.
     let (ambient, environment): (Ambient, Option<Arc<Environment>>) =
         match (req.scene, req.env, req.model) {
@@ -561,6 +601,7 @@ fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
             }
             _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
         };
+    bar.set_message("probing");
     let exact = if req.exact || req.error {
         let Some(env) = &environment else {
             bail!("--exact/--error need an environment (--env, or a scene whose ambient has one)");
@@ -602,6 +643,7 @@ fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
         }
     }
     frame.save(req.out)?;
+    bar.finish_and_clear();
     println!("wrote {}", req.out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -105,18 +105,17 @@ impl AmbientModel {
         }
     }
 
-    /// The six-direction preset of the scene file (`preset = "lecture"`): a sky-blue top, a
-    /// warm dark bottom and neutral sides. The lecture's slide values are not part of the
-    /// shared course material this engine was built from, so these are our own stand-in
-    /// colours in the same spirit; replace them here when the slide values are known.
+    /// The six-direction preset of the scene file (`preset = "lecture"`): the lecture's own
+    /// six colours, its shader constants `cxp … czn` (conventions.md), in the order
+    /// `+x, −x, +y, −y, +z, −z`.
     pub fn lecture_six_direction() -> AmbientModel {
         AmbientModel::SixDirection([
-            Vec3::new(0.20, 0.18, 0.16),
-            Vec3::new(0.16, 0.18, 0.20),
-            Vec3::new(0.45, 0.50, 0.60),
-            Vec3::new(0.12, 0.10, 0.08),
-            Vec3::new(0.18, 0.18, 0.18),
-            Vec3::new(0.14, 0.14, 0.14),
+            Vec3::new(1.0, 0.5, 0.5),
+            Vec3::new(0.9, 0.6, 0.4),
+            Vec3::new(0.3, 1.0, 1.0),
+            Vec3::new(0.5, 0.5, 0.5),
+            Vec3::new(0.8, 0.2, 0.4),
+            Vec3::new(0.3, 0.6, 0.7),
         ])
     }
 

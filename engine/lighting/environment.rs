@@ -36,6 +36,52 @@ pub enum EnvironmentError {
     },
     #[error("{path}: unsupported environment extension (use .hdr, .exr, .ktx or .ktx2)")]
     Extension { path: PathBuf },
+    #[error(
+        "{path}: environment too large: {what} is {samples} samples, which would need about \
+         {need_gib:.1} GiB; the limit is {limit} samples ({budget} GiB at {per_sample} bytes \
+         per sample, e.g. a 20480x10240 equirect): downsample it"
+    )]
+    TooLarge {
+        path: PathBuf,
+        what: String,
+        samples: u64,
+        need_gib: f64,
+        limit: u64,
+        budget: u64,
+        per_sample: u64,
+    },
+}
+
+/// The memory an environment may take while it is loaded, fitted and filtered: 24 GiB.
+pub const MEMORY_BUDGET: u64 = 24 << 30;
+
+/// Peak bytes per environment sample over the load → fit/filter pipeline: the decoded float
+/// pixels (12, twice while the decoder's buffer is converted), the [`Sample`]s (56) and the
+/// pyramid's sorted copy (48 + 4 while sorting), less what is freed on the way (measured peak
+/// RSS: 8192×4096 equirect `ambient fit` in `README.md`).
+pub const PEAK_BYTES_PER_SAMPLE: u64 = 112;
+
+/// The most samples an environment may have: [`MEMORY_BUDGET`] / [`PEAK_BYTES_PER_SAMPLE`]
+/// (230 M: a 2:1 equirect up to 21 450 × 10 725, a cube up to 6 × 6 192²).
+pub const MAX_SAMPLES: u64 = MEMORY_BUDGET / PEAK_BYTES_PER_SAMPLE;
+
+/// Refuses sizes over [`MAX_SAMPLES`] before anything is decoded or allocated.
+pub fn check_size(path: &Path, what: String, samples: u64) -> Result<(), EnvironmentError> {
+    if samples == 0 {
+        return Err(format_err(path, format!("{what} has no pixels")));
+    }
+    if samples > MAX_SAMPLES {
+        return Err(EnvironmentError::TooLarge {
+            path: path.to_owned(),
+            what,
+            samples,
+            need_gib: samples as f64 * PEAK_BYTES_PER_SAMPLE as f64 / (1u64 << 30) as f64,
+            limit: MAX_SAMPLES,
+            budget: MEMORY_BUDGET >> 30,
+            per_sample: PEAK_BYTES_PER_SAMPLE,
+        });
+    }
+    Ok(())
 }
 
 /// One sample of distant radiance.
@@ -67,14 +113,21 @@ pub enum EnvironmentImage {
 impl Environment {
     /// The pixels of an equirect image, each with its exact solid angle.
     pub fn from_equirect(img: &Equirect) -> Environment {
+        let (w, h) = (img.width, img.height);
         let mut samples = Vec::with_capacity(img.pixels.len());
-        for j in 0..img.height {
-            let sa = equirect::row_solid_angle(img.width, img.height, j);
-            for i in 0..img.width {
+        // The mapping is separable: sin/cos of φ per column and of θ per row, once each.
+        let columns: Vec<(f64, f64)> = (0..w)
+            .map(|i| (2.0 * PI * ((i as f64 + 0.5) / w as f64) - PI).sin_cos())
+            .collect();
+        for j in 0..h {
+            let sa = equirect::row_solid_angle(w, h, j);
+            let (st, ct) = (PI * ((j as f64 + 0.5) / h as f64)).sin_cos();
+            let row = &img.pixels[(j * w) as usize..((j + 1) * w) as usize];
+            for (&(sp, cp), p) in columns.iter().zip(row) {
                 samples.push(Sample {
-                    dir: img.pixel_dir(i, j),
+                    dir: DVec3::new(st * sp, ct, -st * cp),
                     solid_angle: sa,
-                    radiance: img.pixel(i, j).as_dvec3(),
+                    radiance: p.as_dvec3(),
                 });
             }
         }
@@ -233,14 +286,36 @@ pub fn load(path: &Path) -> Result<EnvironmentImage, EnvironmentError> {
 
 /// Reads any image `image` can decode as linear RGB: float formats (`.hdr`, `.exr`) as stored,
 /// 8/16-bit formats decoded from sRGB.
-fn read_rgb(path: &Path) -> Result<(u32, u32, Vec<Vec3>), EnvironmentError> {
-    let img = image::open(path).map_err(|e| read_err(path, e))?;
+fn read_rgb(path: &Path, faces: u64) -> Result<(u32, u32, Vec<Vec3>), EnvironmentError> {
+    let open = || {
+        image::ImageReader::open(path)
+            .map_err(|e| read_err(path, e))?
+            .with_guessed_format()
+            .map_err(|e| read_err(path, e))
+    };
+    // The header first: refuse absurd sizes before the decoder allocates anything.
+    let (w, h) = open()?.into_dimensions().map_err(|e| read_err(path, e))?;
+    check_size(
+        path,
+        if faces == 1 {
+            format!("a {w}x{h} image")
+        } else {
+            format!("{faces} faces of {w}x{h}")
+        },
+        w as u64 * h as u64 * faces,
+    )?;
+    let mut reader = open()?;
+    // Our own bound replaces the decoder's default 512 MiB allocation limit.
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MEMORY_BUDGET);
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| read_err(path, e))?;
     let float = matches!(
         img.color(),
         image::ColorType::Rgb32F | image::ColorType::Rgba32F
     ) || matches!(extension(path).as_str(), "hdr" | "exr");
     let (w, h) = (img.width(), img.height());
-    let rgb = img.to_rgb32f();
+    let rgb = img.into_rgb32f();
     let pixels = rgb
         .pixels()
         .map(|p| {
@@ -257,7 +332,7 @@ fn read_rgb(path: &Path) -> Result<(u32, u32, Vec<Vec3>), EnvironmentError> {
 
 /// Loads an equirect `.hdr`/`.exr` (width = 2 × height is not required, any size ≥ 1).
 pub fn load_equirect(path: &Path) -> Result<Equirect, EnvironmentError> {
-    let (width, height, pixels) = read_rgb(path)?;
+    let (width, height, pixels) = read_rgb(path, 1)?;
     if width == 0 || height == 0 {
         return Err(format_err(path, "empty image"));
     }
@@ -282,7 +357,7 @@ pub fn load_faces(paths: [&Path; 6]) -> Result<Cubemap, EnvironmentError> {
     let mut size = None;
     let mut cube = Cubemap::filled(0, Vec3::ZERO);
     for (face, path) in paths.into_iter().enumerate() {
-        let (w, h, pixels) = read_rgb(path)?;
+        let (w, h, pixels) = read_rgb(path, 6)?;
         if w != h || w == 0 {
             return Err(format_err(path, format!("face is {w}x{h}, must be square")));
         }
@@ -315,6 +390,13 @@ pub fn load_faces(paths: [&Path; 6]) -> Result<Cubemap, EnvironmentError> {
 /// recognised by its identifier.
 pub fn load_ktx(path: &Path) -> Result<Cubemap, EnvironmentError> {
     let bytes = std::fs::read(path).map_err(|e| read_err(path, e))?;
+    if let Some(size) = ktx::face_size(&bytes) {
+        check_size(
+            path,
+            format!("a cube of 6 faces of {size}x{size}"),
+            6 * size as u64 * size as u64,
+        )?;
+    }
     let cube = if ktx::is_ktx1(&bytes) {
         ktx::read_ktx1(&bytes)
     } else if ktx::is_ktx2(&bytes) {

@@ -36,6 +36,7 @@ use crate::lighting::cubemap::{self, Cubemap};
 use crate::lighting::environment::Environment;
 use crate::lighting::irradiance;
 use crate::lighting::nnls::{nnls, NnlsError};
+use crate::lighting::pyramid::Pyramid;
 use crate::lighting::sh::{self, Window};
 
 pub use crate::lighting::irradiance::exact_irradiance;
@@ -124,6 +125,13 @@ impl Reference {
         Reference { normals, values }
     }
 
+    /// [`Reference::new`] from the environment's already built pyramid (the same values).
+    pub fn from_pyramid(pyramid: &Pyramid, count: usize) -> Reference {
+        let normals = fibonacci_sphere(count);
+        let values = pyramid.irradiance_many(&normals);
+        Reference { normals, values }
+    }
+
     /// The report of `model` against these values.
     pub fn report(&self, model: &AmbientModel) -> FitReport {
         let (mut num, mut den) = (0.0, 0.0);
@@ -172,8 +180,15 @@ pub fn fit(
     kind: AmbientKind,
     options: &FitOptions,
 ) -> Result<FitResult, FitError> {
-    let reference = Reference::new(env, options.report_normals);
-    fit_with_reference(env, kind, options, &reference)
+    if env.samples.is_empty() {
+        return Err(FitError::EmptyEnvironment);
+    }
+    // One pyramid serves the report and the fits that need exact irradiance.
+    let pyramid = Pyramid::new(env);
+    let reference = Reference::from_pyramid(&pyramid, options.report_normals);
+    let model = fit_model_with(env, Some(&pyramid), kind, options)?;
+    let report = reference.report(&model);
+    Ok(FitResult { model, report })
 }
 
 /// [`fit`] with a precomputed [`Reference`] (to fit many models to one environment).
@@ -194,6 +209,25 @@ pub fn fit_model(
     kind: AmbientKind,
     options: &FitOptions,
 ) -> Result<AmbientModel, FitError> {
+    fit_model_with(env, None, kind, options)
+}
+
+/// [`fit_model`] with the environment's pyramid when the caller has built it already.
+fn fit_model_with(
+    env: &Environment,
+    pyramid: Option<&Pyramid>,
+    kind: AmbientKind,
+    options: &FitOptions,
+) -> Result<AmbientModel, FitError> {
+    let built;
+    let pyramid = match (pyramid, kind) {
+        (Some(p), _) => Some(p),
+        (None, AmbientKind::SixDirection | AmbientKind::Cubemap) => {
+            built = Pyramid::new(env);
+            Some(&built)
+        }
+        (None, _) => None,
+    };
     if env.samples.is_empty() {
         return Err(FitError::EmptyEnvironment);
     }
@@ -207,9 +241,15 @@ pub fn fit_model(
         AmbientKind::Sh4 => sh::sh4_model(&windowed),
         AmbientKind::Sh9 => sh::sh9_model(&windowed),
         AmbientKind::Hemispheric => hemispheric(&radiance_sh),
-        AmbientKind::SixDirection => six_direction(env, options.six_direction_resolution)?,
+        AmbientKind::SixDirection => six_direction_of(
+            pyramid.expect("built above"),
+            options.six_direction_resolution,
+        )?,
         AmbientKind::Cubemap => AmbientModel::Cubemap(Arc::new(match options.cubemap_method {
-            CubemapMethod::Exact => irradiance::irradiance_cubemap(env, options.cubemap_resolution),
+            CubemapMethod::Exact => irradiance::irradiance_cubemap_of(
+                pyramid.expect("built above"),
+                options.cubemap_resolution,
+            ),
             CubemapMethod::FromSh9 => {
                 irradiance::irradiance_cubemap_from_sh9(&windowed, options.cubemap_resolution)
             }
@@ -319,6 +359,11 @@ pub fn six_direction_basis(n: DVec3) -> [f64; 6] {
 
 /// The six-direction NNLS fit over a cube of normals of face size `resolution`.
 pub fn six_direction(env: &Environment, resolution: u32) -> Result<AmbientModel, FitError> {
+    six_direction_of(&Pyramid::new(env), resolution)
+}
+
+/// [`six_direction`] from the environment's pyramid.
+pub fn six_direction_of(pyramid: &Pyramid, resolution: u32) -> Result<AmbientModel, FitError> {
     let res = resolution.max(2);
     let mut normals = Vec::new();
     let mut weights = Vec::new();
@@ -330,7 +375,7 @@ pub fn six_direction(env: &Environment, resolution: u32) -> Result<AmbientModel,
             }
         }
     }
-    let exact = irradiance::exact_irradiance_many(env, &normals);
+    let exact = pyramid.irradiance_many(&normals);
     let rows: Vec<Vec<f64>> = normals
         .iter()
         .zip(&weights)

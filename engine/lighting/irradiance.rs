@@ -9,11 +9,15 @@
 //! ```
 //!
 //! summed over every environment sample (for a cubemap environment: every texel, with `ω` its
-//! centre direction and `dΩ` its exact solid angle), accumulated in f64. Cost: one
-//! multiply-add per (output texel, environment sample): `6·N²·M` for output face size `N` and
-//! `M` samples (a 32² environment cube into 8² outputs: 2.4 M; a 256×128 probe into 16²:
-//! 50 M). Work is split over rows of outputs across `std::thread::available_parallelism`
-//! threads.
+//! centre direction and `dΩ` its exact solid angle), accumulated in f64.
+//!
+//! [`exact_irradiance`] is the literal brute-force sum (one multiply-add per sample), kept as
+//! the oracle. [`exact_irradiance_many`] and [`irradiance_cubemap`] compute the same sum through
+//! the environment's [`Pyramid`] (exact: cells wholly on one side of the horizon add their
+//! first moment, only cells the horizon cuts are refined), so their cost grows with the number
+//! of samples along one great circle rather than with all of them (a 4096×2048 equirect into a
+//! 16² cube: ~50 M operations instead of 13 G). Work is split over the normals across
+//! `std::thread::available_parallelism` threads.
 #![forbid(unsafe_code)]
 
 use std::f64::consts::PI;
@@ -22,6 +26,7 @@ use glam::{DVec3, Vec3};
 
 use crate::lighting::cubemap::{self, Cubemap};
 use crate::lighting::environment::Environment;
+use crate::lighting::pyramid::Pyramid;
 use crate::lighting::sh;
 
 /// `E(n)/π` at unit normal `n`: the exact quadrature over the environment's samples (f64).
@@ -36,8 +41,17 @@ pub fn exact_irradiance(env: &Environment, n: DVec3) -> DVec3 {
     acc / PI
 }
 
-/// [`exact_irradiance`] at many normals, in parallel.
+/// [`exact_irradiance`] at many normals, in parallel, through the environment's pyramid (the
+/// same sum up to rounding; module docs).
 pub fn exact_irradiance_many(env: &Environment, normals: &[DVec3]) -> Vec<DVec3> {
+    if env.samples.len() <= 4096 || normals.len() <= 4 {
+        return brute_force_many(env, normals);
+    }
+    Pyramid::new(env).irradiance_many(normals)
+}
+
+/// [`exact_irradiance`] at many normals, literally (every sample at every normal), in parallel.
+pub fn brute_force_many(env: &Environment, normals: &[DVec3]) -> Vec<DVec3> {
     // Premultiply radiance by solid angle once.
     let weighted: Vec<(DVec3, DVec3)> = env
         .samples
@@ -54,6 +68,18 @@ pub fn exact_irradiance_many(env: &Environment, normals: &[DVec3]) -> Vec<DVec3>
         }
         acc / PI
     })
+}
+
+/// Unit centre directions of every texel of a cube of face size `resolution`, faces in order,
+/// row-major.
+pub fn cube_texel_dirs(resolution: u32) -> Vec<DVec3> {
+    (0..6)
+        .flat_map(|f| {
+            (0..resolution).flat_map(move |j| {
+                (0..resolution).map(move |i| cubemap::texel_dir(resolution, f, i, j))
+            })
+        })
+        .collect()
 }
 
 /// Maps `f` over `items` on up to `available_parallelism` scoped threads, keeping order.
@@ -85,14 +111,18 @@ pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -
 
 /// The exact irradiance cubemap (`E/π` per texel, module formula) of face size `resolution`.
 pub fn irradiance_cubemap(env: &Environment, resolution: u32) -> Cubemap {
-    let dirs: Vec<DVec3> = (0..6)
-        .flat_map(|f| {
-            (0..resolution).flat_map(move |j| {
-                (0..resolution).map(move |i| cubemap::texel_dir(resolution, f, i, j))
-            })
-        })
-        .collect();
-    from_values(resolution, exact_irradiance_many(env, &dirs))
+    from_values(
+        resolution,
+        exact_irradiance_many(env, &cube_texel_dirs(resolution)),
+    )
+}
+
+/// [`irradiance_cubemap`] from an already built pyramid.
+pub fn irradiance_cubemap_of(pyramid: &Pyramid, resolution: u32) -> Cubemap {
+    from_values(
+        resolution,
+        pyramid.irradiance_many(&cube_texel_dirs(resolution)),
+    )
 }
 
 /// The cheap route: the irradiance cubemap of radiance SH coefficients `l` (l ≤ 2),

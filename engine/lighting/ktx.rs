@@ -34,6 +34,23 @@ pub fn is_ktx2(bytes: &[u8]) -> bool {
     bytes.starts_with(&KTX2_ID)
 }
 
+/// The face width a KTX 1 or 2 header claims (before anything else is checked), if the
+/// header is there.
+pub fn face_size(bytes: &[u8]) -> Option<u32> {
+    let at = |k: usize| -> Option<u32> {
+        let b: [u8; 4] = bytes.get(k..k + 4)?.try_into().ok()?;
+        Some(u32::from_le_bytes(b))
+    };
+    if is_ktx1(bytes) {
+        let w = at(16 + 4 * 5)?;
+        Some(if at(12)? == 0x0403_0201 { w } else { w.swap_bytes() })
+    } else if is_ktx2(bytes) {
+        at(12 + 4 * 2)
+    } else {
+        None
+    }
+}
+
 /// Little-endian field reader with bounds checks.
 struct Reader<'a> {
     bytes: &'a [u8],
@@ -134,7 +151,11 @@ pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
     let image_size = r.u32(at)? as usize;
     at += 4;
     let n = width as usize;
-    let face_bytes = n * n * 4;
+    let face_bytes = n
+        .checked_mul(n)
+        .and_then(|t| t.checked_mul(4))
+        .filter(|b| b.checked_mul(6).is_some())
+        .ok_or_else(|| format!("{n}x{n} faces are too large"))?;
     // For a non-array cubemap `imageSize` is one face's size (some writers put all six).
     if image_size != face_bytes && image_size != 6 * face_bytes {
         return Err(format!(
@@ -198,7 +219,11 @@ pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, String> {
         }
     };
     let n = width as usize;
-    let face_bytes = n * n * texel_bytes;
+    let face_bytes = n
+        .checked_mul(n)
+        .and_then(|t| t.checked_mul(texel_bytes))
+        .filter(|b| b.checked_mul(6).is_some())
+        .ok_or_else(|| format!("{n}x{n} faces are too large"))?;
     if level0_length < 6 * face_bytes as u64 {
         return Err(format!(
             "level 0 holds {level0_length} bytes, a {n}x{n} cube needs {}",
@@ -223,37 +248,40 @@ pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, String> {
     Ok(cube)
 }
 
+/// Encodes mip 0 of `cube` as a KTX 2 file, `R32G32B32A32_SFLOAT` (alpha 1), no
+/// supercompression, DFD and key/value data omitted (readers that need them, unlike
+/// [`read_ktx2`], may refuse the file).
+pub fn encode_ktx2_rgba32f(cube: &Cubemap) -> Vec<u8> {
+    let mut b = KTX2_ID.to_vec();
+    let n = cube.size;
+    for v in [109u32, 4, n, n, 0, 0, 6, 1, 0] {
+        b.extend(v.to_le_bytes());
+    }
+    b.extend([0u8; 32]); // dfd, kvd, sgd offsets/lengths
+    let data_offset = 80u64 + 24;
+    let len = 6 * (n as u64 * n as u64) * 16;
+    for v in [data_offset, len, len] {
+        b.extend(v.to_le_bytes());
+    }
+    b.reserve(len as usize);
+    for f in &cube.faces {
+        for t in f {
+            for c in [t.x, t.y, t.z, 1.0] {
+                b.extend(c.to_le_bytes());
+            }
+        }
+    }
+    b
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A KTX 2 file with one level of an RGBA32F cube (DFD omitted: the reader ignores it).
-    fn ktx2_rgba32f(cube: &Cubemap) -> Vec<u8> {
-        let mut b = KTX2_ID.to_vec();
-        let n = cube.size;
-        for v in [109u32, 4, n, n, 0, 0, 6, 1, 0] {
-            b.extend(v.to_le_bytes());
-        }
-        b.extend([0u8; 32]); // dfd, kvd, sgd offsets/lengths
-        let data_offset = 80u64 + 24;
-        let len = 6 * (n as u64 * n as u64) * 16;
-        for v in [data_offset, len, len] {
-            b.extend(v.to_le_bytes());
-        }
-        for f in &cube.faces {
-            for t in f {
-                for c in [t.x, t.y, t.z, 1.0] {
-                    b.extend(c.to_le_bytes());
-                }
-            }
-        }
-        b
-    }
-
     #[test]
     fn ktx2_round_trips_and_rejects_bad_input() {
         let cube = Cubemap::from_fn(3, |d| d.as_vec3() * 2.0 + Vec3::ONE);
-        let bytes = ktx2_rgba32f(&cube);
+        let bytes = encode_ktx2_rgba32f(&cube);
         assert_eq!(read_ktx2(&bytes).unwrap(), cube);
         assert!(read_ktx2(&bytes[..bytes.len() - 1])
             .unwrap_err()

@@ -6,7 +6,9 @@
 //! - [`ktx`]: KTX 1/2 cubemap readers; [`environment`]: loading, procedural environments and
 //!   the sample-set form every projection works on.
 //! - [`sh`]: real SH l ≤ 2, projection, windows, the lecture's coefficients.
-//! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference).
+//! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference);
+//!   [`pyramid`]: the environment's energy-preserving downsampling pyramid behind both, and
+//!   the bounded-error cut the GPU filter sums.
 //! - [`nnls`], [`mod@fit`]: fitting each model to an environment, and fit reports.
 #![forbid(unsafe_code)]
 
@@ -18,6 +20,7 @@ pub mod fit;
 pub mod irradiance;
 pub mod ktx;
 pub mod nnls;
+pub mod pyramid;
 pub mod sh;
 
 pub use ambient::{AmbientKind, AmbientModel};

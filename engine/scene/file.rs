@@ -13,7 +13,7 @@
 //!   `rotation_degrees` (XYZ Euler angles in degrees: `R = Rz · Ry · Rx`, so the X rotation is
 //!   applied first), `scale` (a number or `[sx, sy, sz]`, nonzero; a negative scale mirrors
 //!   the object and so reverses its triangle winding). The transform is `T · R · S`.
-//!   `[objects.material]`: `diffuse`, `specular`, `shininess` (> 0), `emission`, `ambient`
+//!   `[objects.material]`: `diffuse`, `specular`, `shininess` (≥ 0), `emission`, `ambient`
 //!   (default: `diffuse`); unspecified fields take [`Material::default`]. For a glTF mesh the
 //!   material, when given, replaces every glTF material; the glTF's objects are placed by
 //!   this object's transform (pre-multiplied), its lights are added after the `[[lights]]`,
@@ -572,11 +572,13 @@ fn camera(ctx: &Ctx, c: &CameraSpec) -> Result<Camera, SceneError> {
     let position = vec3(ctx, "camera.position", c.position)?;
     let target = vec3(ctx, "camera.target", c.target)?;
     let up = vec3(ctx, "camera.up", c.up.unwrap_or([0.0, 1.0, 0.0]))?;
-    let forward = target - position;
-    if forward.length_squared() == 0.0 {
+    // In f64: tiny (1e-30) or huge (1e30) vectors are valid directions.
+    let forward = target.as_dvec3() - position.as_dvec3();
+    if forward == glam::DVec3::ZERO {
         return Err(ctx.err("camera.target", "must differ from camera.position"));
     }
-    if forward.normalize().cross(up.normalize_or_zero()).length() < 1e-6 {
+    let up64 = up.as_dvec3().normalize_or_zero();
+    if forward.normalize().cross(up64).length() < 1e-6 {
         return Err(ctx.err(
             "camera.up",
             "must be nonzero and not parallel to the view direction (target − position)",
@@ -585,7 +587,7 @@ fn camera(ctx: &Ctx, c: &CameraSpec) -> Result<Camera, SceneError> {
     Ok(Camera {
         position,
         target,
-        up,
+        up: up64.as_vec3(),
         projection,
         near,
         far,
@@ -716,7 +718,8 @@ fn material(ctx: &Ctx, field: &str, spec: Option<&MaterialSpec>) -> Result<Mater
     Ok(Material {
         diffuse: col("diffuse", m.diffuse, d.diffuse)?,
         specular: col("specular", m.specular, d.specular)?,
-        shininess: positive(
+        // γ = 0 is allowed (conventions.md): the lobe is the indicator of ω_r·r > 0.
+        shininess: non_negative(
             ctx,
             &format!("{field}.shininess"),
             m.shininess.unwrap_or(d.shininess),
@@ -824,7 +827,18 @@ fn cone(ctx: &Ctx, field: &str, l: &LightSpec) -> Result<(f32, f32), SceneError>
             format!("must be in (0, 90) degrees (got {outer})"),
         ));
     }
-    let (c_in, c_out) = (inner.to_radians().cos(), outer.to_radians().cos());
+    // Cosines in f64; when the angles are so close (e.g. 1e-6° apart) that their f32 cosines
+    // coincide, c_out is one f32 step below c_in: the cone's edge becomes a step, the limit
+    // of inner → outer.
+    let (c_in64, c_out64) = (
+        (inner as f64).to_radians().cos(),
+        (outer as f64).to_radians().cos(),
+    );
+    let c_in = c_in64 as f32;
+    let mut c_out = c_out64 as f32;
+    if c_in64 > c_out64 && c_out >= c_in {
+        c_out = f32::from_bits(c_in.to_bits() - 1);
+    }
     if c_in <= c_out {
         return Err(ctx.err(
             f("cone_inner"),
@@ -1109,14 +1123,16 @@ fn color(ctx: &Ctx, field: &str, v: [f32; 3]) -> Result<Vec3, SceneError> {
     Ok(Vec3::from_array(v))
 }
 
-/// A direction: finite and nonzero, returned normalized.
+/// A direction: finite and nonzero, returned normalized. Normalized in f64, so that any
+/// nonzero finite f32 vector is a direction (`[0, 1e-30, 0]` squares to 1e-60, which f32 flushes
+/// to 0, and `[1e30, 1e30, 0]` squares past f32's range).
 fn unit(ctx: &Ctx, field: &str, v: [f32; 3]) -> Result<Vec3, SceneError> {
     let v = vec3(ctx, field, v)?;
-    let n = v.normalize_or_zero();
-    if n == Vec3::ZERO {
+    let n = v.as_dvec3().normalize_or_zero();
+    if n == glam::DVec3::ZERO {
         return Err(ctx.err(field, format!("must be a nonzero direction (got {v})")));
     }
-    Ok(n)
+    Ok(n.as_vec3())
 }
 
 #[cfg(test)]

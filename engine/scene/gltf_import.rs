@@ -780,7 +780,76 @@ impl<'a> Importer<'a> {
         }
     }
 
+    /// The node hierarchy must be a forest (glTF 2.0 §3.5.3: no node is its own ancestor, none
+    /// has two parents), checked over every node, reachable from a scene or not, so a cycle is
+    /// an error even where the traversal would never enter it.
+    fn check_hierarchy(&self) -> Result<(), SceneError> {
+        let nodes = &self.asset.root.nodes;
+        let label = |n: usize| match nodes[n].name.as_deref() {
+            Some(name) => format!("nodes[{n}] (\"{name}\")"),
+            None => format!("nodes[{n}]"),
+        };
+        let mut parent: Vec<Option<usize>> = vec![None; nodes.len()];
+        for (p, node) in nodes.iter().enumerate() {
+            for (k, c) in node.children.iter().flatten().enumerate() {
+                let c = c.value();
+                let field = format!("nodes[{p}].children[{k}]");
+                if c >= nodes.len() {
+                    return Err(self.asset.err(field, format!("nodes[{c}] does not exist")));
+                }
+                if c == p {
+                    return Err(self.asset.err(
+                        field,
+                        format!("the node hierarchy has a cycle: {} is its own child", label(p)),
+                    ));
+                }
+                if let Some(q) = parent[c] {
+                    return Err(self.asset.err(
+                        field,
+                        format!(
+                            "{} is a child of both nodes[{q}] and nodes[{p}] (the node hierarchy \
+                             must be a tree)",
+                            label(c)
+                        ),
+                    ));
+                }
+                parent[c] = Some(p);
+            }
+        }
+        // Every node has at most one parent: follow the parents; 0 = unseen, 1 = on the current
+        // chain, 2 = known to reach a root.
+        let mut state = vec![0u8; nodes.len()];
+        for start in 0..nodes.len() {
+            let mut chain = Vec::new();
+            let mut n = Some(start);
+            while let Some(k) = n {
+                match state[k] {
+                    2 => break,
+                    1 => {
+                        return Err(self.asset.err(
+                            format!("nodes[{k}].children"),
+                            format!(
+                                "the node hierarchy has a cycle: {} is its own ancestor",
+                                label(k)
+                            ),
+                        ))
+                    }
+                    _ => {
+                        state[k] = 1;
+                        chain.push(k);
+                        n = parent[k];
+                    }
+                }
+            }
+            for k in chain {
+                state[k] = 2;
+            }
+        }
+        Ok(())
+    }
+
     fn run(mut self) -> Result<GltfScene, SceneError> {
+        self.check_hierarchy()?;
         enum Step {
             Enter(usize, Mat4),
             Exit(usize),

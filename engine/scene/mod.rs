@@ -31,7 +31,7 @@ pub struct Material {
     pub diffuse: Vec3,
     /// `m_S`, Phong specular colour.
     pub specular: Vec3,
-    /// `γ`, the Phong exponent (> 0).
+    /// `γ`, the Phong exponent (≥ 0; 0 makes the lobe the indicator of `ω_r·r > 0`).
     pub shininess: f32,
     /// `m_E`, emitted radiance.
     pub emission: Vec3,

@@ -1,0 +1,475 @@
+//! An energy-preserving downsampling pyramid of an environment, and the two ways irradiance is
+//! computed from it: exactly (a tree walk that refines only where the horizon cuts a cell) and
+//! approximately with a stated error bound (a *cut* of the pyramid, for the GPU filter).
+//!
+//! Cells are those of cubes of face size `R = 1, 2, 4, …, finest` (Vulkan face table,
+//! [`crate::lighting::cubemap`]); every sample of the environment (any set: equirect pixels,
+//! cube texels, procedural discs) belongs to the finest cell its direction falls in, and a cell
+//! of face size `R` is the union of its four children of face size `2R`. A cell `g` stores per
+//! channel `c`
+//!
+//! ```text
+//! M_gc = Σ_k L_kc ΔΩ_k ω_k     (first moment: the sum of radiance × solid angle × direction)
+//! P⁺_gc, P⁻_gc                 (Σ of the positive and of the negative L_kc ΔΩ_k)
+//! ```
+//!
+//! which merges exactly under union (energy, i.e. `Σ L ΔΩ`, is preserved at every level), plus
+//! the bounding cone of the cell (centre direction `a_g`, half-angle `r_g`, from its corners).
+//!
+//! **Exact irradiance** ([`Pyramid::irradiance`]): `E(n) = Σ_k L_k ΔΩ_k max(0, n·ω_k)`. For a cell
+//! wholly above the horizon of `n` (`n·a ≥ sin r`) every `max` is the identity, so its samples
+//! add `n·M` exactly; a cell wholly below (`n·a ≤ −sin r`) adds 0; only cells the horizon cuts
+//! are refined, down to the samples of the finest cells. The result is the brute-force sum up to
+//! rounding, at a cost of about the number of cells along one great circle per level plus the
+//! samples of the cut finest cells (for 8 M samples: ~30 k operations per normal instead of 8 M).
+//!
+//! **Cut** ([`Pyramid::cut`]): a set of nodes (cells of mixed levels, or single samples) that
+//! partition the samples, each evaluated as `max(0, n·M)` (sign-aware) with no refinement: the
+//! GPU filter's fast path. A node whose cell lies on one side of the horizon is again exact;
+//! one the horizon cuts errs by the Jensen gap of the clamped cosine, which is bounded by
+//!
+//! ```text
+//! 0 ≤ Σ w max(0, n·ω) − max(0, n·M) ≤ ½ Σ w |n·ω − n·μ| ≤ ½ P · min(sin r, √(1 − |μ|²))
+//! ```
+//!
+//! with `w = |L| ΔΩ`, `P = Σ w`, `μ = Σ w ω / P` (Cauchy–Schwarz with `Σ w |ω|² = P`). So at
+//! every normal the cut's error in `E/π` is at most `(1/π) Σ_{nodes the horizon cuts} e_g`,
+//! `e_g = ½ P_g min(sin r_g, s_g)`, [`Cut::bound_at`]. The cut starts at the level
+//! [`cut_level`] picks from the output face size and splits every node with `e_g > τ`, or with
+//! radiance of both signs, down to single samples where needed; `τ` is chosen so the bound is
+//! at most [`CUT_TOLERANCE`] of the environment's mean radiance (per channel, measured against
+//! the brute force in `tests/environment_scale.rs`).
+#![forbid(unsafe_code)]
+
+use glam::DVec3;
+
+use crate::lighting::cubemap;
+use crate::lighting::environment::Environment;
+use crate::lighting::irradiance::parallel_map;
+
+/// Largest finest face size: 6·256² = 393 k cells.
+pub const MAX_FINEST: u32 = 256;
+
+/// Target of the cut's error bound, relative to the mean radiance of each channel.
+pub const CUT_TOLERANCE: f64 = 1e-3;
+
+/// One environment sample as the pyramid stores it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leaf {
+    /// Unit direction.
+    pub dir: DVec3,
+    /// `L ΔΩ` per channel.
+    pub weight: DVec3,
+}
+
+/// The merged moments of a cell.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Moments {
+    /// `Σ L_c ΔΩ ω` per channel.
+    pub first: [DVec3; 3],
+    /// `Σ max(0, L ΔΩ)` per channel.
+    pub positive: DVec3,
+    /// `Σ max(0, −L ΔΩ)` per channel.
+    pub negative: DVec3,
+}
+
+impl Moments {
+    fn add(&mut self, o: &Moments) {
+        for c in 0..3 {
+            self.first[c] += o.first[c];
+        }
+        self.positive += o.positive;
+        self.negative += o.negative;
+    }
+
+    fn add_leaf(&mut self, l: &Leaf) {
+        for c in 0..3 {
+            self.first[c] += l.dir * l.weight[c];
+        }
+        self.positive += l.weight.max(DVec3::ZERO);
+        self.negative += (-l.weight).max(DVec3::ZERO);
+    }
+
+    /// Whether no sample carries radiance.
+    pub fn is_empty(&self) -> bool {
+        self.positive == DVec3::ZERO && self.negative == DVec3::ZERO
+    }
+
+    /// Per channel: `+1` when no radiance is negative, `−1` when none is positive, `0` mixed.
+    pub fn signs(&self) -> [f64; 3] {
+        std::array::from_fn(|c| match (self.positive[c] > 0.0, self.negative[c] > 0.0) {
+            (_, false) => 1.0,
+            (false, true) => -1.0,
+            (true, true) => 0.0,
+        })
+    }
+
+    /// `e_g` per channel (module docs) for a cell of cone half-angle sine `sin_r`.
+    fn error_weight(&self, sin_r: f64) -> DVec3 {
+        DVec3::from_array(std::array::from_fn(|c| {
+            let p = self.positive[c] + self.negative[c];
+            if p == 0.0 {
+                return 0.0;
+            }
+            let mu = self.first[c].length() / p;
+            let spread = (1.0 - mu * mu).max(0.0).sqrt();
+            0.5 * p * spread.min(sin_r)
+        }))
+    }
+}
+
+/// A cell of one level: its moments and bounding cone.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Cell {
+    moments: Moments,
+    axis: DVec3,
+    sin_r: f64,
+}
+
+/// One level: the cells of a cube of face size `size`, index `face·size² + j·size + i`.
+#[derive(Clone, Debug, PartialEq)]
+struct Level {
+    size: u32,
+    cells: Vec<Cell>,
+}
+
+/// The pyramid of an environment (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pyramid {
+    /// Coarsest first: `levels[k].size = 2^k`.
+    levels: Vec<Level>,
+    /// The samples, grouped by finest cell.
+    leaves: Vec<Leaf>,
+    /// `leaves[start[c]..start[c + 1]]` are the samples of finest cell `c`.
+    start: Vec<u32>,
+    /// `Σ |L_c| ΔΩ` over the whole environment.
+    total: DVec3,
+}
+
+/// The face size of the finest level for `samples` samples: the largest power of two with at
+/// least 4 samples per cell on average, at most [`MAX_FINEST`].
+pub fn finest_size(samples: usize) -> u32 {
+    let mut r = 1u32;
+    while r < MAX_FINEST && 6 * (2 * r as usize).pow(2) * 4 <= samples {
+        r *= 2;
+    }
+    r
+}
+
+/// The level the cut starts from for an output cube of face size `resolution`: face size
+/// `4·resolution` rounded up to a power of two, at least 32, at most the finest level.
+pub fn cut_level(resolution: u32) -> u32 {
+    (4 * resolution.max(1)).next_power_of_two().max(32)
+}
+
+/// Finest cell of direction `d` for face size `size`.
+fn cell_of(d: DVec3, size: u32) -> usize {
+    let (face, sc, tc) = cubemap::face_coords(d);
+    let n = size as f64;
+    let idx = |c: f64| (((c + 1.0) * 0.5 * n).floor() as i64).clamp(0, size as i64 - 1) as usize;
+    let s = size as usize;
+    face * s * s + idx(tc) * s + idx(sc)
+}
+
+/// Cone of cell `(i, j)` of a face of size `size` on `face`: centre direction and the sine of
+/// the largest angle to a corner (slightly enlarged for rounding).
+fn cone(size: u32, face: usize, i: u32, j: u32) -> (DVec3, f64) {
+    let axis = cubemap::texel_dir(size, face, i, j);
+    let n = size as f64;
+    let mut min_cos = 1.0f64;
+    for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+        let sc = 2.0 * (i + a) as f64 / n - 1.0;
+        let tc = 2.0 * (j + b) as f64 / n - 1.0;
+        min_cos = min_cos.min(axis.dot(cubemap::face_dir(face, sc, tc).normalize()));
+    }
+    let sin_r = if min_cos <= 0.0 {
+        1.0
+    } else {
+        (1.0 - min_cos * min_cos).max(0.0).sqrt()
+    };
+    (axis, (sin_r + 1e-12).min(1.0))
+}
+
+impl Pyramid {
+    /// Builds the pyramid of `env` (cost linear in its samples).
+    pub fn new(env: &Environment) -> Pyramid {
+        let finest = finest_size(env.samples.len());
+        let cells_of = |size: u32| 6 * size as usize * size as usize;
+        let n_cells = cells_of(finest);
+        // Counting sort of the samples by finest cell.
+        let owner: Vec<u32> = {
+            let chunks: Vec<&[crate::lighting::environment::Sample]> =
+                env.samples.chunks(1 << 16).collect();
+            parallel_map(&chunks, |part| {
+                part.iter()
+                    .map(|s| cell_of(s.dir, finest) as u32)
+                    .collect::<Vec<u32>>()
+            })
+            .concat()
+        };
+        let mut start = vec![0u32; n_cells + 1];
+        for &c in &owner {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..n_cells {
+            start[c + 1] += start[c];
+        }
+        let mut next = start.clone();
+        let mut leaves = vec![
+            Leaf {
+                dir: DVec3::ZERO,
+                weight: DVec3::ZERO,
+            };
+            env.samples.len()
+        ];
+        for (s, &c) in env.samples.iter().zip(&owner) {
+            let slot = &mut next[c as usize];
+            leaves[*slot as usize] = Leaf {
+                dir: s.dir,
+                weight: s.radiance * s.solid_angle,
+            };
+            *slot += 1;
+        }
+        drop(owner);
+        // Finest level from the samples, coarser levels from their children.
+        let geometry = |size: u32| -> Vec<Cell> {
+            (0..6)
+                .flat_map(|face| {
+                    (0..size).flat_map(move |j| {
+                        (0..size).map(move |i| {
+                            let (axis, sin_r) = cone(size, face, i, j);
+                            Cell {
+                                moments: Moments::default(),
+                                axis,
+                                sin_r,
+                            }
+                        })
+                    })
+                })
+                .collect()
+        };
+        let mut fine = geometry(finest);
+        let ranges: Vec<usize> = (0..n_cells).collect();
+        let moments = parallel_map(&ranges, |&c| {
+            let mut m = Moments::default();
+            for l in &leaves[start[c] as usize..start[c + 1] as usize] {
+                m.add_leaf(l);
+            }
+            m
+        });
+        for (cell, m) in fine.iter_mut().zip(moments) {
+            cell.moments = m;
+        }
+        let mut levels = vec![Level {
+            size: finest,
+            cells: fine,
+        }];
+        while levels[0].size > 1 {
+            let child = &levels[0];
+            let size = child.size / 2;
+            let mut cells = geometry(size);
+            let (cs, s) = (child.size as usize, size as usize);
+            for face in 0..6 {
+                for j in 0..s {
+                    for i in 0..s {
+                        let m = &mut cells[face * s * s + j * s + i].moments;
+                        for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                            let k = face * cs * cs + (2 * j + b) * cs + 2 * i + a;
+                            m.add(&child.cells[k].moments);
+                        }
+                    }
+                }
+            }
+            levels.insert(0, Level { size, cells });
+        }
+        let total = levels[0]
+            .cells
+            .iter()
+            .map(|c| c.moments.positive + c.moments.negative)
+            .sum();
+        Pyramid {
+            levels,
+            leaves,
+            start,
+            total,
+        }
+    }
+
+    /// Face size of the finest level.
+    pub fn finest(&self) -> u32 {
+        self.levels.last().map_or(1, |l| l.size)
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.leaves.len()
+    }
+
+    /// Whether the environment had no samples.
+    pub fn is_empty(&self) -> bool {
+        self.leaves.is_empty()
+    }
+
+    /// `Σ |L| ΔΩ / 4π` per channel: the mean of `|radiance|` over the sphere.
+    pub fn mean_abs_radiance(&self) -> DVec3 {
+        self.total / (4.0 * std::f64::consts::PI)
+    }
+
+    /// The moments of the whole environment.
+    pub fn total_moments(&self) -> Moments {
+        let mut m = Moments::default();
+        for c in &self.levels[0].cells {
+            m.add(&c.moments);
+        }
+        m
+    }
+
+    /// Exact `E(n)/π` at unit normal `n` (module docs): equal to the brute-force sum over the
+    /// samples up to rounding.
+    pub fn irradiance(&self, n: DVec3) -> DVec3 {
+        let mut acc = DVec3::ZERO;
+        let mut stack: Vec<(usize, usize)> = (0..6).map(|c| (0, c)).collect();
+        let last = self.levels.len() - 1;
+        while let Some((level, idx)) = stack.pop() {
+            let l = &self.levels[level];
+            let cell = &l.cells[idx];
+            if cell.moments.is_empty() {
+                continue;
+            }
+            let d = n.dot(cell.axis);
+            if d <= -cell.sin_r {
+                // Wholly below the horizon: adds nothing.
+            } else if d >= cell.sin_r {
+                let f = &cell.moments.first;
+                acc += DVec3::new(n.dot(f[0]), n.dot(f[1]), n.dot(f[2]));
+            } else if level == last {
+                for leaf in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
+                    let c = n.dot(leaf.dir);
+                    if c > 0.0 {
+                        acc += leaf.weight * c;
+                    }
+                }
+            } else {
+                let s = l.size as usize;
+                let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
+                let cs = 2 * s;
+                for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    stack.push((level + 1, face * cs * cs + (2 * j + b) * cs + 2 * i + a));
+                }
+            }
+        }
+        acc / std::f64::consts::PI
+    }
+
+    /// [`Pyramid::irradiance`] at many normals, in parallel.
+    pub fn irradiance_many(&self, normals: &[DVec3]) -> Vec<DVec3> {
+        parallel_map(normals, |&n| self.irradiance(n))
+    }
+
+    /// The cut for an output cube of face size `resolution` (module docs): starts at
+    /// [`cut_level`] (capped at the finest level) and splits nodes whose error weight exceeds
+    /// the per-channel threshold, or whose radiance has both signs.
+    pub fn cut(&self, resolution: u32) -> Cut {
+        let start_size = cut_level(resolution).min(self.finest());
+        let start_level = start_size.trailing_zeros() as usize;
+        // A great circle meets at most about 8·R cells of a face-size-R cube (measured ≤ 6.2 R
+        // for R = 32..256); splitting adds at most the children of the split cells, so a
+        // threshold of ε·π·mean / (16·R) keeps the bound within ε·mean.
+        let tau = self.mean_abs_radiance()
+            * (CUT_TOLERANCE * std::f64::consts::PI / (16.0 * start_size as f64));
+        let mut nodes = Vec::new();
+        let last = self.levels.len() - 1;
+        let n0 = self.levels[start_level].cells.len();
+        let mut stack: Vec<(usize, usize)> = (0..n0).rev().map(|c| (start_level, c)).collect();
+        while let Some((level, idx)) = stack.pop() {
+            let l = &self.levels[level];
+            let cell = &l.cells[idx];
+            let m = &cell.moments;
+            if m.is_empty() {
+                continue;
+            }
+            let e = m.error_weight(cell.sin_r);
+            let fits = (0..3).all(|c| e[c] <= tau[c]) && m.signs().iter().all(|&s| s != 0.0);
+            if fits {
+                nodes.push(Node {
+                    moments: *m,
+                    axis: cell.axis,
+                    sin_r: cell.sin_r,
+                    error: e,
+                });
+            } else if level == last {
+                for leaf in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
+                    let mut lm = Moments::default();
+                    lm.add_leaf(leaf);
+                    nodes.push(Node {
+                        moments: lm,
+                        axis: leaf.dir,
+                        sin_r: 0.0,
+                        error: DVec3::ZERO,
+                    });
+                }
+            } else {
+                let s = l.size as usize;
+                let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
+                let cs = 2 * s;
+                for (a, b) in [(1, 1), (0, 1), (1, 0), (0, 0)] {
+                    stack.push((level + 1, face * cs * cs + (2 * j + b) * cs + 2 * i + a));
+                }
+            }
+        }
+        Cut {
+            nodes,
+            level: start_size,
+            mean: self.mean_abs_radiance(),
+        }
+    }
+}
+
+/// One node of a [`Cut`]: a cell's (or a single sample's) moments and cone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Node {
+    pub moments: Moments,
+    pub axis: DVec3,
+    /// Sine of the cone half-angle (0 for a single sample).
+    pub sin_r: f64,
+    /// `e_g` per channel (module docs).
+    pub error: DVec3,
+}
+
+impl Node {
+    /// This node's term of `E(n)` (not divided by π): `s·max(0, s·n·M)` per channel.
+    pub fn term(&self, n: DVec3) -> DVec3 {
+        let s = self.moments.signs();
+        DVec3::from_array(std::array::from_fn(|c| {
+            s[c] * (s[c] * n.dot(self.moments.first[c])).max(0.0)
+        }))
+    }
+}
+
+/// A cut of the pyramid: nodes that partition the samples (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cut {
+    pub nodes: Vec<Node>,
+    /// Face size of the level the cut started from.
+    pub level: u32,
+    /// Mean `|radiance|` per channel of the environment.
+    pub mean: DVec3,
+}
+
+impl Cut {
+    /// `E(n)/π` as the cut gives it (the GPU filter's sum, in f64).
+    pub fn irradiance(&self, n: DVec3) -> DVec3 {
+        self.nodes.iter().map(|g| g.term(n)).sum::<DVec3>() / std::f64::consts::PI
+    }
+
+    /// The rigorous bound on `|cut − exact|` of `E/π` at unit normal `n`, per channel:
+    /// `(1/π) Σ e_g` over the nodes whose cone the horizon of `n` cuts.
+    pub fn bound_at(&self, n: DVec3) -> DVec3 {
+        self.nodes
+            .iter()
+            .filter(|g| n.dot(g.axis).abs() < g.sin_r)
+            .map(|g| g.error)
+            .sum::<DVec3>()
+            / std::f64::consts::PI
+    }
+}
