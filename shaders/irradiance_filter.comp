@@ -14,7 +14,7 @@
 // every loop after 65535 iterations without a word (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS).
 // The output cube is written through a 2D-array view (naga cannot store to imageCube).
 #include "cube.glsl"
-// @variant nested NESTED=1u
+// @variant flat FLAT=1u
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
@@ -52,20 +52,26 @@ void main() {
     if ((params.flags & 1u) != 0u) {
         sum = imageLoad(irradiance, ivec3(id)).rgb;
     }
-#ifdef NESTED
-    // Measurement variant: the same sum as nested loops of at most 4096 iterations each.
-    for (uint block = 0u; block < params.count; block += 4096u) {
-        uint end = min(block + 4096u, params.count);
-        for (uint k = block; k < end; k++) {
-            EnvNode node = env.nodes[params.first + k];
-            sum += vec3(term(node.r, n), term(node.g, n), term(node.b, n));
-        }
-    }
-#else
+#ifdef FLAT
+    // Measurement variant: one plain loop (the default variant blocks it in nested loops).
     for (uint k = 0u; k < params.count; k++) {
         EnvNode node = env.nodes[params.first + k];
         sum += vec3(term(node.r, n), term(node.g, n), term(node.b, n));
     }
+#else
+    // Blocked summation: a partial sum per block of 128 nodes, added to the chunk's total, so
+    // f32 rounding grows with 128 + count/128 terms instead of count.
+    vec3 chunk_sum = vec3(0.0);
+    for (uint block = 0u; block < params.count; block += 128u) {
+        uint end = min(block + 128u, params.count);
+        vec3 block_sum = vec3(0.0);
+        for (uint k = block; k < end; k++) {
+            EnvNode node = env.nodes[params.first + k];
+            block_sum += vec3(term(node.r, n), term(node.g, n), term(node.b, n));
+        }
+        chunk_sum += block_sum;
+    }
+    sum += chunk_sum;
 #endif
     if ((params.flags & 2u) != 0u) {
         sum *= 0.31830988618379067;

@@ -95,9 +95,11 @@ fn measure_the_loop_limit() {
     };
     let truncated = brute_force_many(&first, &dirs);
     common::with_gpu(|gpu| {
-        for variant in ["default", "nested"] {
+        for variant in ["default", "flat"] {
             let filter = IrradianceFilter::with_variant(gpu, variant).unwrap();
-            let one = values(&read_cube(gpu, &filter.run_nodes(gpu, &nodes, 2, u32::MAX).unwrap()).unwrap());
+            let one = values(
+                &read_cube(gpu, &filter.run_nodes(gpu, &nodes, 2, u32::MAX).unwrap()).unwrap(),
+            );
             eprintln!(
                 "{variant}: one dispatch of 131072: error vs all {:.3e}, vs first 65535 {:.3e}",
                 max_relative(&one, &exact, 1e-6),
@@ -208,7 +210,8 @@ fn equirect_2048x1024_filters_exactly_on_the_gpu_and_matches_closed_forms() {
     let err_pyr = max_relative(&pyramid, &cpu, 1e-12);
     eprintln!("2048x1024: GPU vs CPU {err_gpu:.2e}, pyramid walk vs brute force {err_pyr:.2e}");
     assert!(err_gpu < 2e-5, "{err_gpu:e}");
-    assert!(err_pyr < 1e-12, "{err_pyr:e}");
+    // f64 sums of 2 M terms in different orders.
+    assert!(err_pyr < 1e-9, "{err_pyr:e}");
     // Closed form: sky/ground plus the disc where it is wholly above the horizon. The disc's
     // rim pixels are 8×8 supersampled, so its power and first moment are off by ~1e-4.
     check_closed_form(
@@ -242,14 +245,27 @@ fn constant_2048x1024_equirect_filters_to_the_constant_both_ways() {
             &got,
             &dirs,
             |_| Some(l.as_dvec3()),
-            1e-5,
+            // Exact: the equirect's own quadrature and f32 (measured 6.8e-7). Pyramid: the
+            // clamped cosine's Jensen gap on the cells the horizon cuts, within the cut's bound
+            // of 1e-3 of the mean (measured 5.7e-5).
+            match mode {
+                FilterMode::Exact => 1e-5,
+                _ => CUT_TOLERANCE,
+            },
         );
     }
 }
 
 /// A sky/ground cube with a disc: texels near the rim covered from 8 × 8 sub-texels weighted
 /// by their exact solid angles.
-fn cube_with_disc(size: u32, sky: DVec3, ground: DVec3, axis: DVec3, alpha: f64, sun: DVec3) -> Cubemap {
+fn cube_with_disc(
+    size: u32,
+    sky: DVec3,
+    ground: DVec3,
+    axis: DVec3,
+    alpha: f64,
+    sun: DVec3,
+) -> Cubemap {
     let texel = 2.0 / size as f64;
     let mut cube = Cubemap::from_fn(size, |d| if d.y > 0.0 { sky } else { ground }.as_vec3());
     for face in 0..6 {
@@ -300,7 +316,9 @@ fn ktx2_cube_of_512_faces_filters_exactly_on_the_gpu_and_matches_the_cpu_filter(
     let brute = brute_force_many(&env, &dirs);
     let err_gpu = max_relative(&gpu, &brute, 1e-6);
     let err_cpu = max_relative(&cpu_filter, &brute, 1e-12);
-    eprintln!("512² cube: GPU vs brute force {err_gpu:.2e}, CPU filter vs brute force {err_cpu:.2e}");
+    eprintln!(
+        "512² cube: GPU vs brute force {err_gpu:.2e}, CPU filter vs brute force {err_cpu:.2e}"
+    );
     assert!(err_gpu < 2e-5, "{err_gpu:e}");
     // The CPU filter stores f32 texels.
     assert!(err_cpu < 1e-6, "{err_cpu:e}");
@@ -355,7 +373,11 @@ fn pyramid_fast_path_stays_within_its_bound_and_1e3_of_the_brute_force() {
         for c in 0..3 {
             let err = (got[c] - e[c]).abs();
             // Rigorous: the error never exceeds the bound (f64 rounding aside).
-            assert!(err <= bound[c] * (1.0 + 1e-9) + 1e-12 * e[c].abs(), "{n}: {err} > {}", bound[c]);
+            assert!(
+                err <= bound[c] * (1.0 + 1e-9) + 1e-12 * e[c].abs(),
+                "{n}: {err} > {}",
+                bound[c]
+            );
             worst_bound = worst_bound.max(bound[c] / mean[c]);
             worst_err = worst_err.max(err / mean[c]);
             worst_rel = worst_rel.max(err / e[c].abs());
@@ -370,7 +392,10 @@ fn pyramid_fast_path_stays_within_its_bound_and_1e3_of_the_brute_force() {
     );
     assert!(worst_bound <= CUT_TOLERANCE, "bound {worst_bound:e}");
     assert!(worst_rel <= 1e-3, "relative error {worst_rel:e}");
-    assert!(cut.nodes.len() < env.samples.len() / 20, "the cut must be much smaller");
+    assert!(
+        cut.nodes.len() < env.samples.len() / 20,
+        "the cut must be much smaller"
+    );
 
     // The GPU fast path (run's default for this size) sums the same cut.
     let gpu = gpu_filter(&env, res, FilterMode::Auto);
@@ -421,7 +446,11 @@ fn real_size_whole_process_timings() {
     std::fs::create_dir_all(&dir).unwrap();
     let hdr = dir.join("sky4096.hdr");
     let img = realistic_sky(4096, 2048);
-    let pixels: Vec<image::Rgb<f32>> = img.pixels.iter().map(|p| image::Rgb(p.to_array())).collect();
+    let pixels: Vec<image::Rgb<f32>> = img
+        .pixels
+        .iter()
+        .map(|p| image::Rgb(p.to_array()))
+        .collect();
     let file = std::io::BufWriter::new(std::fs::File::create(&hdr).unwrap());
     image::codecs::hdr::HdrEncoder::new(file)
         .encode(&pixels, 4096, 2048)
@@ -433,6 +462,8 @@ fn real_size_whole_process_timings() {
 width = 640
 height = 360
 [camera]
+projection = "perspective"
+fov_y_degrees = 45.0
 position = [0.0, 1.0, 4.0]
 target = [0.0, 0.6, 0.0]
 [[objects]]
@@ -469,14 +500,28 @@ resolution = 16
         (secs, text)
     };
     let mut slow = Vec::new();
-    for model in ["constant", "hemispheric", "sh4", "sh9", "six_direction", "cubemap"] {
+    for model in [
+        "constant",
+        "hemispheric",
+        "sh4",
+        "sh9",
+        "six_direction",
+        "cubemap",
+    ] {
         let (t, text) = run(&["ambient", "fit", "--env", "sky4096.hdr", "--model", model]);
         eprintln!("         {}", text.lines().last().unwrap_or(""));
         if t > limit {
             slow.push(format!("fit {model}: {t:.2} s"));
         }
     }
-    let (t, _) = run(&["render", "scene.toml", "--out", "gpu.png", "--exr", "gpu.exr"]);
+    let (t, _) = run(&[
+        "render",
+        "scene.toml",
+        "--out",
+        "gpu.png",
+        "--exr",
+        "gpu.exr",
+    ]);
     if t > limit {
         slow.push(format!("render: {t:.2} s"));
     }
@@ -496,4 +541,64 @@ resolution = 16
     eprintln!("{report}");
     std::fs::remove_dir_all(&dir).unwrap();
     assert!(slow.is_empty(), "over {limit} s: {}", slow.join(", "));
+}
+
+/// Headers that claim absurd sizes are refused before anything is decoded, naming the file,
+/// the size and the limit.
+#[test]
+fn absurd_sizes_are_refused_from_the_header() {
+    let dir = std::env::temp_dir().join(format!("ambit-huge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Radiance HDR: a valid header for 1,000,000 × 500,000 pixels and no pixel data.
+    let hdr = dir.join("huge.hdr");
+    std::fs::write(
+        &hdr,
+        b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 500000 +X 1000000\n",
+    )
+    .unwrap();
+    // KTX 2: a header for a cube of 100,000² faces, nothing after it.
+    let mut ktx = ambit::lighting::ktx::encode_ktx2_rgba32f(&Cubemap::filled(1, Vec3::ONE));
+    for k in [2usize, 3] {
+        ktx[12 + 4 * k..16 + 4 * k].copy_from_slice(&100_000u32.to_le_bytes());
+    }
+    let ktx_path = dir.join("huge.ktx2");
+    std::fs::write(&ktx_path, &ktx).unwrap();
+    for (path, what) in [
+        (&hdr, "a 1000000x500000 image is 500000000000 samples"),
+        (
+            &ktx_path,
+            "a cube of 6 faces of 100000x100000 is 60000000000 samples",
+        ),
+    ] {
+        let start = std::time::Instant::now();
+        let e = environment::load(path).expect_err("too large").to_string();
+        eprintln!("{e}");
+        assert!(e.starts_with(&path.display().to_string()), "{e}");
+        assert!(
+            e.contains("environment too large") && e.contains(what),
+            "{e}"
+        );
+        assert!(
+            e.contains(&format!("limit is {} samples", environment::MAX_SAMPLES)),
+            "{e}"
+        );
+        assert!(!e.contains('\n'));
+        assert!(
+            start.elapsed().as_secs_f64() < 1.0,
+            "refused from the header"
+        );
+    }
+    // A small claimed size with its data missing fails in the decoder instead.
+    std::fs::write(
+        &hdr,
+        b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100 +X 200\n",
+    )
+    .unwrap();
+    let e = environment::load(&hdr).expect_err("truncated").to_string();
+    assert!(
+        e.starts_with(&hdr.display().to_string()) && !e.contains("too large"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(environment::MAX_SAMPLES, (24u64 << 30) / 112);
 }

@@ -275,7 +275,10 @@ fn sh_and_six_direction_ambients_parse_in_lecture_order() {
     let model = AmbientModel::SixDirection(lecture);
     assert_eq!(model.eval(Vec3::Y), Vec3::new(0.3, 1.0, 1.0));
     let diag = model.eval(Vec3::new(1.0, 1.0, 0.0).normalize());
-    assert!((diag - Vec3::new(0.65, 0.75, 0.75)).abs().max_element() < 1e-6, "{diag}");
+    assert!(
+        (diag - Vec3::new(0.65, 0.75, 0.75)).abs().max_element() < 1e-6,
+        "{diag}"
+    );
     let keys = ambit::lighting::ambient::SIX_DIRECTION_KEYS;
     let six: String = keys
         .iter()

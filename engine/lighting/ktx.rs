@@ -43,7 +43,11 @@ pub fn face_size(bytes: &[u8]) -> Option<u32> {
     };
     if is_ktx1(bytes) {
         let w = at(16 + 4 * 5)?;
-        Some(if at(12)? == 0x0403_0201 { w } else { w.swap_bytes() })
+        Some(if at(12)? == 0x0403_0201 {
+            w
+        } else {
+            w.swap_bytes()
+        })
     } else if is_ktx2(bytes) {
         at(12 + 4 * 2)
     } else {

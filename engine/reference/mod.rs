@@ -295,7 +295,10 @@ fn shade_pixel(
         x += corner(k).world * bk;
         n += corner(k).normal * bk;
     }
-    shading.shade(&object.material, x, n).as_vec3().extend(1.0)
+    // Radiance past the largest f32 saturates there instead of becoming Inf in the frame
+    // (README, stress suite: the frame is RGBA32F).
+    let v = shading.shade(&object.material, x, n);
+    v.min(DVec3::splat(f32::MAX as f64)).as_vec3().extend(1.0)
 }
 
 /// Pixels whose 3×3 neighbourhood (clipped to the image) holds more than one object id.

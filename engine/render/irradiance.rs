@@ -74,10 +74,10 @@ impl EnvNode {
     }
 }
 
-/// Nodes summed by one dispatch. llvmpipe ends every shader loop after 65535 iterations
-/// without an error (gallivm's `LP_MAX_TGSI_LOOP_ITERATIONS`, a counter shared by all loops
-/// of an invocation, so nested loops do not help: measured in `tests/environment_scale.rs`);
-/// other drivers have watchdogs instead. Chunks of 16 k keep every dispatch far below both.
+/// Nodes summed by one dispatch. llvmpipe ends a shader loop after 65535 iterations without
+/// an error (gallivm's `LP_MAX_TGSI_LOOP_ITERATIONS`; measured in README, "Real-size
+/// environments"); other drivers have watchdogs instead. Chunks of 16 k keep every dispatch far
+/// below both, whatever the driver counts.
 pub const CHUNK: u32 = 16384;
 
 /// Nodes per storage buffer: 2²¹ × 48 bytes = 96 MiB, under lavapipe's 128 MiB
@@ -110,7 +110,7 @@ impl IrradianceFilter {
         Self::with_variant(gpu, "default")
     }
 
-    /// Builds a variant of the shader (`"nested"`: the sum as nested loops, for measuring
+    /// Builds a variant of the shader (`"flat"`: the sum as one plain loop, for measuring
     /// the driver's loop limit).
     pub fn with_variant(gpu: &Gpu, variant: &str) -> Result<IrradianceFilter, VkError> {
         Ok(IrradianceFilter {

@@ -144,7 +144,8 @@ pub fn default_scene() -> Scene {
         lights: vec![
             Light::Directional {
                 color: Vec3::new(0.9, 0.85, 0.8),
-                direction: Vec3::new(-0.5, 1.0, 0.6).normalize(),
+                // Normalized in f64, as scene files normalize directions.
+                direction: Vec3::new(-0.5, 1.0, 0.6).as_dvec3().normalize().as_vec3(),
             },
             Light::Point {
                 color: Vec3::new(0.5, 0.5, 0.6),

@@ -789,7 +789,6 @@ impl<'a> Importer<'a> {
             Some(name) => format!("nodes[{n}] (\"{name}\")"),
             None => format!("nodes[{n}]"),
         };
-        let mut parent: Vec<Option<usize>> = vec![None; nodes.len()];
         for (p, node) in nodes.iter().enumerate() {
             for (k, c) in node.children.iter().flatten().enumerate() {
                 let c = c.value();
@@ -800,12 +799,65 @@ impl<'a> Importer<'a> {
                 if c == p {
                     return Err(self.asset.err(
                         field,
-                        format!("the node hierarchy has a cycle: {} is its own child", label(p)),
+                        format!(
+                            "the node hierarchy has a cycle: {} is its own child",
+                            label(p)
+                        ),
                     ));
                 }
+            }
+        }
+        // Cycles: depth-first over the child edges from every node; 0 = unseen, 1 = on the
+        // current path, 2 = done.
+        let children = |n: usize| -> Vec<usize> {
+            nodes[n]
+                .children
+                .iter()
+                .flatten()
+                .map(|c| c.value())
+                .collect()
+        };
+        let mut state = vec![0u8; nodes.len()];
+        for start in 0..nodes.len() {
+            if state[start] != 0 {
+                continue;
+            }
+            state[start] = 1;
+            let mut stack = vec![(start, children(start), 0usize)];
+            while let Some((n, kids, next)) = stack.last_mut() {
+                let Some(&c) = kids.get(*next) else {
+                    state[*n] = 2;
+                    stack.pop();
+                    continue;
+                };
+                let (parent, k) = (*n, *next);
+                *next += 1;
+                match state[c] {
+                    1 => {
+                        return Err(self.asset.err(
+                            format!("nodes[{parent}].children[{k}]"),
+                            format!(
+                                "the node hierarchy has a cycle: {} is its own ancestor",
+                                label(c)
+                            ),
+                        ))
+                    }
+                    0 => {
+                        state[c] = 1;
+                        stack.push((c, children(c), 0));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        // No node has two parents.
+        let mut parent: Vec<Option<usize>> = vec![None; nodes.len()];
+        for (p, node) in nodes.iter().enumerate() {
+            for (k, c) in node.children.iter().flatten().enumerate() {
+                let c = c.value();
                 if let Some(q) = parent[c] {
                     return Err(self.asset.err(
-                        field,
+                        format!("nodes[{p}].children[{k}]"),
                         format!(
                             "{} is a child of both nodes[{q}] and nodes[{p}] (the node hierarchy \
                              must be a tree)",
@@ -814,35 +866,6 @@ impl<'a> Importer<'a> {
                     ));
                 }
                 parent[c] = Some(p);
-            }
-        }
-        // Every node has at most one parent: follow the parents; 0 = unseen, 1 = on the current
-        // chain, 2 = known to reach a root.
-        let mut state = vec![0u8; nodes.len()];
-        for start in 0..nodes.len() {
-            let mut chain = Vec::new();
-            let mut n = Some(start);
-            while let Some(k) = n {
-                match state[k] {
-                    2 => break,
-                    1 => {
-                        return Err(self.asset.err(
-                            format!("nodes[{k}].children"),
-                            format!(
-                                "the node hierarchy has a cycle: {} is its own ancestor",
-                                label(k)
-                            ),
-                        ))
-                    }
-                    _ => {
-                        state[k] = 1;
-                        chain.push(k);
-                        n = parent[k];
-                    }
-                }
-            }
-            for k in chain {
-                state[k] = 2;
             }
         }
         Ok(())
