@@ -57,8 +57,8 @@ pub const MEMORY_BUDGET: u64 = 24 << 30;
 
 /// Peak bytes per environment sample over the load → fit/filter pipeline: the decoded float
 /// pixels (12, twice while the decoder's buffer is converted), the [`Sample`]s (56) and the
-/// pyramid's sorted copy (48 + 4 while sorting), less what is freed on the way (measured peak
-/// RSS: 8192×4096 equirect `ambient fit` in `README.md`).
+/// pyramid's sorted copy (48 + 4 while sorting), less what is freed on the way (counted from
+/// the data structures; README, "Bounded memory").
 pub const PEAK_BYTES_PER_SAMPLE: u64 = 112;
 
 /// The most samples an environment may have: [`MEMORY_BUDGET`] / [`PEAK_BYTES_PER_SAMPLE`]
