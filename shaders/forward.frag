@@ -81,6 +81,6 @@ void main() {
 #if EMISSION
     c += material.emission.xyz;
 #endif
-    out_color = vec4(c, 1.0);
+    out_color = vec4(min(c, vec3(RADIANCE_MAX)), 1.0);
 }
 #endif

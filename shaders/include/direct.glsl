@@ -13,7 +13,11 @@ float phong(vec3 w_r, vec3 r, float gamma) {
     return s > 0.0 ? pow(s, gamma) : 0.0;
 }
 
-// l · (m_D clamp(d·n) + m_S clamp(w_r·r)^γ) for a light of radiance l from direction d.
+// The largest f32: radiance saturates here instead of overflowing to Inf.
+#define RADIANCE_MAX 3.4028235e38
+
+// l · (m_D clamp(d·n) + m_S clamp(w_r·r)^γ) for a light of radiance l from direction d; a zero
+// material term gives 0 even for an infinite l (never Inf · 0 = NaN).
 vec3 lambert_phong(vec3 l, vec3 d, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
     float dn = dot(d, n);
     vec3 c = m_d * saturate1(dn);
@@ -21,7 +25,12 @@ vec3 lambert_phong(vec3 l, vec3 d, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float g
     vec3 r = 2.0 * n * dn - d;
     c += m_s * phong(w_r, r, gamma);
 #endif
-    return l * c;
+    return mix(min(l * c, vec3(RADIANCE_MAX)), vec3(0.0), equal(c, vec3(0.0)));
+}
+
+// l · att with the attenuation saturated (a light on the surface, or g/|p−x| huge).
+vec3 attenuated(vec3 color, float att) {
+    return color * min(att, RADIANCE_MAX);
 }
 
 vec3 directional_light(Light light, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
@@ -31,18 +40,25 @@ vec3 directional_light(Light light, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float 
 vec3 point_light(Light light, vec3 x, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
     vec3 to_light = light.position - x;
     float dist = length(to_light);
+    if (dist == 0.0) {
+        return vec3(0.0);
+    }
     vec3 d = to_light / dist;
-    vec3 l = light.color * pow(light.distance / dist, light.decay);
+    vec3 l = attenuated(light.color, pow(light.distance / dist, light.decay));
     return lambert_phong(l, d, n, w_r, m_d, m_s, gamma);
 }
 
 vec3 spot_light(Light light, vec3 x, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
     vec3 to_light = light.position - x;
     float dist = length(to_light);
+    if (dist == 0.0) {
+        return vec3(0.0);
+    }
     vec3 d = to_light / dist;
-    float cone = (dot(-d, light.direction) - light.cos_outer)
-        / (light.cos_inner - light.cos_outer);
-    vec3 l = light.color * pow(light.distance / dist, light.decay) * saturate1(cone);
+    float cone = saturate1((dot(-d, light.direction) - light.cos_outer)
+        / (light.cos_inner - light.cos_outer));
+    float att = pow(light.distance / dist, light.decay);
+    vec3 l = cone > 0.0 ? attenuated(light.color, att) * cone : vec3(0.0);
     return lambert_phong(l, d, n, w_r, m_d, m_s, gamma);
 }
 
