@@ -278,12 +278,12 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
     // Absurd dimensions: rejected before any allocation they would imply.
     rejects(
         &write("huge.hdr", &hdr_bytes(8, 4, 1 << 20, 1 << 20)),
-        "cannot read environment",
+        "environment too large",
     );
     rejects(&write("zero.hdr", &hdr_bytes(0, 0, 0, 0)), "");
     rejects(
         &write("huge.ktx", &ktx1_bytes(16384, 1 << 30, 16)),
-        "truncated",
+        "environment too large",
     );
     rejects(
         &write("vast.ktx", &ktx1_bytes(u32::MAX, 0, 16)),
@@ -295,7 +295,7 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
     );
     rejects(
         &write("huge.ktx2", &ktx2_bytes(16384, &texels, 6 << 32)),
-        "truncated",
+        "environment too large",
     );
     // NaN and infinite texels name the texel.
     let mut nan = texels.clone();
