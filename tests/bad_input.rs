@@ -287,11 +287,11 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
     );
     rejects(
         &write("vast.ktx", &ktx1_bytes(u32::MAX, 0, 16)),
-        "larger than the 16384",
+        "environment too large",
     );
     rejects(
         &write("vast.ktx2", &ktx2_bytes(u32::MAX, &texels, u64::MAX)),
-        "larger than the 16384",
+        "environment too large",
     );
     rejects(
         &write("huge.ktx2", &ktx2_bytes(16384, &texels, 6 << 32)),

@@ -676,10 +676,10 @@ fn node_cycles_and_shared_children_are_rejected_naming_the_node() {
         return;
     };
     let path = root.join("assimp-gltf2-tests/RecursiveNodes/RecursiveNodes.gltf");
-    let text = load_gltf(&path)
-        .err()
-        .expect("RecursiveNodes loads")
-        .to_string();
+    let text = match load_gltf(&path) {
+        Ok(_) => panic!("RecursiveNodes must be rejected"),
+        Err(e) => e.to_string(),
+    };
     assert!(
         text.starts_with(&path.display().to_string())
             && text.contains("cycle: nodes[0] is its own ancestor"),

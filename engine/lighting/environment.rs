@@ -302,7 +302,7 @@ fn read_rgb(path: &Path, faces: u64) -> Result<(u32, u32, Vec<Vec3>), Environmen
         } else {
             format!("{faces} faces of {w}x{h}")
         },
-        w as u64 * h as u64 * faces,
+        (w as u64).saturating_mul(h as u64).saturating_mul(faces),
     )?;
     let mut reader = open()?;
     // Our own bound replaces the decoder's default 512 MiB allocation limit.
@@ -394,7 +394,7 @@ pub fn load_ktx(path: &Path) -> Result<Cubemap, EnvironmentError> {
         check_size(
             path,
             format!("a cube of 6 faces of {size}x{size}"),
-            6 * size as u64 * size as u64,
+            (size as u64).saturating_mul(size as u64).saturating_mul(6),
         )?;
     }
     let cube = if ktx::is_ktx1(&bytes) {
