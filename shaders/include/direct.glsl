@@ -18,6 +18,7 @@ float phong(vec3 w_r, vec3 r, float gamma) {
 
 // l · (m_D clamp(d·n) + m_S clamp(w_r·r)^γ) for a light of radiance l from direction d; a zero
 // material term gives 0 even for an infinite l (never Inf · 0 = NaN).
+
 vec3 lambert_phong(vec3 l, vec3 d, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float gamma) {
     float dn = dot(d, n);
     vec3 c = m_d * saturate1(dn);
@@ -25,7 +26,9 @@ vec3 lambert_phong(vec3 l, vec3 d, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float g
     vec3 r = 2.0 * n * dn - d;
     c += m_s * phong(w_r, r, gamma);
 #endif
-    return mix(min(l * c, vec3(RADIANCE_MAX)), vec3(0.0), equal(c, vec3(0.0)));
+    // l saturated first: finite, so a zero term stays 0; an overflowing product becomes Inf,
+    // which the forward pass saturates at the end.
+    return min(l, vec3(RADIANCE_MAX)) * c;
 }
 
 // l · att with the attenuation saturated (a light on the surface, or g/|p−x| huge).
