@@ -400,18 +400,7 @@ fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
     if got.as_deref() != Some(ext) {
         bail!("{flag} {}: expected a .{ext} file name", path.display());
     }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        bail!(
-            "{flag} {}: folder {} does not exist (create it first)",
-            path.display(),
-            dir.display()
-        );
-    }
-    Ok(())
+    regress::check_parent(path, flag)
 }
 
 /// A scene file, or the built-in default scene.

@@ -81,7 +81,7 @@ pub fn run(args: &RegressArgs, options: &GpuOptions) -> ExitCode {
 }
 
 /// A file the run will write must be creatable: its folder exists.
-fn check_parent(path: &Path, flag: &str) -> Result<()> {
+pub fn check_parent(path: &Path, flag: &str) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),

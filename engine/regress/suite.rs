@@ -249,41 +249,6 @@ fn check_name(name: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn parse_spec(text: &str, file: &Path) -> Result<SuiteSpec, SceneError> {
-    let de = toml::Deserializer::parse(text).map_err(|e| {
-        let err = SceneError::file_level(file, format!("TOML syntax: {}", e.message()));
-        match e.span() {
-            Some(span) => {
-                let (l, c) = line_col(text, span.start);
-                err.at(l, c)
-            }
-            None => err,
-        }
-    })?;
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let field = match e.path().to_string() {
-            p if p == "." => String::new(),
-            p => p,
-        };
-        let inner = e.inner();
-        let err = SceneError::new(file, field, inner.message());
-        match inner.span() {
-            Some(span) => {
-                let (l, c) = line_col(text, span.start);
-                err.at(l, c)
-            }
-            None => err,
-        }
-    })
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = text.get(..offset).unwrap_or(text);
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
-}
-
 /// Settings with every value checked; `None` = not given here.
 #[derive(Clone, Copy, Default)]
 struct Checked {
@@ -362,7 +327,7 @@ pub fn parse_suite(text: &str, file: &Path) -> Result<Suite, SceneError> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let spec = parse_spec(text, file)?;
+    let spec: SuiteSpec = crate::scene::file::deserialize(text, file)?;
     let defaults = check_settings(file, "defaults.", &spec.defaults)?;
     if spec.scenes.is_empty() {
         return Err(SceneError::new(

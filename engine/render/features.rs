@@ -290,27 +290,19 @@ pub fn depth_needed(scene: &Scene, convex: impl Fn(usize) -> bool) -> bool {
     let proj = scene.camera.projection(aspect);
     let (w, h) = (scene.width as f32, scene.height as f32);
     let mut rects = Vec::with_capacity(scene.objects.len());
+    let mut local_spheres = std::collections::HashMap::new();
     for (i, o) in scene.objects.iter().enumerate() {
         if o.two_sided || !convex(i) || o.mesh.positions.is_empty() {
             return true;
         }
-        // Bounding sphere in view space: about the transformed box centre.
-        let (lo, hi) = o.mesh.positions.iter().fold(
-            (
-                glam::Vec3::splat(f32::INFINITY),
-                glam::Vec3::splat(f32::NEG_INFINITY),
-            ),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
+        // Bounding sphere in view space: the mesh's own (about its box centre, found once per
+        // mesh), scaled by the model matrix's largest stretch.
+        let (centre, radius) = *local_spheres
+            .entry(std::sync::Arc::as_ptr(&o.mesh))
+            .or_insert_with(|| local_bounding_sphere(&o.mesh));
         let to_view = view * o.transform;
-        let c = to_view.transform_point3((lo + hi) * 0.5);
-        let r = o
-            .mesh
-            .positions
-            .iter()
-            .map(|p| to_view.transform_point3(*p).distance(c))
-            .fold(0.0f32, f32::max)
-            * (1.0 + 1e-5);
+        let c = to_view.transform_point3(centre);
+        let r = radius * largest_stretch(glam::Mat3::from_mat4(o.transform)) * (1.0 + 1e-5);
         let Some(ndc) = sphere_ndc_bounds(c, r, &scene.camera.projection, proj) else {
             return true;
         };
@@ -328,6 +320,40 @@ pub fn depth_needed(scene: &Scene, convex: impl Fn(usize) -> bool) -> bool {
             .iter()
             .any(|b| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3])
     })
+}
+
+/// A sphere about the centre of `mesh`'s bounding box that holds every vertex.
+fn local_bounding_sphere(mesh: &crate::scene::Mesh) -> (glam::Vec3, f32) {
+    let (lo, hi) = mesh.positions.iter().fold(
+        (
+            glam::Vec3::splat(f32::INFINITY),
+            glam::Vec3::splat(f32::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let centre = (lo + hi) * 0.5;
+    let radius = mesh
+        .positions
+        .iter()
+        .map(|p| p.distance(centre))
+        .fold(0.0f32, f32::max);
+    (centre, radius)
+}
+
+/// An upper bound of how much `m` lengthens any vector (its spectral norm): exactly the
+/// longest column when the columns are orthogonal (rotation and scale, no shear), else the
+/// Frobenius norm.
+fn largest_stretch(m: glam::Mat3) -> f32 {
+    let cols = [m.x_axis, m.y_axis, m.z_axis];
+    let longest = cols.iter().map(|c| c.length()).fold(0.0f32, f32::max);
+    let orthogonal = [(0, 1), (1, 2), (2, 0)]
+        .iter()
+        .all(|&(a, b)| cols[a].dot(cols[b]).abs() <= 1e-6 * longest * longest);
+    if orthogonal {
+        longest
+    } else {
+        cols.iter().map(|c| c.length_squared()).sum::<f32>().sqrt()
+    }
 }
 
 /// NDC bounds `[x0, y0, x1, y1]` of a view-space sphere (centre `c`, radius `r`, camera

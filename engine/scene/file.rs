@@ -351,9 +351,12 @@ impl Ctx<'_> {
     }
 }
 
-/// TOML text → [`SceneSpec`], with field paths on serde errors and line:column on syntax
-/// errors.
-fn deserialize(text: &str, file: &Path) -> Result<SceneSpec, SceneError> {
+/// TOML text → a spec (scene files, regression suite files), with field paths on serde errors
+/// and line:column on syntax errors.
+pub(crate) fn deserialize<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &Path,
+) -> Result<T, SceneError> {
     let de = toml::Deserializer::parse(text).map_err(|e| {
         let err = SceneError::file_level(file, format!("TOML syntax: {}", e.message()));
         match e.span() {
