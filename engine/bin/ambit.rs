@@ -1,6 +1,7 @@
 //! The `ambit` command line: render scenes on the GPU or with the CPU reference, compare
 //! images, fit and probe ambient models, and describe the device.
 
+mod ambient;
 mod bench;
 mod regress;
 mod render;
@@ -11,17 +12,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 
-use std::sync::Arc;
-
 use ambit::frame::Frame;
-use ambit::lighting::environment::Environment;
-use ambit::lighting::equirect::Equirect;
-use ambit::lighting::fit::{fit, CubemapMethod, FitOptions};
-use ambit::lighting::sh::Window;
-use ambit::lighting::AmbientKind;
-use ambit::render::irradiance::IrradianceFilter;
-use ambit::render::probe::AmbientProbe;
-use ambit::scene::Ambient;
 use ambit::scene::Scene;
 use ambit::vk::{Gpu, GpuOptions, ValidationMode};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -29,7 +20,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 /// A spinner on stderr naming the current step of a long command. It appears only once the
 /// command has run for a second, and only when stderr is a terminal (indicatif hides it
 /// otherwise), so quick commands, pipes and tests see nothing.
-fn progress() -> ProgressBar {
+pub(crate) fn progress() -> ProgressBar {
     let bar = ProgressBar::hidden();
     if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} ({elapsed})") {
         bar.set_style(style);
@@ -151,65 +142,12 @@ enum Command {
     },
     /// Fit ambient models to environments and look at them over the sphere.
     #[command(subcommand)]
-    Ambient(AmbientCommand),
+    Ambient(ambient::AmbientCommand),
     /// Describe the selected Vulkan device, driver, limits and validation.
     Info,
     /// Render a suite of scenes and compare each with its golden image (exit 0 all pass,
     /// 1 any fails, 2 the suite is broken).
     Regress(regress::RegressArgs),
-}
-
-#[derive(Subcommand)]
-enum AmbientCommand {
-    /// Fit a model to an environment; print its parameters (scene-file keys) and fit error.
-    Fit {
-        /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
-        #[arg(long)]
-        env: PathBuf,
-        /// constant, hemispheric, sh4, sh9, cubemap or six_direction.
-        #[arg(long)]
-        model: String,
-        /// Face size of the cubemap model.
-        #[arg(long, default_value_t = 16)]
-        resolution: u32,
-        /// SH windowing (off by default): `hanning:W`, `sinc4:W` (as Filament's cmgen) or
-        /// `bands:B0,B1,B2` (explicit per-band factors).
-        #[arg(long)]
-        window: Option<String>,
-        /// Cubemap model: build it the cheap way, from the SH9 projection, instead of the
-        /// exact convolution.
-        #[arg(long)]
-        from_sh9: bool,
-        /// Print JSON instead of text.
-        #[arg(long)]
-        json: bool,
-    },
-    /// Render l_A(n) on the GPU over a W x W/2 equirect image of directions.
-    Probe {
-        /// Take the ambient model of this scene file.
-        #[arg(long, conflicts_with_all = ["env", "model"])]
-        scene: Option<PathBuf>,
-        /// Fit `--model` to this environment.
-        #[arg(long, requires = "model")]
-        env: Option<PathBuf>,
-        #[arg(long, requires = "env")]
-        model: Option<String>,
-        /// Output image (.exr float, or .png display).
-        #[arg(long)]
-        out: PathBuf,
-        /// Image width; the height is half of it.
-        #[arg(long, default_value_t = 256)]
-        width: u32,
-        /// Face size of the irradiance cubemap (cubemap model).
-        #[arg(long, default_value_t = 16)]
-        resolution: u32,
-        /// Render the exact E/π (brute-force quadrature) instead of the model.
-        #[arg(long, conflicts_with = "error")]
-        exact: bool,
-        /// Render the model minus the exact E/π.
-        #[arg(long)]
-        error: bool,
-    },
 }
 
 fn gpu_options(cli: &Cli) -> GpuOptions {
@@ -251,50 +189,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Command::Info => info(cli),
         Command::Regress(args) => Ok(regress::run(args, &gpu_options(cli))),
-        Command::Ambient(AmbientCommand::Fit {
-            env,
-            model,
-            resolution,
-            window,
-            from_sh9,
-            json,
-        }) => ambient_fit(
-            env,
-            model,
-            &FitOptions {
-                cubemap_resolution: *resolution,
-                cubemap_method: if *from_sh9 {
-                    CubemapMethod::FromSh9
-                } else {
-                    CubemapMethod::Exact
-                },
-                ..Default::default()
-            },
-            window.as_deref(),
-            *json,
-        ),
-        Command::Ambient(AmbientCommand::Probe {
-            scene,
-            env,
-            model,
-            out,
-            width,
-            resolution,
-            exact,
-            error,
-        }) => ambient_probe(
-            cli,
-            &ProbeRequest {
-                scene: scene.as_deref(),
-                env: env.as_deref(),
-                model: model.as_deref(),
-                out,
-                width: *width,
-                resolution: *resolution,
-                exact: *exact,
-                error: *error,
-            },
-        ),
+        Command::Ambient(cmd) => ambient::run(cmd, &gpu_options(cli)),
         Command::Render {
             scene,
             out,
@@ -392,7 +287,7 @@ fn info(cli: &Cli) -> Result<ExitCode> {
 }
 
 /// Checks an output path's extension and that its folder exists.
-fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
+pub(crate) fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
     let got = path
         .extension()
         .and_then(|e| e.to_str())
@@ -448,203 +343,4 @@ fn compare(
     } else {
         ExitCode::from(1)
     })
-}
-
-fn parse_model(name: &str) -> Result<AmbientKind> {
-    match AmbientKind::from_name(name) {
-        Some(AmbientKind::None) | None => bail!(
-            "--model {name}: expected constant, hemispheric, sh4, sh9, cubemap or six_direction"
-        ),
-        Some(k) => Ok(k),
-    }
-}
-
-fn load_environment(path: &Path) -> Result<Environment> {
-    Ok(ambit::lighting::environment::load(path)?.environment())
-}
-
-fn check_resolution(resolution: u32) -> Result<()> {
-    if !(1..=256).contains(&resolution) {
-        bail!("--resolution {resolution}: must be in 1..=256");
-    }
-    Ok(())
-}
-
-/// Parses `--window`: `hanning:W`, `sinc4:W` or `bands:B0,B1,B2`.
-fn parse_window(text: &str) -> Result<Window> {
-    let bad = || anyhow::anyhow!("--window {text}: expected hanning:W, sinc4:W or bands:B0,B1,B2");
-    let (name, value) = text.split_once(':').ok_or_else(bad)?;
-    let numbers: Vec<f64> = value
-        .split(',')
-        .map(|v| v.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| bad())?;
-    if numbers.iter().any(|v| !v.is_finite() || *v < 0.0) {
-        return Err(bad());
-    }
-    Ok(match (name, &numbers[..]) {
-        ("hanning", &[w]) if w > 0.0 => Window::Hanning { w },
-        ("sinc4", &[w]) if w > 0.0 => Window::Sinc4 { w },
-        ("bands", &[b0, b1, b2]) => Window::BandScale([b0, b1, b2]),
-        _ => return Err(bad()),
-    })
-}
-
-fn ambient_fit(
-    env: &Path,
-    model: &str,
-    options: &FitOptions,
-    window: Option<&str>,
-    json: bool,
-) -> Result<ExitCode> {
-    let kind = parse_model(model)?;
-    check_resolution(options.cubemap_resolution)?;
-    let window = window.map(parse_window).transpose()?.unwrap_or_default();
-    let bar = progress();
-    bar.set_message(format!("loading {}", env.display()));
-    let environment = load_environment(env)?;
-    let options = FitOptions { window, ..*options };
-    bar.set_message(format!(
-        "fitting {} to {} samples",
-        kind.name(),
-        environment.samples.len()
-    ));
-    let result = fit(&environment, kind, &options)?;
-    drop(environment);
-    bar.finish_and_clear();
-    let value = serde_json::to_value(&result)?;
-    if json {
-        println!("{}", serde_json::to_string_pretty(&value)?);
-        return Ok(ExitCode::SUCCESS);
-    }
-    println!("[ambient]");
-    println!("model = \"{}\"", kind.name());
-    if kind == AmbientKind::Cubemap {
-        println!("environment = {:?}", env.display().to_string());
-    }
-    if let serde_json::Value::Object(map) = &value {
-        for (key, v) in map {
-            if key != "error" && key != "model" {
-                println!("{key} = {v}");
-            }
-        }
-    }
-    let r = &result.report;
-    println!(
-        "# fit error vs exact E/pi on {} normals: relative RMSE {:.4}, max error {:.4}, min value {:.4}",
-        options.report_normals, r.relative_rmse, r.max_error, r.min_value
-    );
-    Ok(ExitCode::SUCCESS)
-}
-
-struct ProbeRequest<'a> {
-    scene: Option<&'a Path>,
-    env: Option<&'a Path>,
-    model: Option<&'a str>,
-    out: &'a Path,
-    width: u32,
-    resolution: u32,
-    exact: bool,
-    error: bool,
-}
-
-/// Unit directions of a `width × width/2` equirect image, row by row (conventions.md).
-fn equirect_dirs(width: u32) -> Vec<glam::DVec3> {
-    let height = (width / 2).max(1);
-    (0..height)
-        .flat_map(|j| (0..width).map(move |i| Equirect::pixel_dir_of(width, height, i, j)))
-        .collect()
-}
-
-fn ambient_probe(cli: &Cli, req: &ProbeRequest<'_>) -> Result<ExitCode> {
-    let ext = req
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("png") => check_output(req.out, "png", "--out")?,
-        _ => check_output(req.out, "exr", "--out")?,
-    }
-    if req.width < 2 || req.width > 16384 {
-        bail!("--width {}: must be in 2..=16384", req.width);
-    }
-    check_resolution(req.resolution)?;
-    let bar = progress();
-    bar.set_message("loading");
-    // The ambient term to probe, and the environment it came from when there is one.
-    let (ambient, environment): (Ambient, Option<Arc<Environment>>) =
-        match (req.scene, req.env, req.model) {
-            (Some(path), _, _) => {
-                let scene = ambit::scene::file::load_scene(path)?;
-                let env = match &scene.ambient {
-                    Ambient::FilteredCubemap { environment, .. } => Some(environment.clone()),
-                    Ambient::Model(_) => None,
-                };
-                (scene.ambient, env)
-            }
-            (None, Some(env_path), Some(model)) => {
-                let kind = parse_model(model)?;
-                let env = Arc::new(load_environment(env_path)?);
-                let ambient = if kind == AmbientKind::Cubemap {
-                    Ambient::FilteredCubemap {
-                        environment: env.clone(),
-                        resolution: req.resolution,
-                    }
-                } else {
-                    Ambient::Model(ambit::lighting::fit::fit_model(
-                        &env,
-                        kind,
-                        &FitOptions::default(),
-                    )?)
-                };
-                (ambient, Some(env))
-            }
-            _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
-        };
-    bar.set_message("probing");
-    let exact = if req.exact || req.error {
-        let Some(env) = &environment else {
-            bail!("--exact/--error need an environment (--env, or a scene whose ambient has one)");
-        };
-        let dirs = equirect_dirs(req.width);
-        Some(ambit::lighting::irradiance::exact_irradiance_many(
-            env, &dirs,
-        ))
-    } else {
-        None
-    };
-    let mut frame = if req.exact {
-        let height = (req.width / 2).max(1);
-        Frame::filled(req.width, height, glam::Vec4::ONE)
-    } else {
-        let gpu = Gpu::new(&gpu_options(cli))?;
-        let probe = AmbientProbe::new(&gpu)?;
-        match &ambient {
-            Ambient::Model(m) => probe.render(&gpu, m, req.width)?,
-            Ambient::FilteredCubemap {
-                environment,
-                resolution,
-            } => {
-                let filter = IrradianceFilter::new(&gpu)?;
-                let cube = filter.run(&gpu, environment, *resolution)?;
-                probe.render_cube(&gpu, &cube, req.width)?
-            }
-        }
-    };
-    if let Some(values) = exact {
-        for (p, e) in frame.pixels.iter_mut().zip(values) {
-            let e = e.as_vec3();
-            let v = if req.exact {
-                e
-            } else {
-                glam::Vec3::new(p.x, p.y, p.z) - e
-            };
-            *p = v.extend(1.0);
-        }
-    }
-    frame.save(req.out)?;
-    bar.finish_and_clear();
-    println!("wrote {}", req.out.display());
-    Ok(ExitCode::SUCCESS)
 }
