@@ -3,7 +3,7 @@
 // equirectangular image (conventions.md: u = (i+½)/W, v = (j+½)/H, φ = 2πu − π, θ = πv,
 // n = (sin θ sin φ, cos θ, −sin θ cos φ)). Uses the same ambient code as the forward pass.
 #include "layout.glsl"
-#include "ambient.glsl"
+#include "ambient_bindings.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 

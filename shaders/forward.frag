@@ -13,7 +13,7 @@
 #include "features.glsl"
 #include "layout.glsl"
 #include "draw.glsl"
-#include "ambient.glsl"
+#include "ambient_bindings.glsl"
 #include "direct.glsl"
 
 layout(location = 0) in vec3 v_world_position;

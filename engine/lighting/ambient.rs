@@ -47,7 +47,7 @@ pub enum AmbientModel {
     SixDirection([Vec3; 6]),
 }
 
-/// The model identifiers shared with the shaders (`AMBIENT_*` in `shaders/include/layout.glsl`).
+/// The model identifiers shared with the shaders (`AMBIENT_*` in `shaders/include/ambient.glsl`).
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum AmbientKind {

@@ -19,7 +19,10 @@ use crate::lighting::cubemap::Cubemap;
 use crate::lighting::environment::{Environment, Sample};
 use crate::lighting::pyramid::{Node, Pyramid};
 use crate::vk::sync::ImageState;
-use crate::vk::{Buffer, DescriptorSet, DescriptorWrite, Gpu, Image, ImageDesc, Program, VkError};
+use crate::vk::{
+    Buffer, DescriptorSet, DescriptorWrite, ExternalImage, ExternalState, Gpu, Image, ImageDesc,
+    Program, Recorder, VkError,
+};
 
 /// Push constants of the filter (mirrors `FilterPush` in irradiance_filter.comp).
 #[repr(C)]
@@ -136,6 +139,12 @@ impl IrradianceFilter {
         resolution: u32,
         mode: FilterMode,
     ) -> Result<Image, VkError> {
+        let nodes = Self::nodes(env, resolution, mode)?;
+        self.run_nodes(gpu, &nodes, resolution, CHUNK)
+    }
+
+    /// The nodes of `env` for a `resolution`² cube in `mode` (every sample, or a pyramid cut).
+    fn nodes(env: &Environment, resolution: u32, mode: FilterMode) -> Result<Vec<EnvNode>, VkError> {
         if env.samples.is_empty() {
             return Err(VkError::Zero {
                 what: "environment sample count",
@@ -147,7 +156,7 @@ impl IrradianceFilter {
             FilterMode::Pyramid => false,
             FilterMode::Auto => env.samples.len() as u64 * texels <= EXACT_WORK_LIMIT,
         };
-        let nodes: Vec<EnvNode> = if exact {
+        Ok(if exact {
             env.samples.iter().map(EnvNode::sample).collect()
         } else {
             let cut = Pyramid::new(env).cut(resolution);
@@ -158,8 +167,138 @@ impl IrradianceFilter {
                 cut.level
             );
             cut.nodes.iter().map(EnvNode::of).collect()
-        };
-        self.run_nodes(gpu, &nodes, resolution, CHUNK)
+        })
+    }
+
+    /// Filters `env` ([`FilterMode::Auto`]) into the caller's cube image: six
+    /// `size × size` layers of `R32G32B32A32_SFLOAT` with `STORAGE` usage, given with a
+    /// `TYPE_2D_ARRAY` view ([`ExternalImage::new_cube`]), taken from state `from` and left
+    /// in `to` (e.g. `SHADER_READ_ONLY_OPTIMAL` to sample it with linear, seamless filtering
+    /// at `n`: the cubemap model's `l_A(n)`). Texel `(face, i, j)` holds `E/π` at the
+    /// direction of its centre (Vulkan's face table). Submits on ambit's queue and waits:
+    /// a load-time step, not a per-frame one.
+    pub fn filter_into(
+        &self,
+        gpu: &Gpu,
+        env: &Environment,
+        target: &ExternalImage,
+        from: ExternalState,
+        to: ExternalState,
+    ) -> Result<(), VkError> {
+        let format = target.format();
+        if target.layers() != 6 || format != vk::Format::R32G32B32A32_SFLOAT {
+            return Err(VkError::Requirement {
+                what: "a cube target of six R32G32B32A32_SFLOAT layers".into(),
+                reason: format!("got {} layers of {format:?}", target.layers()),
+            });
+        }
+        let extent = target.extent();
+        if extent.width != extent.height || extent.width == 0 {
+            return Err(VkError::Requirement {
+                what: "square, non-empty cube faces".into(),
+                reason: format!("got {} × {}", extent.width, extent.height),
+            });
+        }
+        let resolution = extent.width;
+        let nodes = Self::nodes(env, resolution, FilterMode::Auto)?;
+        let (buffers, dispatches) = Self::node_buffers(gpu, &nodes, CHUNK)?;
+        let sets = self.sets(gpu, &buffers, DescriptorWrite::ExternalStorageImage(target))?;
+        let write = ExternalState::from(ImageState::ComputeWrite);
+        gpu.submit("irradiance filter into caller's cube", |rec| {
+            rec.external_barrier(target, from, write);
+            self.record_dispatches(rec, &sets, &dispatches, resolution, |rec| {
+                rec.external_barrier(target, write, write)
+            });
+            rec.external_barrier(target, write, to);
+            Ok(())
+        })
+    }
+
+    /// Storage buffers of at most [`NODES_PER_BUFFER`] nodes, and every `(buffer, first,
+    /// count)` chunk of at most `chunk` nodes in order.
+    #[allow(clippy::type_complexity)]
+    fn node_buffers(
+        gpu: &Gpu,
+        nodes: &[EnvNode],
+        chunk: u32,
+    ) -> Result<(Vec<Buffer>, Vec<(usize, u32, u32)>), VkError> {
+        if nodes.is_empty() {
+            return Err(VkError::Zero {
+                what: "environment node count",
+            });
+        }
+        let chunk = chunk.max(1);
+        let mut buffers = Vec::new();
+        let mut dispatches = Vec::new();
+        for (k, part) in nodes.chunks(NODES_PER_BUFFER).enumerate() {
+            buffers.push(Buffer::with_data(
+                gpu,
+                &format!("environment nodes {k}"),
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                bytemuck::cast_slice(part),
+            )?);
+            let len = part.len() as u32;
+            let mut first = 0u32;
+            while first < len {
+                let count = chunk.min(len - first);
+                dispatches.push((k, first, count));
+                first += count;
+            }
+        }
+        Ok((buffers, dispatches))
+    }
+
+    fn sets(
+        &self,
+        gpu: &Gpu,
+        buffers: &[Buffer],
+        image: DescriptorWrite<'_>,
+    ) -> Result<Vec<DescriptorSet>, VkError> {
+        buffers
+            .iter()
+            .map(|buffer| {
+                let image = match &image {
+                    DescriptorWrite::StorageImage(i) => DescriptorWrite::StorageImage(i),
+                    DescriptorWrite::ExternalStorageImage(e) => {
+                        DescriptorWrite::ExternalStorageImage(e)
+                    }
+                    _ => unreachable!("the filter writes a storage image"),
+                };
+                DescriptorSet::new(
+                    gpu,
+                    &self.program,
+                    &[(0, DescriptorWrite::StorageBuffer(buffer)), (1, image)],
+                )
+            })
+            .collect()
+    }
+
+    /// Binds the program and records every chunk's dispatch; `between` records the barrier
+    /// that makes each chunk see the previous one's sum.
+    fn record_dispatches<'a>(
+        &'a self,
+        rec: &mut Recorder<'a>,
+        sets: &'a [DescriptorSet],
+        dispatches: &[(usize, u32, u32)],
+        resolution: u32,
+        mut between: impl FnMut(&mut Recorder<'a>),
+    ) {
+        let groups = resolution.div_ceil(8);
+        let last = dispatches.len() - 1;
+        rec.bind_program(&self.program);
+        for (k, &(b, first, count)) in dispatches.iter().enumerate() {
+            if k > 0 {
+                between(rec);
+            }
+            rec.bind_set(&sets[b]);
+            rec.push_constants(&FilterPush {
+                resolution,
+                first,
+                count,
+                flags: u32::from(k > 0) | (u32::from(k == last) << 1),
+            });
+            rec.dispatch(groups, groups, 6);
+        }
     }
 
     /// Sums `nodes` into a `resolution`² cube, `chunk` nodes per dispatch (at most
@@ -172,12 +311,7 @@ impl IrradianceFilter {
         resolution: u32,
         chunk: u32,
     ) -> Result<Image, VkError> {
-        if nodes.is_empty() {
-            return Err(VkError::Zero {
-                what: "environment node count",
-            });
-        }
-        let chunk = chunk.max(1);
+        let (buffers, dispatches) = Self::node_buffers(gpu, nodes, chunk)?;
         let cube = Image::new(
             gpu,
             &ImageDesc::new_cube(
@@ -189,68 +323,17 @@ impl IrradianceFilter {
                     | vk::ImageUsageFlags::TRANSFER_SRC,
             ),
         )?;
-        let mut buffers = Vec::new();
-        for (k, part) in nodes.chunks(NODES_PER_BUFFER).enumerate() {
-            let buffer = Buffer::with_data(
-                gpu,
-                &format!("environment nodes {k}"),
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                bytemuck::cast_slice(part),
-            )?;
-            buffers.push((buffer, part.len() as u32));
-        }
-        let sets = buffers
-            .iter()
-            .map(|(buffer, _)| {
-                DescriptorSet::new(
-                    gpu,
-                    &self.program,
-                    &[
-                        (0, DescriptorWrite::StorageBuffer(buffer)),
-                        (1, DescriptorWrite::StorageImage(&cube)),
-                    ],
-                )
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        // Every (buffer, first, count) chunk in order.
-        let mut dispatches = Vec::new();
-        for (b, (_, len)) in buffers.iter().enumerate() {
-            let mut first = 0u32;
-            while first < *len {
-                let count = chunk.min(len - first);
-                dispatches.push((b, first, count));
-                first += count;
-            }
-        }
-        let groups = resolution.div_ceil(8);
-        let last = dispatches.len() - 1;
+        let sets = self.sets(gpu, &buffers, DescriptorWrite::StorageImage(&cube))?;
         gpu.submit("irradiance filter", |rec| {
             rec.barrier(
                 &[(&cube, ImageState::Undefined, ImageState::ComputeWrite)],
                 &[],
             );
-            rec.bind_program(&self.program);
-            for (k, &(b, first, count)) in dispatches.iter().enumerate() {
-                if k > 0 {
-                    // Each chunk reads what the previous one wrote.
-                    rec.barrier(
-                        &[(&cube, ImageState::ComputeWrite, ImageState::ComputeWrite)],
-                        &[],
-                    );
-                }
-                rec.bind_set(&sets[b]);
-                rec.push_constants(&FilterPush {
-                    resolution,
-                    first,
-                    count,
-                    flags: u32::from(k > 0) | (u32::from(k == last) << 1),
-                });
-                rec.dispatch(groups, groups, 6);
-            }
-            rec.barrier(
-                &[(&cube, ImageState::ComputeWrite, ImageState::ShaderRead)],
-                &[],
-            );
+            self.record_dispatches(rec, &sets, &dispatches, resolution, |rec| {
+                // Each chunk reads what the previous one wrote.
+                rec.transition(&[(&cube, ImageState::ComputeWrite)], &[]);
+            });
+            rec.transition(&[(&cube, ImageState::ShaderRead)], &[]);
             Ok(())
         })?;
         Ok(cube)

@@ -10,5 +10,29 @@ pub mod renderer;
 pub mod shaders;
 pub mod targets;
 
+/// The GLSL of ambit's ambient models, standalone (no bindings, no includes): paste it into
+/// a shader of your own and call `ambit_ambient(model, p, n)` with the parameters of
+/// [`gpu_layout::pack_ambient`]. The file documents the layout of every model's parameters.
+///
+/// ```
+/// use ambit::lighting::AmbientModel;
+/// use ambit::render::gpu_layout::pack_ambient;
+/// use glam::Vec3;
+///
+/// let sky = AmbientModel::Hemispheric {
+///     sky: Vec3::new(0.3, 0.4, 0.6),
+///     ground: Vec3::new(0.1, 0.1, 0.1),
+///     direction: Vec3::Y,
+/// };
+/// // What a uniform block `uint model; vec4 p[9];` receives.
+/// let (kind, p) = pack_ambient(&sky);
+/// assert_eq!(kind as u32, 2); // AMBIENT_HEMISPHERIC in ambient.glsl
+/// assert_eq!(p[0], [0.3, 0.4, 0.6, 0.0]); // sky, then ground, then the direction
+/// assert!(ambit::render::AMBIENT_GLSL.contains("vec3 ambit_ambient(uint model, vec4 p[9], vec3 n)"));
+/// ```
+pub const AMBIENT_GLSL: &str = include_str!("../../shaders/include/ambient.glsl");
+
 pub use features::{FeatureSet, OutputNeeds, ShaderSelection, TargetFormat, VariantChoice};
-pub use renderer::{FrameOptions, FramePlan, PassTimes, RenderError, Renderer};
+pub use renderer::{
+    FrameOptions, FramePlan, PassTimes, RenderError, RenderTarget, Renderer, TargetImage,
+};

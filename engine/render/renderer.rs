@@ -1,8 +1,10 @@
 //! The renderer: uploads a scene, draws it with the forward pass into a target of the format
-//! its outputs need, and reads the frame back. Pipelines (one per fragment variant, target
-//! format and depth use), descriptor sets, meshes, irradiance cubes and targets are created on
-//! first need and kept; a steady-state frame allocates nothing on the GPU: it rewrites the
-//! one uniform buffer, records and submits.
+//! its outputs need, and reads the frame back; or records the same pass into a caller's
+//! command buffer and image ([`Renderer::record`]). Pipelines (one per fragment variant,
+//! target format and depth format), descriptor sets, meshes, irradiance cubes and targets are
+//! created on first need and kept; a steady-state frame allocates nothing on the GPU: it
+//! records the frame's uniforms and materials into the command buffer itself
+//! (`vkCmdUpdateBuffer`), so frames in flight never share host-written memory.
 #![forbid(unsafe_code)]
 
 use std::collections::HashMap;
@@ -27,8 +29,9 @@ use crate::scene::{Ambient, Mesh, Scene, MAX_LIGHTS};
 use crate::vk::shader::ShaderModuleInfo;
 use crate::vk::sync::{BufferState, ImageState};
 use crate::vk::{
-    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, GraphicsDesc, Image, ImageDesc,
-    MemoryLocation, Program, RowPitch, Sampler, TimestampPool, VertexLayout, VkError,
+    Attachment, Buffer, BufferDesc, DescriptorSet, DescriptorWrite, ExternalCommandBuffer,
+    ExternalImage, ExternalState, Gpu, GraphicsDesc, Image, ImageDesc, MemoryLocation, Program,
+    Recorder, RowPitch, Sampler, TimestampPool, VertexLayout, VkError,
 };
 
 pub use super::features::{ShaderSelection, TargetFormat};
@@ -50,6 +53,103 @@ pub enum RenderError {
     Unsupported(String),
     #[error("no frame has been read back yet")]
     NothingRead,
+    #[error("render target: {0}")]
+    Target(String),
+}
+
+/// One of the caller's images for [`Renderer::record`], with the state it is in when the
+/// recorded commands start and the state to leave it in.
+#[derive(Clone, Copy, Debug)]
+pub struct TargetImage<'t> {
+    /// The image and its view.
+    pub image: &'t ExternalImage,
+    /// Its state before ambit's commands (what the caller's earlier work left).
+    pub from: ExternalState,
+    /// The state ambit's commands leave it in (what the caller's later work expects).
+    pub to: ExternalState,
+}
+
+impl<'t> TargetImage<'t> {
+    /// An image going from layout `from` to layout `to`, with the stages and accesses of
+    /// [`crate::vk::sync::layout_access`]; an error names a layout the table lacks.
+    pub fn new(
+        image: &'t ExternalImage,
+        from: vk::ImageLayout,
+        to: vk::ImageLayout,
+    ) -> Result<TargetImage<'t>, RenderError> {
+        Ok(TargetImage {
+            image,
+            from: ExternalState::layout(from)?,
+            to: ExternalState::layout(to)?,
+        })
+    }
+}
+
+/// The caller's colour image and optional depth image for [`Renderer::record`].
+///
+/// Colour: `R8G8B8A8_SRGB`, `B8G8R8A8_SRGB`, `R16G16B16A16_SFLOAT` or `R32G32B32A32_SFLOAT`,
+/// with `COLOR_ATTACHMENT` usage; cleared to the scene's background (alpha 0), then drawn.
+/// Depth (optional): `D32_SFLOAT`, `D16_UNORM` or `X8_D24_UNORM_PACK32`, the colour's extent,
+/// `DEPTH_STENCIL_ATTACHMENT` usage; cleared to 1 and tested `LESS`; its contents afterwards
+/// are undefined (not stored). Without one, ambit uses a depth image of its own when the
+/// scene needs depth testing.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderTarget<'t> {
+    /// The colour attachment.
+    pub color: TargetImage<'t>,
+    /// The depth attachment, if the caller brings one.
+    pub depth: Option<TargetImage<'t>>,
+}
+
+const COLOR_FORMATS: [vk::Format; 4] = [
+    vk::Format::R8G8B8A8_SRGB,
+    vk::Format::B8G8R8A8_SRGB,
+    vk::Format::R16G16B16A16_SFLOAT,
+    vk::Format::R32G32B32A32_SFLOAT,
+];
+
+const DEPTH_FORMATS: [vk::Format; 3] = [
+    vk::Format::D32_SFLOAT,
+    vk::Format::D16_UNORM,
+    vk::Format::X8_D24_UNORM_PACK32,
+];
+
+impl RenderTarget<'_> {
+    /// Checks formats and extents (pure); the target format the frame plan reports.
+    fn check(&self) -> Result<TargetFormat, RenderError> {
+        let color = self.color.image;
+        let format = match color.format() {
+            vk::Format::R32G32B32A32_SFLOAT => TargetFormat::Rgba32F,
+            vk::Format::R16G16B16A16_SFLOAT => TargetFormat::Rgba16F,
+            f if COLOR_FORMATS.contains(&f) => TargetFormat::Rgba8Srgb,
+            f => {
+                return Err(RenderError::Target(format!(
+                    "colour format {f:?} is not supported (use one of {COLOR_FORMATS:?})"
+                )))
+            }
+        };
+        if color.layers() != 1 {
+            return Err(RenderError::Target(
+                "the colour image must be a 2D image (one layer)".into(),
+            ));
+        }
+        if let Some(d) = &self.depth {
+            if !DEPTH_FORMATS.contains(&d.image.format()) {
+                return Err(RenderError::Target(format!(
+                    "depth format {:?} is not supported (use one of {DEPTH_FORMATS:?})",
+                    d.image.format()
+                )));
+            }
+            if d.image.extent() != color.extent() {
+                return Err(RenderError::Target(format!(
+                    "depth extent {:?} differs from the colour extent {:?}",
+                    d.image.extent(),
+                    color.extent()
+                )));
+            }
+        }
+        Ok(format)
+    }
 }
 
 /// How one frame is rendered: which fragment shader and which colour target.
@@ -116,12 +216,22 @@ enum CubeSource {
     Environment(Arc<Environment>),
 }
 
-/// A forward pipeline: fragment module, colour format, depth.
+/// A forward pipeline: fragment module, colour format, depth format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
     fragment: *const ShaderModuleInfo,
-    format: TargetFormat,
-    depth: bool,
+    color: vk::Format,
+    depth: Option<vk::Format>,
+}
+
+/// Everything one frame records, prepared before recording.
+struct FrameSetup {
+    plan: FramePlan,
+    key: PipelineKey,
+    set_key: (PipelineKey, Option<CubeKey>),
+    uniforms: FrameUniforms,
+    materials: Vec<GpuMaterial>,
+    clear: [f32; 4],
 }
 
 struct GpuMesh {
@@ -132,19 +242,46 @@ struct GpuMesh {
     convex: bool,
 }
 
-/// Renders scenes offscreen on one [`Gpu`].
+/// Renders scenes offscreen on one [`Gpu`], or records them into a caller's command buffer
+/// and image ([`Renderer::record`]).
+///
+/// ```
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// use ambit::render::Renderer;
+/// use ambit::vk::Gpu;
+///
+/// let gpu = Gpu::from_env()?; // AMBIT_VALIDATION, AMBIT_DEVICE
+/// let log = gpu.validation_log();
+/// let mut renderer = Renderer::new(&gpu)?;
+/// let mut scene = ambit::scene::default_scene();
+/// (scene.width, scene.height) = (64, 36);
+/// let frame = renderer.render(&scene)?; // linear RGBA32F, alpha = coverage
+/// assert_eq!(frame.pixels.len(), 64 * 36);
+/// assert!(renderer.last_pass_times().get("forward").is_some());
+/// drop((renderer, gpu));
+/// assert_eq!(log.errors() + log.warnings(), 0);
+/// # Ok(())
+/// # }
+/// ```
 pub struct Renderer {
     gpu: Gpu,
     selection: ShaderSelection,
     pipelines: HashMap<PipelineKey, Program>,
     /// Descriptor sets by pipeline and bound cube (they point at `uniforms`).
     sets: HashMap<(PipelineKey, Option<CubeKey>), DescriptorSet>,
-    /// The per-frame uniform block, rewritten every frame (frames are synchronous).
+    /// The per-frame uniform block, rewritten by every recorded frame (device-local,
+    /// updated from the command buffer).
     uniforms: Buffer,
-    /// One [`GpuMaterial`] per object, rewritten every frame; grown (and the descriptor sets
-    /// rebuilt) only when a scene has more objects than it holds.
+    /// One [`GpuMaterial`] per object, rewritten by every recorded frame; grown (and the
+    /// descriptor sets rebuilt) only when a scene has more objects than it holds.
     materials: Buffer,
     material_capacity: usize,
+    /// Replaced buffers and sets, kept until the renderer is dropped: a caller's command
+    /// buffer in flight may still use them.
+    retired: Vec<(Buffer, Vec<DescriptorSet>)>,
+    /// ambit's depth image for [`Renderer::record`] when the caller brings none.
+    record_depth: Option<Image>,
+    retired_images: Vec<Image>,
     meshes: HashMap<*const Mesh, (Arc<Mesh>, GpuMesh)>,
     targets: Option<Targets>,
     /// Whether `targets` holds a frame read back since they were (re)created.
@@ -233,12 +370,15 @@ impl Renderer {
                 &BufferDesc::new(
                     "frame uniforms",
                     std::mem::size_of::<FrameUniforms>() as u64,
-                    vk::BufferUsageFlags::UNIFORM_BUFFER,
-                    MemoryLocation::CpuToGpu,
+                    vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuOnly,
                 ),
             )?,
             materials: Self::materials_buffer(gpu, 64)?,
             material_capacity: 64,
+            retired: Vec::new(),
+            record_depth: None,
+            retired_images: Vec::new(),
             meshes: HashMap::new(),
             targets: None,
             read: false,
@@ -257,29 +397,31 @@ impl Renderer {
             &BufferDesc::new(
                 "object materials",
                 (capacity * std::mem::size_of::<GpuMaterial>()) as u64,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                MemoryLocation::CpuToGpu,
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuOnly,
             ),
         )
     }
 
-    /// Writes every object's material, growing the buffer (and dropping the descriptor sets
-    /// that point at the old one) when the scene has more objects than it holds.
-    fn write_materials(&mut self, scene: &Scene) -> Result<(), RenderError> {
+    /// Every object's material, packed; grows the buffer (retiring it and the descriptor
+    /// sets that point at it) when the scene has more objects than it holds.
+    fn materials_for(&mut self, scene: &Scene) -> Result<Vec<GpuMaterial>, RenderError> {
         let needed = scene.objects.len().max(1);
         if needed > self.material_capacity {
             let capacity = needed.next_power_of_two();
-            self.sets.clear();
-            self.materials = Self::materials_buffer(&self.gpu, capacity)?;
+            let sets = self.sets.drain().map(|(_, s)| s).collect();
+            let old = std::mem::replace(
+                &mut self.materials,
+                Self::materials_buffer(&self.gpu, capacity)?,
+            );
+            self.retired.push((old, sets));
             self.material_capacity = capacity;
         }
-        let packed: Vec<GpuMaterial> = scene
+        Ok(scene
             .objects
             .iter()
             .map(|o| GpuMaterial::new(&o.material))
-            .collect();
-        self.materials.write(0, bytemuck::cast_slice(&packed));
-        Ok(())
+            .collect())
     }
 
     /// The GPU this renderer draws on.
@@ -335,14 +477,14 @@ impl Renderer {
                     vertex: shaders::module("forward.vert", "default"),
                     fragment,
                     vertex_layout: vertex_layout(),
-                    color_format: key.format.vk(),
-                    depth_format: key.depth.then_some(DEPTH_FORMAT),
+                    color_format: key.color,
+                    depth_format: key.depth,
                 },
             )?;
             log::debug!(
-                "forward pipeline {} ({}, depth {}): created in {:.2} ms",
+                "forward pipeline {} ({:?}, depth {:?}): created in {:.2} ms",
                 fragment.variant,
-                key.format.name(),
+                key.color,
                 key.depth,
                 start.elapsed().as_secs_f64() * 1e3
             );
@@ -520,31 +662,46 @@ impl Renderer {
         }
     }
 
-    fn frame_pass(
-        &mut self,
-        scene: &Scene,
-        options: &FrameOptions,
-        read_back: bool,
-    ) -> Result<FramePlan, RenderError> {
+    /// Uploads what `scene` needs on the GPU (meshes, the irradiance cube, filtered if the
+    /// ambient asks for it) ahead of the first frame. [`Renderer::record`] and the render
+    /// calls do this on first need; the upload and the filter submit on the queue and wait,
+    /// so a caller that records into its own command buffers may call this at load time to
+    /// keep its frame loop free of waits.
+    pub fn prepare(&mut self, scene: &Scene) -> Result<(), RenderError> {
         if scene.lights.len() > MAX_LIGHTS {
             return Err(RenderError::TooManyLights(scene.lights.len()));
         }
         for o in &scene.objects {
             self.upload_mesh(&o.name, &o.mesh)?;
         }
-        let plan = Self::plan_with(scene, options, |i| {
+        self.prepare_ambient(&scene.ambient)?;
+        Ok(())
+    }
+
+    /// Prepares one frame of `scene` into a colour target of `color` format and `extent`;
+    /// `depth`: the caller's depth format, else ambit's when the scene needs depth.
+    fn setup(
+        &mut self,
+        scene: &Scene,
+        options: &FrameOptions,
+        color: vk::Format,
+        depth: Option<vk::Format>,
+        (width, height): (u32, u32),
+    ) -> Result<FrameSetup, RenderError> {
+        self.prepare(scene)?;
+        let mut plan = Self::plan_with(scene, options, |i| {
             self.meshes[&Arc::as_ptr(&scene.objects[i].mesh)].1.convex
         });
         let (packed, cube_key) = self.prepare_ambient(&scene.ambient)?;
-        self.targets(scene.width, scene.height, plan.format, plan.depth)?;
+        let depth = depth.or(plan.depth.then_some(DEPTH_FORMAT));
+        plan.depth = depth.is_some();
         let key = PipelineKey {
             fragment: plan.variant.module,
-            format: plan.format,
-            depth: plan.depth,
+            color,
+            depth,
         };
         self.pipeline(key, plan.variant.module)?;
-        // The previous frame has completed (submissions are synchronous).
-        self.write_materials(scene)?;
+        let materials = self.materials_for(scene)?;
         let set_key = (key, cube_key);
         if !self.sets.contains_key(&set_key) {
             let cube = cube_key.map_or(&self.empty_cube, |k| &self.cubes[&k].1);
@@ -562,51 +719,201 @@ impl Renderer {
         }
         let uniforms = FrameUniforms::with_packed_ambient(
             &scene.camera,
-            scene.width,
-            scene.height,
+            width,
+            height,
             &scene.lights,
             packed,
         );
-        // The previous frame has completed (submissions are synchronous).
-        self.uniforms.write(0, bytemuck::bytes_of(&uniforms));
+        let b = scene.background;
+        Ok(FrameSetup {
+            plan,
+            key,
+            set_key,
+            uniforms,
+            materials,
+            clear: [b.x, b.y, b.z, 0.0],
+        })
+    }
 
-        let program = &self.pipelines[&key];
-        let set = &self.sets[&set_key];
+    /// Records the frame's uniform and material updates (outside any render pass).
+    fn record_updates<'a>(&'a self, rec: &mut Recorder<'a>, setup: &FrameSetup) {
+        let buffers = [&self.uniforms, &self.materials];
+        let to_dst: Vec<_> = buffers
+            .iter()
+            .map(|b| (*b, BufferState::ShaderRead, BufferState::TransferDst))
+            .collect();
+        rec.barrier(&[], &to_dst);
+        rec.update_buffer(&self.uniforms, 0, bytemuck::bytes_of(&setup.uniforms));
+        rec.update_buffer(&self.materials, 0, bytemuck::cast_slice(&setup.materials));
+        let to_read: Vec<_> = buffers
+            .iter()
+            .map(|b| (*b, BufferState::TransferDst, BufferState::ShaderRead))
+            .collect();
+        rec.barrier(&[], &to_read);
+    }
+
+    /// Records the forward pass into attachments already in their attachment states.
+    fn record_draws<'a>(
+        &'a self,
+        rec: &mut Recorder<'a>,
+        setup: &FrameSetup,
+        scene: &'a Scene,
+        color: Attachment<'a>,
+        depth: Option<Attachment<'a>>,
+    ) {
+        let program = &self.pipelines[&setup.key];
+        let set = &self.sets[&setup.set_key];
+        rec.begin_rendering_to(color, setup.clear, depth);
+        rec.bind_program(program);
+        rec.bind_set(set);
+        let mut cull: Option<bool> = None;
+        let mut bound: Option<*const Mesh> = None;
+        for (index, o) in scene.objects.iter().enumerate() {
+            let mesh_key = Arc::as_ptr(&o.mesh);
+            let (_, mesh) = &self.meshes[&mesh_key];
+            if cull != Some(!o.two_sided) {
+                rec.set_cull_back(!o.two_sided);
+                cull = Some(!o.two_sided);
+            }
+            if bound != Some(mesh_key) {
+                rec.bind_mesh(&mesh.vertices, &mesh.indices);
+                bound = Some(mesh_key);
+            }
+            rec.push_constants(&DrawPush::new(o.transform, index as u32));
+            rec.draw_indexed(mesh.count);
+        }
+        rec.end_rendering();
+    }
+
+    /// Records a frame of `scene` into the caller's command buffer and image: the frame's
+    /// uniform and material updates, a barrier taking the colour (and depth) image from its
+    /// declared state to the attachment layout, the forward pass (cleared to the scene's
+    /// background, alpha 0), and a barrier into the declared final state. Nothing is
+    /// submitted and nothing waits: the caller submits `cmd` on the queue it gave
+    /// [`Gpu::from_raw`], and may record the next frame before this one completes (each
+    /// recording carries its own uniforms). The projection's aspect ratio is the target's;
+    /// `scene.width` and `scene.height` are not used.
+    ///
+    /// The first frame of a scene (or of a new target format) uploads meshes, builds the
+    /// pipeline and may filter the irradiance cube, which submits and waits on the queue:
+    /// call [`Renderer::prepare`] first to do that at a time of the caller's choosing.
+    ///
+    /// Barriers, in recording order (all `synchronization2`, no `ALL_COMMANDS`):
+    /// 1. uniforms and materials: shader read → transfer write (`vkCmdUpdateBuffer`) →
+    ///    vertex/fragment shader read;
+    /// 2. colour: `target.color.from` → `COLOR_ATTACHMENT_OPTIMAL` (colour attachment
+    ///    output, read + write); depth likewise into `DEPTH_ATTACHMENT_OPTIMAL` (early + late
+    ///    fragment tests), ambit's own depth image from `UNDEFINED`;
+    /// 3. after the pass: colour attachment → `target.color.to`, depth → `target.depth.to`.
+    pub fn record(
+        &mut self,
+        scene: &Scene,
+        cmd: &mut ExternalCommandBuffer,
+        target: &RenderTarget<'_>,
+    ) -> Result<FramePlan, RenderError> {
+        let format = target.check()?;
+        let extent = target.color.image.extent();
+        let options = FrameOptions {
+            selection: self.selection,
+            format,
+        };
+        let setup = self.setup(
+            scene,
+            &options,
+            target.color.image.format(),
+            target.depth.map(|d| d.image.format()),
+            (extent.width, extent.height),
+        )?;
+        if target.depth.is_none() && setup.plan.depth {
+            let fits = self
+                .record_depth
+                .as_ref()
+                .is_some_and(|d| d.width() == extent.width && d.height() == extent.height);
+            if !fits {
+                let image = Image::new(
+                    &self.gpu,
+                    &ImageDesc::new_2d(
+                        "record depth",
+                        DEPTH_FORMAT,
+                        extent.width,
+                        extent.height,
+                        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                    ),
+                )?;
+                if let Some(old) = self.record_depth.replace(image) {
+                    self.retired_images.push(old);
+                }
+            }
+        }
+        let own_depth = (target.depth.is_none() && setup.plan.depth)
+            .then(|| self.record_depth.as_ref().expect("created above"));
+        let color_state = ExternalState::from(ImageState::ColorAttachment);
+        let depth_state = ExternalState::from(ImageState::DepthAttachment);
+        let this = &*self;
+        this.gpu.record_into(cmd, |rec| {
+            this.record_updates(rec, &setup);
+            rec.external_barrier(target.color.image, target.color.from, color_state);
+            let depth = match (&target.depth, own_depth) {
+                (Some(d), _) => {
+                    rec.external_barrier(d.image, d.from, depth_state);
+                    Some(Attachment::External(d.image))
+                }
+                (None, Some(own)) => {
+                    rec.barrier(
+                        &[(own, ImageState::Undefined, ImageState::DepthAttachment)],
+                        &[],
+                    );
+                    Some(Attachment::Own(own))
+                }
+                (None, None) => None,
+            };
+            this.record_draws(rec, &setup, scene, Attachment::External(target.color.image), depth);
+            rec.external_barrier(target.color.image, color_state, target.color.to);
+            if let Some(d) = &target.depth {
+                rec.external_barrier(d.image, depth_state, d.to);
+            }
+            Ok(())
+        })?;
+        Ok(setup.plan)
+    }
+
+    fn frame_pass(
+        &mut self,
+        scene: &Scene,
+        options: &FrameOptions,
+        read_back: bool,
+    ) -> Result<FramePlan, RenderError> {
+        // The offscreen target's format and depth follow the plan (depth only when needed).
+        self.prepare(scene)?;
+        let needs_depth = Self::plan_with(scene, options, |i| {
+            self.meshes[&Arc::as_ptr(&scene.objects[i].mesh)].1.convex
+        })
+        .depth;
+        self.targets(scene.width, scene.height, options.format, needs_depth)?;
+        let setup = self.setup(
+            scene,
+            options,
+            options.format.vk(),
+            needs_depth.then_some(DEPTH_FORMAT),
+            (scene.width, scene.height),
+        )?;
         let targets = self.targets.as_ref().expect("targets prepared above");
-        let meshes = &self.meshes;
-        let clear = [
-            scene.background.x,
-            scene.background.y,
-            scene.background.z,
-            0.0,
-        ];
         let timestamps = self.timestamps.as_ref();
+        let this = &*self;
         self.gpu.submit("forward frame", |rec| {
             if let Some(ts) = timestamps {
                 rec.reset_timestamps(ts);
                 rec.write_timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
             }
+            this.record_updates(rec, &setup);
             targets.begin(rec);
-            rec.begin_rendering(&targets.color, clear, targets.depth.as_ref());
-            rec.bind_program(program);
-            rec.bind_set(set);
-            let mut cull: Option<bool> = None;
-            let mut bound: Option<*const Mesh> = None;
-            for (index, o) in scene.objects.iter().enumerate() {
-                let mesh_key = Arc::as_ptr(&o.mesh);
-                let (_, mesh) = &meshes[&mesh_key];
-                if cull != Some(!o.two_sided) {
-                    rec.set_cull_back(!o.two_sided);
-                    cull = Some(!o.two_sided);
-                }
-                if bound != Some(mesh_key) {
-                    rec.bind_mesh(&mesh.vertices, &mesh.indices);
-                    bound = Some(mesh_key);
-                }
-                rec.push_constants(&DrawPush::new(o.transform, index as u32));
-                rec.draw_indexed(mesh.count);
-            }
-            rec.end_rendering();
+            this.record_draws(
+                rec,
+                &setup,
+                scene,
+                Attachment::Own(&targets.color),
+                targets.depth.as_ref().map(Attachment::Own),
+            );
             if let Some(ts) = timestamps {
                 rec.write_timestamp(ts, 1, vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT);
             }
@@ -627,7 +934,7 @@ impl Renderer {
             }
             self.last_times = PassTimes { passes };
         }
-        Ok(plan)
+        Ok(setup.plan)
     }
 }
 

@@ -44,6 +44,11 @@ use super::{Ambient, Camera, Light, Material, Mesh, Object, Projection, Scene, M
 use crate::lighting::fit;
 use crate::lighting::{AmbientKind, AmbientModel};
 
+// The typed scene API builds the same specs in code and runs the same checks (a child module,
+// so it reaches the private specs without widening them).
+#[path = "builder.rs"]
+pub mod builder;
+
 /// The largest accepted output width or height, in pixels.
 pub const MAX_IMAGE_SIZE: i64 = 16384;
 

@@ -5,13 +5,20 @@ use ash::vk;
 use super::descriptor::DescriptorSet;
 use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
+use super::external::{ExternalCommandBuffer, ExternalImage, ExternalState};
 use super::pipeline::Program;
 use super::query::TimestampPool;
 use super::resources::{texel_size, Buffer, Image};
-use super::sync::{buffer_barrier, image_barrier, BufferState, ImageState};
+use super::sync::{buffer_barrier, image_barrier, BufferState, ImageState, StateTracker};
 
-/// Records one submission. Borrows every resource it records for `'a`, so none can be dropped
-/// before [`Gpu::submit`] has waited for the work.
+/// Records one submission (or into a caller's command buffer). Borrows every resource it
+/// records for `'a`, so none can be dropped before [`Gpu::submit`] has waited for the work.
+///
+/// It tracks the state of each of ambit's [`Image`]s: a barrier's declared `from` state is
+/// checked against the state the image is in (a mismatch panics naming the image: a
+/// programming error), [`Recorder::transition`] needs no `from` at all, and copies and
+/// attachments check that their image is in the state they use. The final states are
+/// committed to the images when the submission completes (or the caller's recording ends).
 pub struct Recorder<'a> {
     shared: &'a Shared,
     cb: vk::CommandBuffer,
@@ -20,7 +27,50 @@ pub struct Recorder<'a> {
         vk::PipelineLayout,
         vk::ShaderStageFlags,
     )>,
+    tracker: StateTracker,
+    images: Vec<&'a Image>,
     _borrows: std::marker::PhantomData<&'a ()>,
+}
+
+/// A colour or depth attachment: one of ambit's images or one of the caller's.
+#[derive(Clone, Copy)]
+pub enum Attachment<'a> {
+    /// ambit's image (tracked: it must be in the attachment state).
+    Own(&'a Image),
+    /// The caller's image, in the attachment layout by the caller's or ambit's barrier.
+    External(&'a ExternalImage),
+}
+
+impl Attachment<'_> {
+    fn view_extent(&self) -> (vk::ImageView, vk::Extent2D) {
+        match self {
+            Attachment::Own(i) => (
+                i.view,
+                vk::Extent2D {
+                    width: i.width(),
+                    height: i.height(),
+                },
+            ),
+            Attachment::External(e) => (e.view, e.extent()),
+        }
+    }
+}
+
+impl Gpu {
+    /// Records into the caller's command buffer with `record` (nothing is submitted: the
+    /// caller submits and synchronises). The image states the recording leaves are committed
+    /// when `record` succeeds; when it fails they are reset to `Undefined` and the command
+    /// buffer holds a partial recording the caller must discard.
+    pub fn record_into<'a, T>(
+        &'a self,
+        cmd: &'a mut ExternalCommandBuffer,
+        record: impl FnOnce(&mut Recorder<'a>) -> Result<T, VkError>,
+    ) -> Result<T, VkError> {
+        let mut rec = Recorder::new(&self.shared, cmd.raw);
+        let result = record(&mut rec);
+        rec.commit(result.is_ok());
+        result
+    }
 }
 
 impl Gpu {
@@ -80,22 +130,19 @@ impl Gpu {
             discard(cb, fence);
             return Err(VkError::from_result("vkBeginCommandBuffer", e));
         }
-        let mut rec = Recorder {
-            shared,
-            cb,
-            bound: None,
-            _borrows: std::marker::PhantomData,
-        };
+        let mut rec = Recorder::new(shared, cb);
         let result = record(&mut rec);
         // SAFETY: the buffer is in the recording state.
         let ended = unsafe { device.end_command_buffer(cb) };
         let value = match (result, ended) {
             (Ok(v), Ok(())) => v,
             (Err(e), _) => {
+                rec.commit(false);
                 discard(cb, fence);
                 return Err(e);
             }
             (Ok(_), Err(e)) => {
+                rec.commit(false);
                 discard(cb, fence);
                 return Err(VkError::from_result("vkEndCommandBuffer", e));
             }
@@ -119,6 +166,7 @@ impl Gpu {
         // SAFETY: the submission has completed, so the fence can be reset.
         let reset =
             outcome.and_then(|()| unsafe { device.reset_fences(&[fence]) }.check("vkResetFences"));
+        rec.commit(reset.is_ok());
         match reset {
             Ok(()) => {
                 state.spare = Some((cb, fence));
@@ -152,16 +200,116 @@ impl RowPitch {
 }
 
 impl<'a> Recorder<'a> {
+    fn new(shared: &'a Shared, cb: vk::CommandBuffer) -> Recorder<'a> {
+        Recorder {
+            shared,
+            cb,
+            bound: None,
+            tracker: StateTracker::default(),
+            images: Vec::new(),
+            _borrows: std::marker::PhantomData,
+        }
+    }
+
+    /// Stores the tracked final states in the images (`Undefined` when the work failed).
+    fn commit(&mut self, ok: bool) {
+        for image in self.images.drain(..) {
+            let state = if ok {
+                self.tracker.current(image.id(), image.state())
+            } else {
+                ImageState::Undefined
+            };
+            image.set_state(state);
+        }
+        self.tracker = StateTracker::default();
+    }
+
     fn device(&self) -> &ash::Device {
         &self.shared.device
     }
 
+    /// The state `image` is in at this point of the recording.
+    pub fn state_of(&self, image: &Image) -> ImageState {
+        self.tracker.current(image.id(), image.state())
+    }
+
+    /// Panics unless `image` is in `state` here (a programming error in a pass).
+    fn expect_state(&self, image: &Image, state: ImageState, what: &str) {
+        let actual = self.state_of(image);
+        assert_eq!(
+            actual,
+            state,
+            "{what}: image \"{}\" is in {actual:?}, not {state:?}",
+            image.desc().name
+        );
+    }
+
+    /// Moves each image from the state it is in (tracked) to the given one, and buffers
+    /// between declared states, in one barrier command. An image already in its target state
+    /// gets a barrier only when that state writes (write-after-write ordering).
+    pub fn transition(
+        &mut self,
+        images: &[(&'a Image, ImageState)],
+        buffers: &[(&'a Buffer, BufferState, BufferState)],
+    ) {
+        let declared: Vec<_> = images
+            .iter()
+            .map(|(img, to)| (*img, self.state_of(img), *to))
+            .filter(|(_, from, to)| {
+                from != to
+                    || matches!(
+                        to,
+                        ImageState::ComputeWrite
+                            | ImageState::TransferDst
+                            | ImageState::ColorAttachment
+                    )
+            })
+            .collect();
+        if declared.is_empty() && buffers.is_empty() {
+            return;
+        }
+        self.barrier(&declared, buffers);
+    }
+
     /// Transitions images and buffers between declared states in one barrier command.
+    ///
+    /// # Panics
+    /// If an image's declared `from` is neither `Undefined` (discard the contents) nor the
+    /// state the recorder tracks for it (a programming error; the message names the image).
+    /// [`Recorder::try_barrier`] returns that error instead.
     pub fn barrier(
         &mut self,
         images: &[(&'a Image, ImageState, ImageState)],
         buffers: &[(&'a Buffer, BufferState, BufferState)],
     ) {
+        if let Err(e) = self.try_barrier(images, buffers) {
+            panic!("{e}");
+        }
+    }
+
+    /// [`Recorder::barrier`], returning [`VkError::WrongState`] (and recording nothing) when a
+    /// declared `from` disagrees with the tracked state.
+    pub fn try_barrier(
+        &mut self,
+        images: &[(&'a Image, ImageState, ImageState)],
+        buffers: &[(&'a Buffer, BufferState, BufferState)],
+    ) -> Result<(), VkError> {
+        let mut tracker = self.tracker.clone();
+        for (img, from, to) in images {
+            tracker
+                .transition(img.id(), img.state(), *from, *to)
+                .map_err(|m| VkError::WrongState {
+                    image: img.desc().name.clone(),
+                    declared: format!("{:?}", m.declared),
+                    actual: format!("{:?}", m.actual),
+                })?;
+        }
+        self.tracker = tracker;
+        for (img, _, _) in images {
+            if !self.images.iter().any(|i| std::ptr::eq(*i, *img)) {
+                self.images.push(img);
+            }
+        }
         let image_barriers: Vec<_> = images
             .iter()
             .map(|(img, from, to)| {
@@ -179,6 +327,54 @@ impl<'a> Recorder<'a> {
             .buffer_memory_barriers(&buffer_barriers);
         // SAFETY: recording state; handles are live for 'a.
         unsafe { self.device().cmd_pipeline_barrier2(self.cb, &dep) };
+        Ok(())
+    }
+
+    /// Transitions a caller's image between two states it declares (ambit cannot track the
+    /// caller's images: what it did before and does after are its own).
+    pub fn external_barrier(
+        &mut self,
+        image: &'a ExternalImage,
+        from: ExternalState,
+        to: ExternalState,
+    ) {
+        let barrier = [from
+            .barrier_to(&to)
+            .image(image.raw)
+            .subresource_range(image.range())];
+        let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
+        // SAFETY: recording state; the caller vouched for the image (`ExternalImage::new_2d`).
+        unsafe { self.device().cmd_pipeline_barrier2(self.cb, &dep) };
+    }
+
+    /// Writes `data` into a device buffer (with `TRANSFER_DST` usage) at `offset` from the
+    /// command buffer itself (`vkCmdUpdateBuffer`, in pieces of at most 65536 bytes): the
+    /// bytes travel with the recording, so recordings in flight never share host memory.
+    /// The buffer must be in `TransferDst` (declare it with a barrier).
+    ///
+    /// # Panics
+    /// If `offset` or the length is not a multiple of 4, or the range is out of bounds.
+    pub fn update_buffer(&mut self, buffer: &'a Buffer, offset: u64, data: &[u8]) {
+        assert!(
+            offset % 4 == 0 && data.len() % 4 == 0,
+            "update_buffer needs 4-byte multiples"
+        );
+        assert!(
+            offset + data.len() as u64 <= buffer.size(),
+            "update_buffer out of bounds"
+        );
+        for (k, piece) in data.chunks(65536).enumerate() {
+            // SAFETY: recording state outside a render pass (by contract of the caller's
+            // barrier order; validated in tests); sizes checked above.
+            unsafe {
+                self.device().cmd_update_buffer(
+                    self.cb,
+                    buffer.raw,
+                    offset + k as u64 * 65536,
+                    piece,
+                )
+            };
+        }
     }
 
     fn layer_copy(image: &Image, pitch: RowPitch) -> Vec<vk::BufferImageCopy> {
@@ -229,6 +425,7 @@ impl<'a> Recorder<'a> {
     /// If the buffer is too small for the pitch (a programming error).
     pub fn copy_image_to_buffer(&mut self, image: &'a Image, buffer: &'a Buffer, pitch: RowPitch) {
         Self::check_copy_size(image, buffer, pitch);
+        self.expect_state(image, ImageState::TransferSrc, "copy_image_to_buffer");
         let regions = Self::layer_copy(image, pitch);
         // SAFETY: sizes checked above; the image is in TRANSFER_SRC_OPTIMAL by contract of the
         // preceding barrier (the validation layer checks it in tests).
@@ -250,6 +447,7 @@ impl<'a> Recorder<'a> {
     /// If the buffer is too small for the pitch (a programming error).
     pub fn copy_buffer_to_image(&mut self, buffer: &'a Buffer, image: &'a Image, pitch: RowPitch) {
         Self::check_copy_size(image, buffer, pitch);
+        self.expect_state(image, ImageState::TransferDst, "copy_buffer_to_image");
         let regions = Self::layer_copy(image, pitch);
         // SAFETY: as in `copy_image_to_buffer`.
         unsafe {
@@ -283,21 +481,44 @@ impl<'a> Recorder<'a> {
     /// Begins dynamic rendering into `color` (in `ColorAttachment`) with an optional `depth`
     /// (in `DepthAttachment`), clearing both; sets a full viewport and scissor.
     pub fn begin_rendering(&mut self, color: &'a Image, clear: [f32; 4], depth: Option<&'a Image>) {
-        let extent = vk::Extent2D {
-            width: color.width(),
-            height: color.height(),
-        };
+        self.begin_rendering_to(Attachment::Own(color), clear, depth.map(Attachment::Own));
+    }
+
+    /// [`Recorder::begin_rendering`] into either kind of [`Attachment`]: ambit's images are
+    /// checked to be in their attachment states; the caller's must be in
+    /// `COLOR_ATTACHMENT_OPTIMAL` / `DEPTH_ATTACHMENT_OPTIMAL` and of the colour's extent.
+    ///
+    /// # Panics
+    /// If one of ambit's images is not in its attachment state, or the depth extent differs.
+    pub fn begin_rendering_to(
+        &mut self,
+        color: Attachment<'a>,
+        clear: [f32; 4],
+        depth: Option<Attachment<'a>>,
+    ) {
+        if let Attachment::Own(i) = color {
+            self.expect_state(i, ImageState::ColorAttachment, "begin_rendering colour");
+        }
+        if let Some(Attachment::Own(d)) = depth {
+            self.expect_state(d, ImageState::DepthAttachment, "begin_rendering depth");
+        }
+        let (color_view, extent) = color.view_extent();
+        let depth_view = depth.map(|d| {
+            let (view, e) = d.view_extent();
+            assert_eq!(e, extent, "depth and colour attachments differ in size");
+            view
+        });
         let color_att = [vk::RenderingAttachmentInfo::default()
-            .image_view(color.view)
+            .image_view(color_view)
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(vk::ClearValue {
                 color: vk::ClearColorValue { float32: clear },
             })];
-        let depth_att = depth.map(|d| {
+        let depth_att = depth_view.map(|view| {
             vk::RenderingAttachmentInfo::default()
-                .image_view(d.view)
+                .image_view(view)
                 .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::CLEAR)
                 .store_op(vk::AttachmentStoreOp::DONT_CARE)

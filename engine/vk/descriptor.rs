@@ -7,6 +7,7 @@ use ash::vk;
 use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
 use super::pipeline::Program;
+use super::external::ExternalImage;
 use super::resources::{Buffer, Image, Sampler};
 
 /// What to bind at one binding of set 0.
@@ -17,6 +18,8 @@ pub enum DescriptorWrite<'r> {
     SampledImage(&'r Image),
     /// Storage image in `ComputeWrite`; a cubemap binds its 2D-array view.
     StorageImage(&'r Image),
+    /// A caller's image as a storage image in `GENERAL` (a cube through its 2D-array view).
+    ExternalStorageImage(&'r ExternalImage),
     Sampler(&'r Sampler),
 }
 
@@ -53,6 +56,10 @@ fn describe(write: &DescriptorWrite<'_>) -> (vk::DescriptorType, Info) {
         DescriptorWrite::StorageImage(i) => (
             vk::DescriptorType::STORAGE_IMAGE,
             image(i.array_view.unwrap_or(i.view), vk::ImageLayout::GENERAL),
+        ),
+        DescriptorWrite::ExternalStorageImage(e) => (
+            vk::DescriptorType::STORAGE_IMAGE,
+            image(e.view, vk::ImageLayout::GENERAL),
         ),
         DescriptorWrite::Sampler(s) => (
             vk::DescriptorType::SAMPLER,

@@ -95,21 +95,34 @@ pub(crate) struct CommandState {
     pub spare: Option<(vk::CommandBuffer, vk::Fence)>,
 }
 
+/// The memory allocator: ambit's own, or the caller's (shared, never dropped by ambit
+/// while the caller holds it).
+pub(crate) enum AllocatorRef {
+    Own(ManuallyDrop<Mutex<Allocator>>),
+    Caller(Arc<Mutex<Allocator>>),
+}
+
 /// The device core shared by every resource (see the module invariants in `vk`).
 pub(crate) struct Shared {
     pub instance: Instance,
     pub device: ash::Device,
+    /// Whether ambit created the device (and the instance): only then does it destroy them.
+    pub owns_device: bool,
     pub debug_device: Option<ash::ext::debug_utils::Device>,
     pub queue: Mutex<vk::Queue>,
     pub command_pool: Mutex<CommandState>,
     pub counters: Counters,
-    pub allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub allocator: AllocatorRef,
     pub info: DeviceInfo,
 }
 
 impl Shared {
     pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
-        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+        let mutex = match &self.allocator {
+            AllocatorRef::Own(a) => &**a,
+            AllocatorRef::Caller(a) => &**a,
+        };
+        mutex.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     /// Gives a Vulkan object a debug name (shown by the validation layer and tools).
@@ -130,10 +143,16 @@ impl Shared {
 
 impl Drop for Shared {
     fn drop(&mut self) {
-        // SAFETY: every resource holds an `Arc<Shared>`, so none is alive now; after waiting
-        // idle no command buffer is pending. Teardown follows creation in reverse.
+        // SAFETY: every resource holds an `Arc<Shared>`, so none is alive now. On ambit's own
+        // device, waiting idle leaves no command buffer pending; on a caller's device every
+        // submission of ambit's pool was waited for by `Gpu::submit`, and the caller has
+        // completed the command buffers ambit recorded into (`ExternalCommandBuffer::new`'s
+        // contract), so nothing of ambit's is in use. Teardown follows creation in reverse;
+        // the caller's device, instance and allocator are left alone.
         unsafe {
-            let _ = self.device.device_wait_idle();
+            if self.owns_device {
+                let _ = self.device.device_wait_idle();
+            }
             let state = self
                 .command_pool
                 .get_mut()
@@ -143,11 +162,165 @@ impl Drop for Shared {
             }
             // Frees the spare command buffer too.
             self.device.destroy_command_pool(state.pool, None);
-            ManuallyDrop::drop(&mut self.allocator);
-            self.device.destroy_device(None);
+            if let AllocatorRef::Own(a) = &mut self.allocator {
+                ManuallyDrop::drop(a);
+            }
+            if self.owns_device {
+                self.device.destroy_device(None);
+            }
             self.instance.destroy();
         }
     }
+}
+
+/// The device features ambit needs, all core Vulkan 1.3 (`VkPhysicalDeviceVulkan13Features`).
+/// No extension is needed.
+pub const REQUIRED_FEATURES: [&str; 2] = ["dynamicRendering", "synchronization2"];
+
+/// The Vulkan version ambit needs of the instance (`VkApplicationInfo::apiVersion`) and of the
+/// physical device.
+pub const REQUIRED_API_VERSION: u32 = vk::API_VERSION_1_3;
+
+/// Which of [`REQUIRED_FEATURES`] the caller enabled when creating its device.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EnabledFeatures {
+    /// `VkPhysicalDeviceVulkan13Features::dynamicRendering`.
+    pub dynamic_rendering: bool,
+    /// `VkPhysicalDeviceVulkan13Features::synchronization2`.
+    pub synchronization2: bool,
+}
+
+impl EnabledFeatures {
+    /// What the caller chained into its `VkDeviceCreateInfo`.
+    pub fn from_vulkan13(f: &vk::PhysicalDeviceVulkan13Features<'_>) -> EnabledFeatures {
+        EnabledFeatures {
+            dynamic_rendering: f.dynamic_rendering == vk::TRUE,
+            synchronization2: f.synchronization2 == vk::TRUE,
+        }
+    }
+
+    fn list(&self) -> [(&'static str, bool); 2] {
+        [
+            (REQUIRED_FEATURES[0], self.dynamic_rendering),
+            (REQUIRED_FEATURES[1], self.synchronization2),
+        ]
+    }
+}
+
+/// The caller's Vulkan objects that [`Gpu::from_raw`] wraps. ambit clones the `ash` tables
+/// (cheap) and never destroys any of these.
+pub struct RawGpu {
+    /// The loader the instance was created with.
+    pub entry: ash::Entry,
+    /// The caller's instance.
+    pub instance: ash::Instance,
+    /// `VkApplicationInfo::apiVersion` the instance was created with (≥ 1.3).
+    pub instance_api_version: u32,
+    /// The physical device the device was created on.
+    pub physical_device: vk::PhysicalDevice,
+    /// The caller's device.
+    pub device: ash::Device,
+    /// A queue of `queue_family`; ambit submits to it only from the calls that say so.
+    pub queue: vk::Queue,
+    /// The queue's family: it must support graphics and compute.
+    pub queue_family: u32,
+    /// The device features the caller enabled (checked against [`REQUIRED_FEATURES`]).
+    pub enabled_features: EnabledFeatures,
+    /// Whether the instance has `VK_EXT_debug_utils` enabled: ambit then names its objects.
+    pub debug_utils: bool,
+    /// Whether the caller enabled the validation layer (reported in [`DeviceInfo`]; the
+    /// caller's own messenger receives the messages).
+    pub validation: bool,
+    /// The caller's allocator, shared; `None`: ambit makes its own on the caller's device.
+    pub allocator: Option<Arc<Mutex<Allocator>>>,
+}
+
+fn version_name(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+/// Checks a caller's device against what ambit needs; the error names the first gap (pure
+/// but for the queries on `raw`).
+fn check_requirements(raw: &RawGpu) -> Result<(), VkError> {
+    let gap = |what: String, reason: String| Err(VkError::Requirement { what, reason });
+    if raw.instance_api_version < REQUIRED_API_VERSION {
+        return gap(
+            "an instance of Vulkan 1.3".into(),
+            format!(
+                "it was created with apiVersion {}; set VkApplicationInfo::apiVersion to 1.3",
+                version_name(raw.instance_api_version)
+            ),
+        );
+    }
+    // SAFETY: the caller guarantees a live instance and one of its physical devices.
+    let props = unsafe {
+        raw.instance
+            .get_physical_device_properties(raw.physical_device)
+    };
+    if props.api_version < REQUIRED_API_VERSION {
+        return gap(
+            "a Vulkan 1.3 device".into(),
+            format!("the device supports {}", version_name(props.api_version)),
+        );
+    }
+    // SAFETY: as above.
+    let families = unsafe {
+        raw.instance
+            .get_physical_device_queue_family_properties(raw.physical_device)
+    };
+    let wanted = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
+    match families.get(raw.queue_family as usize) {
+        None => {
+            return gap(
+                "a valid queue family".into(),
+                format!(
+                    "queue family {} does not exist (the device has {})",
+                    raw.queue_family,
+                    families.len()
+                ),
+            )
+        }
+        Some(f) if !f.queue_flags.contains(wanted) => {
+            return gap(
+                "a graphics + compute queue".into(),
+                format!(
+                    "queue family {} supports {:?}",
+                    raw.queue_family, f.queue_flags
+                ),
+            )
+        }
+        Some(_) => {}
+    }
+    let mut supported13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut supported13);
+    // SAFETY: as above; the chain lives through the call.
+    unsafe {
+        raw.instance
+            .get_physical_device_features2(raw.physical_device, &mut features2)
+    };
+    let supported = EnabledFeatures::from_vulkan13(&supported13);
+    for ((name, enabled), (_, available)) in
+        raw.enabled_features.list().into_iter().zip(supported.list())
+    {
+        if !available {
+            return gap(
+                format!("the device feature {name}"),
+                "the device does not support it".into(),
+            );
+        }
+        if !enabled {
+            return gap(
+                format!("the device feature {name}"),
+                "it is not enabled: chain Gpu::required_features() into VkDeviceCreateInfo".into(),
+            );
+        }
+    }
+    Ok(())
 }
 
 /// An open GPU: instance, device, one graphics+compute queue and the allocator.
@@ -178,6 +351,52 @@ fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
     }
 }
 
+/// What a physical device is, its limits and the queue family's timestamp support.
+fn device_info(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    family: u32,
+    validation: bool,
+) -> DeviceInfo {
+    // SAFETY: `physical` belongs to `instance` (both live); the chain lives through the call.
+    let (props, driver, families) = unsafe {
+        let props = instance.get_physical_device_properties(physical);
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        instance.get_physical_device_properties2(physical, &mut props2);
+        let name = CStr::from_ptr(driver.driver_name.as_ptr())
+            .to_string_lossy()
+            .into_owned();
+        let ver = CStr::from_ptr(driver.driver_info.as_ptr())
+            .to_string_lossy()
+            .into_owned();
+        let families = instance.get_physical_device_queue_family_properties(physical);
+        (props, format!("{name} {ver}").trim().to_string(), families)
+    };
+    let limits = &props.limits;
+    DeviceInfo {
+        name: props
+            .device_name_as_c_str()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        device_type: type_name(props.device_type).to_string(),
+        driver,
+        api_version: version_name(props.api_version),
+        max_image_dimension_2d: limits.max_image_dimension2_d,
+        max_image_dimension_cube: limits.max_image_dimension_cube,
+        max_push_constants_size: limits.max_push_constants_size,
+        max_uniform_buffer_range: limits.max_uniform_buffer_range,
+        max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
+        sub_pixel_precision_bits: limits.sub_pixel_precision_bits,
+        timestamp_period_ns: families
+            .get(family as usize)
+            .is_some_and(|f| f.timestamp_valid_bits > 0)
+            .then_some(limits.timestamp_period),
+        validation,
+    }
+}
+
+
 struct Candidate {
     physical: vk::PhysicalDevice,
     props: vk::PhysicalDeviceProperties,
@@ -196,7 +415,9 @@ impl Gpu {
         let mut instance = Instance::new(options.validation)?;
         match Self::open_device(&instance, options) {
             Ok((physical, device, family, info)) => {
-                Ok(Self::finish(instance, physical, device, family, info)?)
+                // SAFETY: `family` was used to create the device with one queue.
+                let queue = unsafe { device.get_device_queue(family, 0) };
+                Self::finish(instance, physical, device, (family, queue), info, None)
             }
             Err(e) => {
                 // SAFETY: no device was created from this instance.
@@ -289,85 +510,120 @@ impl Gpu {
         let device = unsafe { instance.raw.create_device(c.physical, &info, None) }
             .check("vkCreateDevice")?;
 
-        // SAFETY: as above.
-        let driver = unsafe {
-            let mut driver = vk::PhysicalDeviceDriverProperties::default();
-            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
-            instance
-                .raw
-                .get_physical_device_properties2(c.physical, &mut props2);
-            let name = CStr::from_ptr(driver.driver_name.as_ptr())
-                .to_string_lossy()
-                .into_owned();
-            let ver = CStr::from_ptr(driver.driver_info.as_ptr())
-                .to_string_lossy()
-                .into_owned();
-            format!("{name} {ver}").trim().to_string()
-        };
-        // SAFETY: as above.
-        let families = unsafe {
-            instance
-                .raw
-                .get_physical_device_queue_family_properties(c.physical)
-        };
-        let limits = &c.props.limits;
-        let v = c.props.api_version;
-        let info = DeviceInfo {
-            name: c.name.clone(),
-            device_type: type_name(c.props.device_type).to_string(),
-            driver,
-            api_version: format!(
-                "{}.{}.{}",
-                vk::api_version_major(v),
-                vk::api_version_minor(v),
-                vk::api_version_patch(v)
-            ),
-            max_image_dimension_2d: limits.max_image_dimension2_d,
-            max_image_dimension_cube: limits.max_image_dimension_cube,
-            max_push_constants_size: limits.max_push_constants_size,
-            max_uniform_buffer_range: limits.max_uniform_buffer_range,
-            max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
-            sub_pixel_precision_bits: limits.sub_pixel_precision_bits,
-            timestamp_period_ns: (families[family as usize].timestamp_valid_bits > 0)
-                .then_some(limits.timestamp_period),
-            validation: instance.validation,
-        };
+        let info = device_info(&instance.raw, c.physical, family, instance.validation);
         Ok((c.physical, device, family, info))
     }
 
+    /// Wraps a caller's instance, device and queue (see the README, "Embedding ambit"):
+    /// checks [`REQUIRED_API_VERSION`], the queue family and [`REQUIRED_FEATURES`], naming
+    /// the first one missing. ambit creates nothing global (no instance, device or debug
+    /// messenger; its own allocator only when `raw.allocator` is `None`), only the objects of
+    /// its own work (a command pool for its synchronous submissions, pipelines, buffers,
+    /// images), and destroys exactly those: the caller destroys its device after the last
+    /// clone of this `Gpu` and everything made from it is dropped.
+    ///
+    /// ```no_run
+    /// use ambit::vk::raw as vk;
+    /// use ambit::vk::{EnabledFeatures, Gpu, RawGpu, VkError};
+    ///
+    /// /// The host created `device` with `Gpu::required_features()` chained in.
+    /// fn wrap(
+    ///     entry: &ash::Entry,
+    ///     instance: &ash::Instance,
+    ///     physical_device: vk::PhysicalDevice,
+    ///     device: &ash::Device,
+    ///     queue: vk::Queue,
+    ///     queue_family: u32,
+    /// ) -> Result<Gpu, VkError> {
+    ///     Gpu::from_raw(RawGpu {
+    ///         entry: entry.clone(),
+    ///         instance: instance.clone(),
+    ///         instance_api_version: vk::API_VERSION_1_3,
+    ///         physical_device,
+    ///         device: device.clone(),
+    ///         queue,
+    ///         queue_family,
+    ///         enabled_features: EnabledFeatures::from_vulkan13(&Gpu::required_features()),
+    ///         debug_utils: false,
+    ///         validation: false,
+    ///         allocator: None,
+    ///     })
+    /// }
+    /// ```
+    pub fn from_raw(raw: RawGpu) -> Result<Gpu, VkError> {
+        check_requirements(&raw)?;
+        let info = device_info(
+            &raw.instance,
+            raw.physical_device,
+            raw.queue_family,
+            raw.validation,
+        );
+        let instance = Instance::borrowed(raw.entry, raw.instance, raw.debug_utils, raw.validation);
+        let allocator = raw.allocator.map(AllocatorRef::Caller);
+        Self::finish(
+            instance,
+            raw.physical_device,
+            raw.device,
+            (raw.queue_family, raw.queue),
+            info,
+            allocator,
+        )
+    }
+
+    /// What ambit needs enabled in `VkPhysicalDeviceVulkan13Features`, to chain into the
+    /// caller's `VkDeviceCreateInfo` (its `p_next` is null).
+    pub fn required_features() -> vk::PhysicalDeviceVulkan13Features<'static> {
+        vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true)
+    }
+
+    /// Whether ambit created this device (`Gpu::new`) or wraps a caller's (`Gpu::from_raw`).
+    pub fn owns_device(&self) -> bool {
+        self.shared.owns_device
+    }
+
+    /// Completes a `Gpu` on an owned device (`allocator: None`, queue 0 of `family` fetched)
+    /// or a caller's one (queue given). On error, an owned device and instance are destroyed.
     fn finish(
         instance: Instance,
         physical: vk::PhysicalDevice,
         device: ash::Device,
-        family: u32,
+        (family, queue): (u32, vk::Queue),
         info: DeviceInfo,
+        allocator: Option<AllocatorRef>,
     ) -> Result<Gpu, VkError> {
+        let owns_device = instance.owned;
         let destroy_all = |mut instance: Instance, device: &ash::Device| {
-            // SAFETY: nothing else was created from `device` yet.
+            // SAFETY: nothing else was created from `device` yet; a caller's device and
+            // instance are left alone (`destroy` only releases the log of a borrowed one).
             unsafe {
-                device.destroy_device(None);
+                if owns_device {
+                    device.destroy_device(None);
+                }
                 instance.destroy();
             }
         };
-        let allocator = match Allocator::new(&AllocatorCreateDesc {
-            instance: instance.raw.clone(),
-            device: device.clone(),
-            physical_device: physical,
-            debug_settings: Default::default(),
-            buffer_device_address: false,
-            allocation_sizes: Default::default(),
-        }) {
-            Ok(a) => a,
-            Err(e) => {
-                destroy_all(instance, &device);
-                return Err(VkError::Allocation {
-                    name: "allocator".into(),
-                    reason: e.to_string(),
-                });
-            }
+        let allocator = match allocator {
+            Some(a) => a,
+            None => match Allocator::new(&AllocatorCreateDesc {
+                instance: instance.raw.clone(),
+                device: device.clone(),
+                physical_device: physical,
+                debug_settings: Default::default(),
+                buffer_device_address: false,
+                allocation_sizes: Default::default(),
+            }) {
+                Ok(a) => AllocatorRef::Own(ManuallyDrop::new(Mutex::new(a))),
+                Err(e) => {
+                    destroy_all(instance, &device);
+                    return Err(VkError::Allocation {
+                        name: "allocator".into(),
+                        reason: e.to_string(),
+                    });
+                }
+            },
         };
-        // SAFETY: `family` was used to create the device with one queue.
-        let queue = unsafe { device.get_device_queue(family, 0) };
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
@@ -375,26 +631,31 @@ impl Gpu {
         let pool = match unsafe { device.create_command_pool(&pool_info, None) } {
             Ok(p) => p,
             Err(e) => {
-                drop(allocator);
+                if let AllocatorRef::Own(mut a) = allocator {
+                    // SAFETY: dropped once, before the device.
+                    unsafe { ManuallyDrop::drop(&mut a) };
+                }
                 destroy_all(instance, &device);
                 return Err(VkError::from_result("vkCreateCommandPool", e));
             }
         };
         let debug_device = instance
-            .debug
-            .as_ref()
-            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &device));
+            .naming
+            .then(|| ash::ext::debug_utils::Device::new(&instance.raw, &device));
         let shared = Shared {
             instance,
             device,
+            owns_device,
             debug_device,
             queue: Mutex::new(queue),
             command_pool: Mutex::new(CommandState { pool, spare: None }),
             counters: Counters::default(),
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            allocator,
             info,
         };
-        shared.set_name(queue, "ambit queue");
+        if owns_device {
+            shared.set_name(queue, "ambit queue");
+        }
         Ok(Gpu {
             shared: Arc::new(shared),
         })

@@ -33,6 +33,16 @@ pub enum VkError {
     OutOfMemory(&'static str),
     #[error("GPU memory allocation for {name} failed: {reason}")]
     Allocation { name: String, reason: String },
+    #[error("ambit needs {what}: {reason}")]
+    Requirement { what: String, reason: String },
+    #[error("image layout {layout} is not in ambit's table of layouts (vk::sync::layout_access); declare its stages and accesses with ExternalState::custom")]
+    UnsupportedLayout { layout: String },
+    #[error("barrier on image \"{image}\": declared {declared}, but it is in {actual}")]
+    WrongState {
+        image: String,
+        declared: String,
+        actual: String,
+    },
     #[error("the Vulkan device was lost")]
     DeviceLost,
     #[error("{call} failed: {result}")]

@@ -129,6 +129,10 @@ pub(crate) struct Instance {
     pub raw: ash::Instance,
     pub debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub validation: bool,
+    /// Whether ambit created the instance (and so destroys it).
+    pub owned: bool,
+    /// Whether `VK_EXT_debug_utils` is enabled, so objects can be named.
+    pub naming: bool,
     /// Raw pointer from `Arc::into_raw`, owned by this instance, reclaimed in `destroy`.
     log_ptr: *const ValidationLog,
     pub log: Arc<ValidationLog>,
@@ -241,19 +245,47 @@ impl Instance {
         Ok(Instance {
             _entry: entry,
             raw,
+            naming: debug.is_some(),
             debug,
             validation,
+            owned: true,
             log_ptr,
             log,
         })
     }
 
-    /// Destroys the messenger and the instance.
+    /// A caller's instance: no messenger is created (the caller's own receives the layer's
+    /// messages, so [`ValidationLog`] stays empty) and [`Instance::destroy`] leaves it alive.
+    pub fn borrowed(
+        entry: ash::Entry,
+        raw: ash::Instance,
+        debug_utils: bool,
+        validation: bool,
+    ) -> Instance {
+        let log = Arc::new(ValidationLog::default());
+        Instance {
+            _entry: entry,
+            raw,
+            debug: None,
+            validation,
+            owned: false,
+            naming: debug_utils,
+            log_ptr: Arc::into_raw(log.clone()),
+            log,
+        }
+    }
+
+    /// Destroys the messenger and the instance (an owned one; a borrowed one is left alone).
     ///
     /// # Safety
     /// Every object created from this instance (the device included) must be destroyed first,
     /// and the instance must not be used afterwards.
     pub unsafe fn destroy(&mut self) {
+        if !self.owned {
+            // SAFETY: reclaims the reference made by `into_raw` in `borrowed`, once.
+            drop(unsafe { Arc::from_raw(self.log_ptr) });
+            return;
+        }
         // SAFETY: the caller guarantees no child object remains; the messenger goes first so
         // the instance's own destruction messages reach the callback of `early_messenger`
         // chained at creation, which still uses `log_ptr`, freed only after that.

@@ -8,7 +8,11 @@
 //! Invariants that make the safe API sound:
 //! - Every submission is waited for before [`Gpu::submit`] returns, so no GPU work is in flight
 //!   when a resource is dropped; a [`Recorder`] borrows what it records, so nothing it uses can
-//!   be dropped before its submission completes.
+//!   be dropped before its submission completes. Recordings into a caller's command buffer
+//!   ([`Gpu::record_into`]) move that duty to the caller, who vouched for it when wrapping
+//!   the buffer ([`ExternalCommandBuffer::new`] is `unsafe`).
+//! - A [`Gpu`] made by [`Gpu::from_raw`] wraps the caller's instance and device and never
+//!   destroys them; one made by [`Gpu::new`] owns and destroys its own.
 //! - Every resource holds an `Arc` of the device core, which is destroyed last: its `Drop`
 //!   waits idle, frees the command pool, drops the allocator, destroys the device, the
 //!   debug messenger and the instance, in that order.
@@ -18,6 +22,7 @@ mod command;
 mod descriptor;
 mod device;
 mod error;
+mod external;
 mod instance;
 mod pipeline;
 mod query;
@@ -26,10 +31,14 @@ pub mod shader;
 pub mod sync;
 
 pub use ash::vk as raw;
-pub use command::{Recorder, RowPitch};
+pub use command::{Attachment, Recorder, RowPitch};
 pub use descriptor::{DescriptorSet, DescriptorWrite};
-pub use device::{DeviceInfo, Gpu, GpuOptions, ObjectCounts};
+pub use device::{
+    DeviceInfo, EnabledFeatures, Gpu, GpuOptions, ObjectCounts, RawGpu, REQUIRED_API_VERSION,
+    REQUIRED_FEATURES,
+};
 pub use error::VkError;
+pub use external::{ExternalCommandBuffer, ExternalImage, ExternalState};
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};
 pub use query::TimestampPool;

@@ -1,5 +1,6 @@
 //! Buffers, images with their views, and samplers, each owning its memory.
 
+use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -7,6 +8,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 
 use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
+use super::sync::{state_from_u8, state_to_u8, ImageState};
 
 /// Where a resource's memory lives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -285,6 +287,8 @@ pub struct Image {
     pub(crate) array_view: Option<vk::ImageView>,
     allocation: Option<Allocation>,
     desc: ImageDesc,
+    /// The state the last completed recording left it in (see [`Image::state`]).
+    state: AtomicU8,
 }
 
 impl Image {
@@ -338,6 +342,7 @@ impl Image {
             array_view: None,
             allocation: None,
             desc: desc.clone(),
+            state: AtomicU8::new(state_to_u8(ImageState::Undefined)),
         };
         // SAFETY: `raw` is a live image of this device.
         let requirements = unsafe { image.shared.device.get_image_memory_requirements(raw) };
@@ -392,6 +397,23 @@ impl Image {
             .level_count(1)
             .base_array_layer(0)
             .layer_count(self.desc.layers())
+    }
+
+    /// The state the image is in after the last recording that used it: tracked by the
+    /// [`super::Recorder`] (submitted recordings are complete when [`Gpu::submit`] returns;
+    /// a recording into a caller's command buffer counts once recorded). `Undefined` after a
+    /// failed submission.
+    pub fn state(&self) -> ImageState {
+        state_from_u8(self.state.load(Ordering::Acquire))
+    }
+
+    pub(crate) fn set_state(&self, state: ImageState) {
+        self.state.store(state_to_u8(state), Ordering::Release);
+    }
+
+    /// The key the recorder tracks this image by.
+    pub(crate) fn id(&self) -> u64 {
+        vk::Handle::as_raw(self.raw)
     }
 
     /// The description it was made from.

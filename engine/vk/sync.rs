@@ -117,6 +117,129 @@ pub fn buffer_barrier(from: BufferState, to: BufferState) -> vk::BufferMemoryBar
         .size(vk::WHOLE_SIZE)
 }
 
+/// The state a recording has left each image in, checked against what the recording declares
+/// (pure: images are keyed by an id, the recorder maps handles to ids).
+#[derive(Clone, Debug, Default)]
+pub struct StateTracker {
+    states: Vec<(u64, ImageState)>,
+}
+
+/// A declared `from` state that disagrees with the tracked one.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StateMismatch {
+    /// The state the barrier declared.
+    pub declared: ImageState,
+    /// The state the image is actually in.
+    pub actual: ImageState,
+}
+
+impl StateTracker {
+    /// The image's state: the one this recording left it in, else `committed` (its state when
+    /// the recording began).
+    pub fn current(&self, id: u64, committed: ImageState) -> ImageState {
+        self.states
+            .iter()
+            .find(|(i, _)| *i == id)
+            .map_or(committed, |(_, s)| *s)
+    }
+
+    /// Records a transition `from → to`. `from = Undefined` is always accepted (it discards
+    /// the contents, whatever the state); any other `from` must be the current state.
+    pub fn transition(
+        &mut self,
+        id: u64,
+        committed: ImageState,
+        from: ImageState,
+        to: ImageState,
+    ) -> Result<(), StateMismatch> {
+        let actual = self.current(id, committed);
+        if from != ImageState::Undefined && from != actual {
+            return Err(StateMismatch {
+                declared: from,
+                actual,
+            });
+        }
+        match self.states.iter_mut().find(|(i, _)| *i == id) {
+            Some(entry) => entry.1 = to,
+            None => self.states.push((id, to)),
+        }
+        Ok(())
+    }
+
+    /// Every image touched by the recording with its final state.
+    pub fn finals(&self) -> &[(u64, ImageState)] {
+        &self.states
+    }
+}
+
+/// An image state as a byte (for the atomic each image keeps).
+pub(crate) fn state_to_u8(s: ImageState) -> u8 {
+    ALL_IMAGE_STATES
+        .iter()
+        .position(|x| *x == s)
+        .expect("every state is listed") as u8
+}
+
+/// The inverse of [`state_to_u8`].
+pub(crate) fn state_from_u8(v: u8) -> ImageState {
+    ALL_IMAGE_STATES
+        .get(v as usize)
+        .copied()
+        .unwrap_or(ImageState::Undefined)
+}
+
+/// Every image state, in a fixed order.
+pub const ALL_IMAGE_STATES: [ImageState; 7] = [
+    ImageState::Undefined,
+    ImageState::TransferDst,
+    ImageState::TransferSrc,
+    ImageState::ColorAttachment,
+    ImageState::DepthAttachment,
+    ImageState::ShaderRead,
+    ImageState::ComputeWrite,
+];
+
+/// The stages and accesses Vulkan associates with a layout a caller declares for its own
+/// image (pure). `None` for layouts ambit does not know how to synchronise with.
+///
+/// | layout | stages | access |
+/// |---|---|---|
+/// | `UNDEFINED` | none | none (contents discarded) |
+/// | `COLOR_ATTACHMENT_OPTIMAL` | colour attachment output | colour attachment read + write |
+/// | `DEPTH_ATTACHMENT_OPTIMAL`, `DEPTH_STENCIL_ATTACHMENT_OPTIMAL` | early + late fragment tests | depth-stencil read + write |
+/// | `SHADER_READ_ONLY_OPTIMAL`, `READ_ONLY_OPTIMAL` | fragment + compute shader | sampled read |
+/// | `TRANSFER_SRC_OPTIMAL` | copy + blit | transfer read |
+/// | `TRANSFER_DST_OPTIMAL` | copy + blit + clear | transfer write |
+/// | `GENERAL` | compute shader | storage read + write |
+/// | `PRESENT_SRC_KHR` | none | none (the presentation engine waits on a semaphore) |
+pub fn layout_access(
+    layout: vk::ImageLayout,
+) -> Option<(vk::PipelineStageFlags2, vk::AccessFlags2)> {
+    use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as S};
+    Some(match layout {
+        L::UNDEFINED | L::PRESENT_SRC_KHR => (S::NONE, A::NONE),
+        L::COLOR_ATTACHMENT_OPTIMAL => (
+            S::COLOR_ATTACHMENT_OUTPUT,
+            A::COLOR_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
+        ),
+        L::DEPTH_ATTACHMENT_OPTIMAL | L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL => (
+            S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
+            A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        ),
+        L::SHADER_READ_ONLY_OPTIMAL | L::READ_ONLY_OPTIMAL => (
+            S::FRAGMENT_SHADER | S::COMPUTE_SHADER,
+            A::SHADER_SAMPLED_READ,
+        ),
+        L::TRANSFER_SRC_OPTIMAL => (S::COPY | S::BLIT, A::TRANSFER_READ),
+        L::TRANSFER_DST_OPTIMAL => (S::COPY | S::BLIT | S::CLEAR, A::TRANSFER_WRITE),
+        L::GENERAL => (
+            S::COMPUTE_SHADER,
+            A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE,
+        ),
+        _ => return None,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,6 +256,42 @@ mod tests {
             .src_stage_mask
             .contains(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT));
         assert_eq!(b.dst_access_mask, vk::AccessFlags2::TRANSFER_READ);
+    }
+
+    #[test]
+    fn the_tracker_catches_a_wrong_declared_state() {
+        let mut t = StateTracker::default();
+        let committed = ImageState::ShaderRead;
+        assert_eq!(
+            t.transition(7, committed, ImageState::TransferDst, ImageState::TransferSrc),
+            Err(StateMismatch {
+                declared: ImageState::TransferDst,
+                actual: ImageState::ShaderRead
+            })
+        );
+        t.transition(7, committed, ImageState::ShaderRead, ImageState::TransferSrc)
+            .unwrap();
+        assert_eq!(t.current(7, committed), ImageState::TransferSrc);
+        // Undefined discards whatever the image holds.
+        t.transition(7, committed, ImageState::Undefined, ImageState::ColorAttachment)
+            .unwrap();
+        assert_eq!(t.finals(), &[(7, ImageState::ColorAttachment)]);
+        assert_eq!(t.current(8, ImageState::DepthAttachment), ImageState::DepthAttachment);
+        for s in ALL_IMAGE_STATES {
+            assert_eq!(state_from_u8(state_to_u8(s)), s);
+        }
+    }
+
+    #[test]
+    fn caller_layouts_map_to_their_stages() {
+        let (stage, access) = layout_access(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL).unwrap();
+        assert!(stage.contains(vk::PipelineStageFlags2::FRAGMENT_SHADER));
+        assert_eq!(access, vk::AccessFlags2::SHADER_SAMPLED_READ);
+        assert_eq!(
+            layout_access(vk::ImageLayout::UNDEFINED),
+            Some((vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE))
+        );
+        assert_eq!(layout_access(vk::ImageLayout::PREINITIALIZED), None);
     }
 
     #[test]

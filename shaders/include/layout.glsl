@@ -10,14 +10,8 @@
 #define PROJECTION_PERSPECTIVE 0u
 #define PROJECTION_ORTHOGRAPHIC 1u
 
-// AmbientKind ids (engine/lighting/ambient.rs).
-#define AMBIENT_NONE 0u
-#define AMBIENT_CONSTANT 1u
-#define AMBIENT_HEMISPHERIC 2u
-#define AMBIENT_SH4 3u
-#define AMBIENT_SH9 4u
-#define AMBIENT_CUBEMAP 5u
-#define AMBIENT_SIX_DIRECTION 6u
+// AmbientKind ids: AMBIENT_* in ambient.glsl (included here).
+#include "ambient.glsl"
 
 struct Light {
     vec3 position;

@@ -1,0 +1,101 @@
+//! Sample 4, profiling: a frame loop through the library API with the GPU time of each pass
+//! (timestamp queries around the forward pass and the readback, `Renderer::last_pass_times`),
+//! and the CPU time of each frame. Prints the medians; fails when a pass is missing, a time
+//! is not a positive finite number, or the passes of a frame add up to more than its wall
+//! time (the work is submitted and waited for inside the frame).
+//!
+//! `AMBIT_VALIDATION=require cargo run --release --example profile -- [SCENE.toml] [FRAMES]`
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+use ambit::render::{FrameOptions, OutputNeeds, Renderer};
+use ambit::scene::Scene;
+use ambit::vk::{Gpu, GpuOptions};
+use anyhow::{ensure, Context};
+
+/// Median GPU milliseconds per pass and the median CPU frame time.
+pub struct Profile {
+    pub passes: BTreeMap<&'static str, f64>,
+    pub frame_ms: f64,
+    pub frames: usize,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Renders `frames` frames of `scene` (after one warm-up frame) and profiles them.
+pub fn run(scene: &Scene, frames: usize) -> anyhow::Result<Profile> {
+    let gpu = Gpu::new(&GpuOptions::from_env())?;
+    ensure!(
+        gpu.info().timestamp_period_ns.is_some(),
+        "the queue has no timestamps"
+    );
+    let log = gpu.validation_log();
+    let mut renderer = Renderer::new(&gpu)?;
+    let options = FrameOptions::for_outputs(OutputNeeds::DISPLAY);
+    // The first frame builds the pipeline (and lavapipe compiles the shaders): not profiled.
+    renderer.render_with(scene, &options)?;
+    let mut per_pass: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
+    let mut wall = Vec::new();
+    for _ in 0..frames.max(1) {
+        let start = Instant::now();
+        renderer.render_with(scene, &options)?;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let times = renderer.last_pass_times().clone();
+        for name in ["forward", "readback"] {
+            let t = times.get(name).with_context(|| format!("no {name} time"))?;
+            ensure!(t.is_finite() && t > 0.0, "{name} took {t} ms");
+            per_pass.entry(name).or_default().push(t);
+        }
+        let gpu_ms: f64 = times.passes.iter().map(|(_, t)| t).sum();
+        ensure!(
+            gpu_ms <= ms,
+            "the passes took {gpu_ms:.3} ms of GPU time in a frame of {ms:.3} ms"
+        );
+        wall.push(ms);
+    }
+    drop(renderer);
+    drop(gpu);
+    ensure!(
+        log.errors() + log.warnings() == 0,
+        "validation reported:\n{}",
+        log.messages().join("\n")
+    );
+    Ok(Profile {
+        passes: per_pass
+            .into_iter()
+            .map(|(k, mut v)| (k, median(&mut v)))
+            .collect(),
+        frame_ms: median(&mut wall),
+        frames: frames.max(1),
+    })
+}
+
+#[allow(dead_code)]
+fn main() -> anyhow::Result<()> {
+    env_logger::init();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let scene = match args.first() {
+        Some(path) => ambit::scene::load_scene(Path::new(path))?,
+        None => {
+            let mut s = ambit::scene::default_scene();
+            s.width = 640;
+            s.height = 360;
+            s
+        }
+    };
+    let frames = args.get(1).map(|f| f.parse()).transpose()?.unwrap_or(20);
+    let p = run(&scene, frames)?;
+    println!(
+        "{}x{}, {} frames: CPU frame median {:.2} ms",
+        scene.width, scene.height, p.frames, p.frame_ms
+    );
+    for (name, ms) in &p.passes {
+        println!("  GPU {name:<9} median {ms:.3} ms");
+    }
+    Ok(())
+}

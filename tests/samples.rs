@@ -1,0 +1,123 @@
+//! The embedding samples (`samples/`), run from one test binary so CI links once: each
+//! sample's logic is included as a module and called with small sizes. Every Vulkan use is
+//! validated (the host's own messenger, or ambit's when ambit owns the device) and fails on
+//! any error or warning, leaks at device destruction included. Plus the embedding API's own
+//! failure paths: a missing device feature, a wrong declared image state.
+
+#[path = "../samples/host/mod.rs"]
+mod host;
+
+#[path = "../samples/ambient_only.rs"]
+mod ambient_only;
+#[path = "../samples/embed.rs"]
+mod embed;
+#[path = "../samples/profile.rs"]
+mod profile;
+#[path = "../samples/regression.rs"]
+mod regression;
+#[path = "../samples/scene_in_code.rs"]
+mod scene_in_code;
+
+mod common;
+
+use ambit::render::renderer::upload_cubemap;
+use ambit::vk::sync::ImageState;
+use ambit::vk::{EnabledFeatures, Gpu};
+
+fn require_validation() {
+    assert!(
+        matches!(std::env::var("AMBIT_VALIDATION").as_deref(), Ok("require")),
+        "run the sample tests with AMBIT_VALIDATION=require (scripts/test.sh does)"
+    );
+}
+
+#[test]
+fn sample_1_embed_renders_into_the_hosts_image() {
+    require_validation();
+    let frame = embed::run(96, 72).unwrap();
+    assert_eq!((frame.width, frame.height), (96, 72));
+}
+
+#[test]
+fn sample_2_ambient_only_shades_with_the_hosts_pipeline() {
+    require_validation();
+    ambient_only::run(64).unwrap();
+}
+
+#[test]
+fn sample_4_profile_reports_every_pass() {
+    require_validation();
+    let mut scene = ambit::scene::default_scene();
+    scene.width = 160;
+    scene.height = 90;
+    let p = profile::run(&scene, 5).unwrap();
+    assert_eq!(p.passes.len(), 2);
+    assert!(p.passes["forward"] > 0.0 && p.passes["readback"] > 0.0);
+}
+
+#[test]
+fn sample_5_scene_in_code_writes_png_and_exr() {
+    require_validation();
+    let dir = std::env::temp_dir().join(format!("ambit-samples-{}", std::process::id()));
+    let (png, exr) = scene_in_code::run(&dir).unwrap();
+    assert!(png.is_file() && exr.is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `Gpu::from_raw` names the feature the caller did not enable, and wraps nothing.
+#[test]
+fn from_raw_names_a_missing_feature() {
+    let host = host::Host::new().unwrap();
+    let mut raw = host.raw_gpu();
+    raw.enabled_features = EnabledFeatures {
+        dynamic_rendering: true,
+        synchronization2: false,
+    };
+    let err = Gpu::from_raw(raw).err().expect("must be refused").to_string();
+    assert!(err.contains("synchronization2"), "{err}");
+    assert!(err.contains("VkDeviceCreateInfo"), "{err}");
+    let mut raw = host.raw_gpu();
+    raw.instance_api_version = ambit::vk::raw::API_VERSION_1_2;
+    let err = Gpu::from_raw(raw).err().expect("must be refused").to_string();
+    assert!(err.contains("apiVersion 1.2"), "{err}");
+    let mut raw = host.raw_gpu();
+    raw.queue_family = 99;
+    let err = Gpu::from_raw(raw).err().expect("must be refused").to_string();
+    assert!(err.contains("queue family 99"), "{err}");
+    host.finish().unwrap();
+}
+
+/// The recorder knows each image's state: a barrier declaring another one is caught before
+/// it reaches Vulkan, naming the image.
+#[test]
+fn a_wrong_declared_state_is_caught_by_the_recorder() {
+    common::with_gpu(|gpu| {
+        let black = ambit::lighting::cubemap::Cubemap {
+            size: 1,
+            faces: std::array::from_fn(|_| vec![glam::Vec3::ZERO]),
+        };
+        let cube = upload_cubemap(gpu, "tracked cube", &black).unwrap();
+        assert_eq!(cube.state(), ImageState::ShaderRead);
+        let err = gpu
+            .submit("wrong state", |rec| {
+                rec.try_barrier(
+                    &[(&cube, ImageState::TransferDst, ImageState::TransferSrc)],
+                    &[],
+                )
+            })
+            .expect_err("the recorder must refuse the declared state");
+        let message = err.to_string();
+        assert!(message.contains("tracked cube"), "{message}");
+        assert!(message.contains("ShaderRead"), "{message}");
+        // The refused barrier recorded nothing: the cube is still sampled.
+        assert_eq!(cube.state(), ImageState::ShaderRead);
+        // A transition without a declared `from` uses the tracked state.
+        gpu.submit("tracked", |rec| {
+            rec.transition(&[(&cube, ImageState::TransferDst)], &[]);
+            rec.transition(&[(&cube, ImageState::ShaderRead)], &[]);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(cube.state(), ImageState::ShaderRead);
+    });
+}
