@@ -88,7 +88,10 @@ pub fn environment() -> anyhow::Result<(String, Environment)> {
         return Ok((grace.display().to_string(), image.environment()));
     }
     if std::env::var("CI").is_ok_and(|v| v == "true") {
-        anyhow::bail!("{} not found (set AMBIT_TEST_DATA); required when CI=true", grace.display());
+        anyhow::bail!(
+            "{} not found (set AMBIT_TEST_DATA); required when CI=true",
+            grace.display()
+        );
     }
     let sky = Procedural::Sun {
         sky: Vec3::new(0.3, 0.4, 0.6),
@@ -143,7 +146,10 @@ pub fn filter_cube(env: &Environment, size: u32) -> anyhow::Result<f64> {
         format,
         vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
     )?;
-    let readback = host.buffer(6 * size as u64 * size as u64 * 16, vk::BufferUsageFlags::TRANSFER_DST)?;
+    let readback = host.buffer(
+        6 * size as u64 * size as u64 * 16,
+        vk::BufferUsageFlags::TRANSFER_DST,
+    )?;
     {
         let gpu = Gpu::from_raw(host.raw_gpu())?;
         let filter = IrradianceFilter::new(&gpu)?;
@@ -177,7 +183,10 @@ pub fn filter_cube(env: &Environment, size: u32) -> anyhow::Result<f64> {
     host.destroy_buffer(readback);
     host.finish()?;
     println!("irradiance cube {size}² filtered into the host's image: max relative difference {worst:.2e}");
-    ensure!(worst < 1e-3, "the filtered cube differs from the CPU convolution by {worst}");
+    ensure!(
+        worst < 1e-3,
+        "the filtered cube differs from the CPU convolution by {worst}"
+    );
     Ok(worst)
 }
 
@@ -192,15 +201,26 @@ pub fn run(size: u32) -> anyhow::Result<Frame> {
     let frame = draw(&scene, &model)?;
 
     let reference = reference_render(&scene, &ReferenceOptions::default())?;
-    let report = compare(&frame, &reference.frame, &Tolerance::default(), Some(&reference.edge_mask))?;
+    let report = compare(
+        &frame,
+        &reference.frame,
+        &Tolerance::default(),
+        Some(&reference.edge_mask),
+    )?;
     print!("{report}");
-    ensure!(report.passed, "the host's ambient.glsl frame differs from the CPU reference");
+    ensure!(
+        report.passed,
+        "the host's ambient.glsl frame differs from the CPU reference"
+    );
     // The centre pixel sees the normal +Z (up to the tessellation): l_A(+Z) from the CPU model.
     let centre = frame.at(size / 2, size / 2).truncate();
     let expected = model.eval(Vec3::Z);
     let rel = (centre - expected).abs().max_element() / expected.max_element().max(1e-6);
     println!("centre pixel {centre} vs l_A(+Z) = {expected} (relative difference {rel:.2e})");
-    ensure!(rel < 2e-2, "centre pixel {centre} is not l_A(+Z) = {expected}");
+    ensure!(
+        rel < 2e-2,
+        "centre pixel {centre} is not l_A(+Z) = {expected}"
+    );
     Ok(frame)
 }
 
@@ -229,9 +249,15 @@ fn draw(scene: &Scene, model: &AmbientModel) -> anyhow::Result<Frame> {
         .zip(&mesh.normals)
         .map(|(p, n)| [p.x, p.y, p.z, n.x, n.y, n.z])
         .collect();
-    let mut vb = host.buffer((vertices.len() * 24) as u64, vk::BufferUsageFlags::VERTEX_BUFFER)?;
+    let mut vb = host.buffer(
+        (vertices.len() * 24) as u64,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+    )?;
     vb.write(bytemuck::cast_slice(&vertices));
-    let mut ib = host.buffer((mesh.indices.len() * 4) as u64, vk::BufferUsageFlags::INDEX_BUFFER)?;
+    let mut ib = host.buffer(
+        (mesh.indices.len() * 4) as u64,
+        vk::BufferUsageFlags::INDEX_BUFFER,
+    )?;
     ib.write(bytemuck::cast_slice(&mesh.indices));
     let color = host.image(
         size,
@@ -239,7 +265,10 @@ fn draw(scene: &Scene, model: &AmbientModel) -> anyhow::Result<Frame> {
         format,
         vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
     )?;
-    let readback = host.buffer(size as u64 * size as u64 * 16, vk::BufferUsageFlags::TRANSFER_DST)?;
+    let readback = host.buffer(
+        size as u64 * size as u64 * 16,
+        vk::BufferUsageFlags::TRANSFER_DST,
+    )?;
     let view_proj = scene.camera.view_projection(1.0).to_cols_array();
 
     // SAFETY: plain Vulkan object creation and recording on the host's live device; every
@@ -359,8 +388,14 @@ fn draw(scene: &Scene, model: &AmbientModel) -> anyhow::Result<Frame> {
             .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .image(color.image)
             .subresource_range(range)];
-        d.cmd_pipeline_barrier2(cb, &vk::DependencyInfo::default().image_memory_barriers(&to_attachment));
-        let extent = vk::Extent2D { width: size, height: size };
+        d.cmd_pipeline_barrier2(
+            cb,
+            &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
+        );
+        let extent = vk::Extent2D {
+            width: size,
+            height: size,
+        };
         let attachments = [vk::RenderingAttachmentInfo::default()
             .image_view(color.view)
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
@@ -388,7 +423,13 @@ fn draw(scene: &Scene, model: &AmbientModel) -> anyhow::Result<Frame> {
         d.cmd_set_scissor(cb, 0, &[extent.into()]);
         d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline);
         d.cmd_bind_descriptor_sets(cb, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
-        d.cmd_push_constants(cb, layout, vk::ShaderStageFlags::VERTEX, 0, bytemuck::cast_slice(&view_proj));
+        d.cmd_push_constants(
+            cb,
+            layout,
+            vk::ShaderStageFlags::VERTEX,
+            0,
+            bytemuck::cast_slice(&view_proj),
+        );
         d.cmd_bind_vertex_buffers(cb, 0, &[vb.buffer], &[0]);
         d.cmd_bind_index_buffer(cb, ib.buffer, 0, vk::IndexType::UINT32);
         d.cmd_draw_indexed(cb, mesh.indices.len() as u32, 1, 0, 0, 0);
@@ -402,7 +443,10 @@ fn draw(scene: &Scene, model: &AmbientModel) -> anyhow::Result<Frame> {
             .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
             .image(color.image)
             .subresource_range(range)];
-        d.cmd_pipeline_barrier2(cb, &vk::DependencyInfo::default().image_memory_barriers(&to_copy));
+        d.cmd_pipeline_barrier2(
+            cb,
+            &vk::DependencyInfo::default().image_memory_barriers(&to_copy),
+        );
         host.record_copy_to_buffer(cb, &color, 16, &readback);
         host.submit_and_wait(&[cb])?;
 

@@ -46,7 +46,8 @@ pub fn run(width: u32, height: u32) -> anyhow::Result<Frame> {
         // Uploads and pipelines now, so the frame loop below never waits.
         renderer.prepare(&scene)?;
         // SAFETY: the host's image and view, alive until after the submission completes.
-        let image = unsafe { ExternalImage::new_2d(color.image, color.view, format, width, height) };
+        let image =
+            unsafe { ExternalImage::new_2d(color.image, color.view, format, width, height) };
         let mut cbs = Vec::new();
         for frame in 0..3 {
             let cb = host.begin()?;
@@ -84,7 +85,10 @@ pub fn run(width: u32, height: u32) -> anyhow::Result<Frame> {
         Some(&reference.edge_mask),
     )?;
     print!("{report}");
-    ensure!(report.passed, "the embedded frame differs from the CPU reference");
+    ensure!(
+        report.passed,
+        "the embedded frame differs from the CPU reference"
+    );
     host.destroy_image(color);
     host.destroy_buffer(readback);
     host.finish()?;

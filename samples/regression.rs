@@ -36,14 +36,27 @@ pub fn scene() -> Scene {
     SceneBuilder::new()
         .named("regression sample")
         .size(96, 72)
-        .camera(CameraDesc::perspective([2.0, 2.5, 5.0], [0.0, 0.5, 0.0], 45.0))
-        .object(ObjectDesc::plane().scale(4.0).material(MaterialDesc::new().diffuse([0.5; 3])))
+        .camera(CameraDesc::perspective(
+            [2.0, 2.5, 5.0],
+            [0.0, 0.5, 0.0],
+            45.0,
+        ))
+        .object(
+            ObjectDesc::plane()
+                .scale(4.0)
+                .material(MaterialDesc::new().diffuse([0.5; 3])),
+        )
         .object(
             ObjectDesc::sphere()
                 .segments(32)
                 .rings(16)
                 .translation([-0.8, 1.0, 0.0])
-                .material(MaterialDesc::new().diffuse([0.2, 0.4, 0.8]).specular([0.6; 3]).shininess(40.0)),
+                .material(
+                    MaterialDesc::new()
+                        .diffuse([0.2, 0.4, 0.8])
+                        .specular([0.6; 3])
+                        .shininess(40.0),
+                ),
         )
         .object(
             ObjectDesc::cube()
@@ -52,7 +65,16 @@ pub fn scene() -> Scene {
                 .translation([1.0, 0.5, 0.3])
                 .material(MaterialDesc::new().diffuse([0.8, 0.5, 0.2])),
         )
-        .light(LightDesc::spot([3.0, 3.0, 2.5], [0.0, 4.0, 1.0], [0.0, -1.0, -0.2], 15.0, 35.0).decay(1.0))
+        .light(
+            LightDesc::spot(
+                [3.0, 3.0, 2.5],
+                [0.0, 4.0, 1.0],
+                [0.0, -1.0, -0.2],
+                15.0,
+                35.0,
+            )
+            .decay(1.0),
+        )
         .light(LightDesc::directional([0.3, 0.3, 0.35], [-0.4, 1.0, 0.5]))
         .ambient(lecture)
         .build()
@@ -87,17 +109,32 @@ pub fn run() -> anyhow::Result<Report> {
     let golden = golden_path();
     if std::env::var("AMBIT_UPDATE_GOLDEN").is_ok_and(|v| v == "1") {
         let reference = reference_render(&scene, &ReferenceOptions::default())?;
-        let r = compare(&frame, &reference.frame, &Tolerance::default(), Some(&reference.edge_mask))?;
-        ensure!(r.passed, "not blessing: the frame differs from the CPU reference\n{r}");
+        let r = compare(
+            &frame,
+            &reference.frame,
+            &Tolerance::default(),
+            Some(&reference.edge_mask),
+        )?;
+        ensure!(
+            r.passed,
+            "not blessing: the frame differs from the CPU reference\n{r}"
+        );
         DisplayImage::from_frame(&frame).save_png(&golden, PngCompression::Best)?;
         println!("wrote {}", golden.display());
     }
     if !golden.is_file() {
-        bail!("{} is missing; bless it with AMBIT_UPDATE_GOLDEN=1", golden.display());
+        bail!(
+            "{} is missing; bless it with AMBIT_UPDATE_GOLDEN=1",
+            golden.display()
+        );
     }
     let report = check_against_golden(&frame, &golden)?;
     print!("{report}");
-    ensure!(report.passed, "the frame differs from the golden {}", golden.display());
+    ensure!(
+        report.passed,
+        "the frame differs from the golden {}",
+        golden.display()
+    );
     Ok(report)
 }
 

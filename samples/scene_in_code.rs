@@ -23,9 +23,17 @@ pub fn scene() -> Result<Scene, ambit::scene::SceneError> {
         .named("scene_in_code sample")
         .size(128, 96)
         .background([0.02, 0.02, 0.03])
-        .camera(CameraDesc::perspective([0.0, 1.6, 6.0], [0.0, 0.7, 0.0], 40.0))
+        .camera(CameraDesc::perspective(
+            [0.0, 1.6, 6.0],
+            [0.0, 0.7, 0.0],
+            40.0,
+        ))
         .object(ObjectDesc::plane().scale(5.0))
-        .light(LightDesc::point([6.0, 5.5, 5.0], [1.5, 3.0, 2.0]).distance(1.0).decay(2.0))
+        .light(
+            LightDesc::point([6.0, 5.5, 5.0], [1.5, 3.0, 2.0])
+                .distance(1.0)
+                .decay(2.0),
+        )
         .ambient(AmbientSpec::sh(&[
             [0.20, 0.22, 0.25],
             [0.02, 0.01, 0.00],
@@ -82,7 +90,12 @@ pub fn run(out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
         png.display()
     );
     let reference = reference_render(&scene, &ReferenceOptions::default())?;
-    let report = compare(&frame, &reference.frame, &Tolerance::default(), Some(&reference.edge_mask))?;
+    let report = compare(
+        &frame,
+        &reference.frame,
+        &Tolerance::default(),
+        Some(&reference.edge_mask),
+    )?;
     print!("{report}");
     ensure!(report.passed, "the frame differs from the CPU reference");
     Ok((png, exr))

@@ -8,14 +8,19 @@
 mod host;
 
 #[path = "../samples/ambient_only.rs"]
+#[allow(dead_code)]
 mod ambient_only;
 #[path = "../samples/embed.rs"]
+#[allow(dead_code)]
 mod embed;
 #[path = "../samples/profile.rs"]
+#[allow(dead_code)]
 mod profile;
 #[path = "../samples/regression.rs"]
+#[allow(dead_code)]
 mod regression;
 #[path = "../samples/scene_in_code.rs"]
+#[allow(dead_code)]
 mod scene_in_code;
 
 mod common;
@@ -73,16 +78,25 @@ fn from_raw_names_a_missing_feature() {
         dynamic_rendering: true,
         synchronization2: false,
     };
-    let err = Gpu::from_raw(raw).err().expect("must be refused").to_string();
+    let err = Gpu::from_raw(raw)
+        .err()
+        .expect("must be refused")
+        .to_string();
     assert!(err.contains("synchronization2"), "{err}");
     assert!(err.contains("VkDeviceCreateInfo"), "{err}");
     let mut raw = host.raw_gpu();
     raw.instance_api_version = ambit::vk::raw::API_VERSION_1_2;
-    let err = Gpu::from_raw(raw).err().expect("must be refused").to_string();
+    let err = Gpu::from_raw(raw)
+        .err()
+        .expect("must be refused")
+        .to_string();
     assert!(err.contains("apiVersion 1.2"), "{err}");
     let mut raw = host.raw_gpu();
     raw.queue_family = 99;
-    let err = Gpu::from_raw(raw).err().expect("must be refused").to_string();
+    let err = Gpu::from_raw(raw)
+        .err()
+        .expect("must be refused")
+        .to_string();
     assert!(err.contains("queue family 99"), "{err}");
     host.finish().unwrap();
 }

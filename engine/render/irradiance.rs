@@ -144,7 +144,11 @@ impl IrradianceFilter {
     }
 
     /// The nodes of `env` for a `resolution`² cube in `mode` (every sample, or a pyramid cut).
-    fn nodes(env: &Environment, resolution: u32, mode: FilterMode) -> Result<Vec<EnvNode>, VkError> {
+    fn nodes(
+        env: &Environment,
+        resolution: u32,
+        mode: FilterMode,
+    ) -> Result<Vec<EnvNode>, VkError> {
         if env.samples.is_empty() {
             return Err(VkError::Zero {
                 what: "environment sample count",

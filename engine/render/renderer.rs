@@ -717,13 +717,8 @@ impl Renderer {
             )?;
             self.sets.insert(set_key, set);
         }
-        let uniforms = FrameUniforms::with_packed_ambient(
-            &scene.camera,
-            width,
-            height,
-            &scene.lights,
-            packed,
-        );
+        let uniforms =
+            FrameUniforms::with_packed_ambient(&scene.camera, width, height, &scene.lights, packed);
         let b = scene.background;
         Ok(FrameSetup {
             plan,
@@ -859,15 +854,21 @@ impl Renderer {
                     Some(Attachment::External(d.image))
                 }
                 (None, Some(own)) => {
-                    rec.barrier(
-                        &[(own, ImageState::Undefined, ImageState::DepthAttachment)],
-                        &[],
-                    );
+                    // From the tracked state: after the first frame, a depth-to-depth barrier
+                    // orders this frame's depth writes after the previous frame's (frames may
+                    // be in flight together).
+                    rec.transition(&[(own, ImageState::DepthAttachment)], &[]);
                     Some(Attachment::Own(own))
                 }
                 (None, None) => None,
             };
-            this.record_draws(rec, &setup, scene, Attachment::External(target.color.image), depth);
+            this.record_draws(
+                rec,
+                &setup,
+                scene,
+                Attachment::External(target.color.image),
+                depth,
+            );
             rec.external_barrier(target.color.image, color_state, target.color.to);
             if let Some(d) = &target.depth {
                 rec.external_barrier(d.image, depth_state, d.to);

@@ -444,7 +444,11 @@ impl AmbientSpec {
 
     /// `model = "sh4"` or `"sh9"` by the number of coefficients (lecture order).
     pub fn sh(coefficients: &[[f32; 3]]) -> AmbientSpec {
-        let model = if coefficients.len() == 4 { "sh4" } else { "sh9" };
+        let model = if coefficients.len() == 4 {
+            "sh4"
+        } else {
+            "sh9"
+        };
         AmbientSpec {
             coefficients: Some(coefficients.to_vec()),
             ..Self::model(model)
@@ -555,7 +559,13 @@ mod tests {
         let built_err = SceneBuilder::new()
             .size(64, 48)
             .camera(CameraDesc::perspective([0.0, 1.0, 5.0], [0.0; 3], 50.0))
-            .light(LightDesc::spot([1.0; 3], [0.0, 3.0, 0.0], [0.0, -1.0, 0.0], 10.0, 5.0))
+            .light(LightDesc::spot(
+                [1.0; 3],
+                [0.0, 3.0, 0.0],
+                [0.0, -1.0, 0.0],
+                10.0,
+                5.0,
+            ))
             .build()
             .unwrap_err();
         assert_eq!(built_err, file_err);

@@ -16,6 +16,7 @@ use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
+pub use file::builder;
 pub use file::{default_scene, load_scene, parse_scene};
 pub use mesh::Mesh;
 

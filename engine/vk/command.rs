@@ -262,6 +262,7 @@ impl<'a> Recorder<'a> {
                         ImageState::ComputeWrite
                             | ImageState::TransferDst
                             | ImageState::ColorAttachment
+                            | ImageState::DepthAttachment
                     )
             })
             .collect();

@@ -6,8 +6,8 @@ use ash::vk;
 
 use super::device::{Counters, Gpu, Shared};
 use super::error::{Check, VkError};
-use super::pipeline::Program;
 use super::external::ExternalImage;
+use super::pipeline::Program;
 use super::resources::{Buffer, Image, Sampler};
 
 /// What to bind at one binding of set 0.

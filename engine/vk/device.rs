@@ -304,8 +304,11 @@ fn check_requirements(raw: &RawGpu) -> Result<(), VkError> {
             .get_physical_device_features2(raw.physical_device, &mut features2)
     };
     let supported = EnabledFeatures::from_vulkan13(&supported13);
-    for ((name, enabled), (_, available)) in
-        raw.enabled_features.list().into_iter().zip(supported.list())
+    for ((name, enabled), (_, available)) in raw
+        .enabled_features
+        .list()
+        .into_iter()
+        .zip(supported.list())
     {
         if !available {
             return gap(
@@ -395,7 +398,6 @@ fn device_info(
         validation,
     }
 }
-
 
 struct Candidate {
     physical: vk::PhysicalDevice,

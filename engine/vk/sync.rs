@@ -263,20 +263,38 @@ mod tests {
         let mut t = StateTracker::default();
         let committed = ImageState::ShaderRead;
         assert_eq!(
-            t.transition(7, committed, ImageState::TransferDst, ImageState::TransferSrc),
+            t.transition(
+                7,
+                committed,
+                ImageState::TransferDst,
+                ImageState::TransferSrc
+            ),
             Err(StateMismatch {
                 declared: ImageState::TransferDst,
                 actual: ImageState::ShaderRead
             })
         );
-        t.transition(7, committed, ImageState::ShaderRead, ImageState::TransferSrc)
-            .unwrap();
+        t.transition(
+            7,
+            committed,
+            ImageState::ShaderRead,
+            ImageState::TransferSrc,
+        )
+        .unwrap();
         assert_eq!(t.current(7, committed), ImageState::TransferSrc);
         // Undefined discards whatever the image holds.
-        t.transition(7, committed, ImageState::Undefined, ImageState::ColorAttachment)
-            .unwrap();
+        t.transition(
+            7,
+            committed,
+            ImageState::Undefined,
+            ImageState::ColorAttachment,
+        )
+        .unwrap();
         assert_eq!(t.finals(), &[(7, ImageState::ColorAttachment)]);
-        assert_eq!(t.current(8, ImageState::DepthAttachment), ImageState::DepthAttachment);
+        assert_eq!(
+            t.current(8, ImageState::DepthAttachment),
+            ImageState::DepthAttachment
+        );
         for s in ALL_IMAGE_STATES {
             assert_eq!(state_from_u8(state_to_u8(s)), s);
         }

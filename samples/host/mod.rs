@@ -35,7 +35,9 @@ unsafe extern "system" fn on_message(
         let text = if data.p_message.is_null() {
             String::new()
         } else {
-            CStr::from_ptr(data.p_message).to_string_lossy().into_owned()
+            CStr::from_ptr(data.p_message)
+                .to_string_lossy()
+                .into_owned()
         };
         (&*(user as *const Messages), text)
     };
@@ -123,7 +125,11 @@ impl Host {
         let app = vk::ApplicationInfo::default()
             .application_name(c"ambit host sample")
             .api_version(vk::API_VERSION_1_3);
-        let layers = if validation { vec![layer.as_ptr()] } else { vec![] };
+        let layers = if validation {
+            vec![layer.as_ptr()]
+        } else {
+            vec![]
+        };
         let extensions = [ash::ext::debug_utils::NAME.as_ptr()];
         let messages = Box::into_raw(Box::<Messages>::default());
         let messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
@@ -155,10 +161,11 @@ impl Host {
                 // SAFETY: `p` belongs to `instance`.
                 let props = unsafe { instance.get_physical_device_properties(p) };
                 // SAFETY: as above.
-                let families =
-                    unsafe { instance.get_physical_device_queue_family_properties(p) };
+                let families = unsafe { instance.get_physical_device_queue_family_properties(p) };
                 let wanted = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
-                let family = families.iter().position(|f| f.queue_flags.contains(wanted))?;
+                let family = families
+                    .iter()
+                    .position(|f| f.queue_flags.contains(wanted))?;
                 (props.api_version >= vk::API_VERSION_1_3).then_some((p, family as u32))
             })
             .context("no Vulkan 1.3 device with a graphics + compute queue")?;
@@ -208,13 +215,22 @@ impl Host {
         }
     }
 
-    fn memory(&self, req: vk::MemoryRequirements, flags: vk::MemoryPropertyFlags) -> anyhow::Result<vk::DeviceMemory> {
+    fn memory(
+        &self,
+        req: vk::MemoryRequirements,
+        flags: vk::MemoryPropertyFlags,
+    ) -> anyhow::Result<vk::DeviceMemory> {
         // SAFETY: live physical device.
-        let props = unsafe { self.instance.get_physical_device_memory_properties(self.physical) };
+        let props = unsafe {
+            self.instance
+                .get_physical_device_memory_properties(self.physical)
+        };
         let index = (0..props.memory_type_count)
             .find(|&i| {
                 req.memory_type_bits & (1 << i) != 0
-                    && props.memory_types[i as usize].property_flags.contains(flags)
+                    && props.memory_types[i as usize]
+                        .property_flags
+                        .contains(flags)
             })
             .context("no suitable memory type")?;
         let info = vk::MemoryAllocateInfo::default()
@@ -225,12 +241,23 @@ impl Host {
     }
 
     /// A 2D image with device-local memory and a 2D view.
-    pub fn image(&self, width: u32, height: u32, format: vk::Format, usage: vk::ImageUsageFlags) -> anyhow::Result<HostImage> {
+    pub fn image(
+        &self,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+    ) -> anyhow::Result<HostImage> {
         self.make_image(width, height, 1, format, usage)
     }
 
     /// A cube-compatible image of six `size²` layers with a 2D-array view of all six.
-    pub fn cube_image(&self, size: u32, format: vk::Format, usage: vk::ImageUsageFlags) -> anyhow::Result<HostImage> {
+    pub fn cube_image(
+        &self,
+        size: u32,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+    ) -> anyhow::Result<HostImage> {
         self.make_image(size, size, 6, format, usage)
     }
 
@@ -251,7 +278,11 @@ impl Host {
             .flags(flags)
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
-            .extent(vk::Extent3D { width, height, depth: 1 })
+            .extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            })
             .mip_levels(1)
             .array_layers(layers)
             .samples(vk::SampleCountFlags::TYPE_1)
@@ -286,7 +317,15 @@ impl Host {
                         .layer_count(layers),
                 );
             let view = self.device.create_image_view(&view_info, None)?;
-            Ok(HostImage { image, view, memory, format, width, height, layers })
+            Ok(HostImage {
+                image,
+                view,
+                memory,
+                format,
+                width,
+                height,
+                layers,
+            })
         }
     }
 
@@ -301,11 +340,16 @@ impl Host {
                 vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
             )?;
             self.device.bind_buffer_memory(buffer, memory, 0)?;
-            let ptr = self
-                .device
-                .map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty())?
-                as *mut u8;
-            Ok(HostBuffer { buffer, memory, ptr, size })
+            let ptr =
+                self.device
+                    .map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty())?
+                    as *mut u8;
+            Ok(HostBuffer {
+                buffer,
+                memory,
+                ptr,
+                size,
+            })
         }
     }
 
@@ -335,7 +379,9 @@ impl Host {
             for cb in cbs {
                 self.device.end_command_buffer(*cb)?;
             }
-            let fence = self.device.create_fence(&vk::FenceCreateInfo::default(), None)?;
+            let fence = self
+                .device
+                .create_fence(&vk::FenceCreateInfo::default(), None)?;
             let submit = vk::SubmitInfo::default().command_buffers(cbs);
             self.device.queue_submit(self.queue, &[submit], fence)?;
             self.device.wait_for_fences(&[fence], true, u64::MAX)?;
@@ -347,14 +393,24 @@ impl Host {
 
     /// Records: every layer of `image` (in `TRANSFER_SRC_OPTIMAL`) copied tightly into
     /// `buffer`, layer after layer, made visible to the host.
-    pub fn record_copy_to_buffer(&self, cb: vk::CommandBuffer, image: &HostImage, texel: u32, buffer: &HostBuffer) {
+    pub fn record_copy_to_buffer(
+        &self,
+        cb: vk::CommandBuffer,
+        image: &HostImage,
+        texel: u32,
+        buffer: &HostBuffer,
+    ) {
         let region = vk::BufferImageCopy::default()
             .image_subresource(
                 vk::ImageSubresourceLayers::default()
                     .aspect_mask(vk::ImageAspectFlags::COLOR)
                     .layer_count(image.layers),
             )
-            .image_extent(vk::Extent3D { width: image.width, height: image.height, depth: 1 });
+            .image_extent(vk::Extent3D {
+                width: image.width,
+                height: image.height,
+                depth: 1,
+            });
         assert!(buffer.size >= (image.width * image.height * texel * image.layers) as u64);
         let to_host = [vk::BufferMemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::COPY)
@@ -403,7 +459,10 @@ impl Host {
     pub fn check_validation(&self) -> anyhow::Result<()> {
         // SAFETY: `messages` lives until `drop`.
         let m = unsafe { &*self.messages };
-        let (e, w) = (m.errors.load(Ordering::SeqCst), m.warnings.load(Ordering::SeqCst));
+        let (e, w) = (
+            m.errors.load(Ordering::SeqCst),
+            m.warnings.load(Ordering::SeqCst),
+        );
         if e + w > 0 {
             bail!(
                 "validation reported {e} errors and {w} warnings:\n{}",
@@ -420,7 +479,10 @@ impl Host {
         // SAFETY: the messenger is destroyed; nothing refers to `messages` any more.
         let m = unsafe { Box::from_raw(self.messages) };
         self.messages = std::ptr::null_mut();
-        let (e, w) = (m.errors.load(Ordering::SeqCst), m.warnings.load(Ordering::SeqCst));
+        let (e, w) = (
+            m.errors.load(Ordering::SeqCst),
+            m.warnings.load(Ordering::SeqCst),
+        );
         if e + w > 0 {
             bail!(
                 "validation reported {e} errors and {w} warnings:\n{}",
