@@ -25,5 +25,6 @@ pub mod regress;
 pub mod render;
 pub mod scene;
 pub mod stats;
+pub mod study;
 pub mod testdata;
 pub mod vk;

@@ -73,7 +73,7 @@ void main() {
 #endif
 #ifdef AMBIENT_MODEL
 #if AMBIENT_MODEL != 0
-    c += ambient_radiance(uint(AMBIENT_MODEL), n) * material.ambient.xyz;
+    c += ambient_fixed(n) * material.ambient.xyz;
 #endif
 #else
     c += ambient_radiance(frame.ambient_model, n) * material.ambient.xyz;

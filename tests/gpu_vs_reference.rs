@@ -277,6 +277,7 @@ fn real_gltf_models_match_the_reference() {
                     color: glam::Vec3::splat(0.15),
                 }),
                 background: glam::Vec3::ZERO,
+                ambient_auto: None,
             };
             let name = path.strip_prefix(&data).unwrap().display().to_string();
             judge(&mut renderer, &name, &scene);

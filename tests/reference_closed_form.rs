@@ -48,6 +48,7 @@ fn scene(size: (u32, u32), camera: Camera, objects: Vec<Object>, ambient: Ambien
         lights: Vec::new(),
         ambient: Ambient::Model(ambient),
         background: Vec3::new(0.0, 0.0, 0.25),
+        ambient_auto: None,
     }
 }
 

@@ -60,6 +60,7 @@ fn flat_scene(objects: Vec<Object>) -> Scene {
         lights: vec![],
         ambient: Ambient::Model(AmbientModel::None),
         background: Vec3::new(0.25, 0.5, 0.75),
+        ambient_auto: None,
     }
 }
 

@@ -8,9 +8,10 @@ use anyhow::{bail, Result};
 use clap::Subcommand;
 
 use ambit::frame::Frame;
+use ambit::lighting::auto::{self, CostTable};
 use ambit::lighting::environment::Environment;
 use ambit::lighting::equirect::Equirect;
-use ambit::lighting::fit::{fit, CubemapMethod, FitOptions};
+use ambit::lighting::fit::{fit, CubemapMethod, FitOptions, FitReport, FitResult};
 use ambit::lighting::sh::Window;
 use ambit::lighting::AmbientKind;
 use ambit::render::irradiance::IrradianceFilter;
@@ -27,9 +28,17 @@ pub enum AmbientCommand {
         /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
         #[arg(long)]
         env: PathBuf,
-        /// constant, hemispheric, sh4, sh9, cubemap or six_direction.
+        /// constant, hemispheric, sh4, sh9, cubemap, six_direction, or auto (the cheapest
+        /// setting whose relative RMSE is within --max-error).
         #[arg(long)]
         model: String,
+        /// Budget of `--model auto`: largest relative RMSE against the exact E/π.
+        #[arg(long)]
+        max_error: Option<f64>,
+        /// `--model auto`: rank candidates by the frame times measured in this study.json
+        /// (else by static cost).
+        #[arg(long)]
+        costs: Option<PathBuf>,
         /// Face size of the cubemap model.
         #[arg(long, default_value_t = 16)]
         resolution: u32,
@@ -79,10 +88,28 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
         AmbientCommand::Fit {
             env,
             model,
+            max_error,
+            costs,
+            json,
+            ..
+        } if model == "auto" => ambient_fit_auto(env, *max_error, costs.as_deref(), *json),
+        AmbientCommand::Fit {
+            env,
+            model,
+            max_error,
+            costs,
+            ..
+        } if max_error.is_some() || costs.is_some() => {
+            bail!("--model {model}: --max-error and --costs only apply to --model auto")
+        }
+        AmbientCommand::Fit {
+            env,
+            model,
             resolution,
             window,
             from_sh9,
             json,
+            ..
         } => ambient_fit(
             env,
             model,
@@ -206,6 +233,80 @@ fn ambient_fit(
     println!(
         "# fit error vs exact E/pi on {} normals: relative RMSE {:.4}, max error {:.4}, min value {:.4}",
         options.report_normals, r.relative_rmse, r.max_error, r.min_value
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `ambient fit --model auto`: every candidate's error and cost, and the winner.
+fn ambient_fit_auto(
+    env: &Path,
+    max_error: Option<f64>,
+    costs: Option<&Path>,
+    json: bool,
+) -> Result<ExitCode> {
+    let Some(max_error) = max_error else {
+        bail!("--model auto needs --max-error E (largest relative RMSE, e.g. 0.05)");
+    };
+    let costs = match costs {
+        Some(path) => CostTable::load(path)?,
+        None => CostTable::Static,
+    };
+    let bar = progress();
+    bar.set_message(format!("loading {}", env.display()));
+    let environment = load_environment(env)?;
+    bar.set_message("fitting every candidate");
+    let choice = auto::choose(&environment, max_error, &costs)
+        .map_err(|e| anyhow::anyhow!("--env {}: {e}", env.display()))?;
+    bar.finish_and_clear();
+    if json {
+        let mut value = serde_json::to_value(&choice)?;
+        value["parameters"] = match choice.setting {
+            auto::Setting::Cubemap(r) => serde_json::json!({
+                "model": "cubemap",
+                "environment": env.display().to_string(),
+                "resolution": r,
+            }),
+            _ => {
+                let w = choice.winner();
+                serde_json::to_value(FitResult {
+                    model: w.fitted.clone(),
+                    report: FitReport {
+                        relative_rmse: w.rel_rmse,
+                        max_error: w.max_error,
+                        min_value: w.min_value,
+                    },
+                })?
+            }
+        };
+        println!("{}", serde_json::to_string_pretty(&value)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "# {:<20} {:>10} {:>10} {:>10} {:>12} {:>8}  within {}",
+        "setting", "rel RMSE", "max err", "min value", "cost", "bytes", max_error
+    );
+    for c in &choice.candidates {
+        println!(
+            "# {:<20} {:>10.5} {:>10.5} {:>10.5} {:>12.4} {:>8}  {}",
+            c.setting.name(),
+            c.rel_rmse,
+            c.max_error,
+            c.min_value,
+            c.cost,
+            c.bytes,
+            if c.setting == choice.setting {
+                "chosen"
+            } else if c.within_budget {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+    }
+    println!("# {}", choice.explain());
+    println!(
+        "chosen = \"{}\"  # setting {}",
+        choice.chosen, choice.setting
     );
     Ok(ExitCode::SUCCESS)
 }

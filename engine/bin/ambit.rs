@@ -5,6 +5,7 @@ mod ambient;
 mod bench;
 mod regress;
 mod render;
+mod study;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -148,6 +149,9 @@ enum Command {
     /// Render a suite of scenes and compare each with its golden image (exit 0 all pass,
     /// 1 any fails, 2 the suite is broken).
     Regress(regress::RegressArgs),
+    /// Accuracy against exact irradiance and GPU cost of every ambient setting on every
+    /// environment, in one run: study.json, study.md and pareto.png.
+    Study(study::StudyArgs),
 }
 
 fn gpu_options(cli: &Cli) -> GpuOptions {
@@ -189,6 +193,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Command::Info => info(cli),
         Command::Regress(args) => Ok(regress::run(args, &gpu_options(cli))),
+        Command::Study(args) => study::run(&gpu_options(cli), args),
         Command::Ambient(cmd) => ambient::run(cmd, &gpu_options(cli)),
         Command::Render {
             scene,

@@ -134,6 +134,23 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
             p.display().to_string()
         });
     if args.explain {
+        if let Some(choice) = &scene.ambient_auto {
+            println!("ambient: {}", choice.explain());
+            for c in &choice.candidates {
+                println!(
+                    "  - {:<20} relative RMSE {:.5}, cost {:.4}, {} bytes{}",
+                    c.setting.name(),
+                    c.rel_rmse,
+                    c.cost,
+                    c.bytes,
+                    if c.within_budget {
+                        ""
+                    } else {
+                        " (over budget)"
+                    }
+                );
+            }
+        }
         if args.reference {
             println!("CPU reference: f64 shading of every term, no variants");
         } else {

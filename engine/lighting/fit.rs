@@ -186,7 +186,7 @@ pub fn fit(
     // One pyramid serves the report and the fits that need exact irradiance.
     let pyramid = Pyramid::new(env);
     let reference = Reference::from_pyramid(&pyramid, options.report_normals);
-    let model = fit_model_with(env, Some(&pyramid), kind, options)?;
+    let model = fit_model_using(env, Some(&pyramid), kind, options)?;
     let report = reference.report(&model);
     Ok(FitResult { model, report })
 }
@@ -209,11 +209,12 @@ pub fn fit_model(
     kind: AmbientKind,
     options: &FitOptions,
 ) -> Result<AmbientModel, FitError> {
-    fit_model_with(env, None, kind, options)
+    fit_model_using(env, None, kind, options)
 }
 
-/// [`fit_model`] with the environment's pyramid when the caller has built it already.
-fn fit_model_with(
+/// [`fit_model`] with the environment's pyramid when the caller has built it already (else it
+/// is built here when the model needs it).
+pub fn fit_model_using(
     env: &Environment,
     pyramid: Option<&Pyramid>,
     kind: AmbientKind,

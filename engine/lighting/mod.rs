@@ -10,9 +10,11 @@
 //!   [`pyramid`]: the environment's energy-preserving downsampling pyramid behind both, and
 //!   the bounded-error cut the GPU filter sums.
 //! - [`nnls`], [`mod@fit`]: fitting each model to an environment, and fit reports.
+//! - [`auto`]: the study's settings, their costs, and `model = "auto"`.
 #![forbid(unsafe_code)]
 
 pub mod ambient;
+pub mod auto;
 pub mod cubemap;
 pub mod environment;
 pub mod equirect;

@@ -160,6 +160,67 @@ pub fn irradiance_over_pi(l: &ShCoeffs, n: DVec3) -> DVec3 {
         .sum()
 }
 
+/// Filament cmgen's automatic window (`--sh-window auto`, its default): sinc⁴
+/// ([`Window::Sinc4`]) with the largest cutoff at which every channel of the windowed SH9
+/// irradiance stays non-negative over the sphere. The cutoff is found as cmgen does: per
+/// channel, bisection from `[3, 13]` bands (13 = 4·3 + 1) for at most 16 steps or until the
+/// bracket is under 0.1 band, keeping the lower (non-negative) end; the smallest over the
+/// channels wins. The minimum over the sphere is [`min_irradiance_over_pi`] (a numerical
+/// search, not cmgen's closed form).
+pub fn cmgen_window(l: &ShCoeffs) -> Window {
+    let mut cutoff = 13.0f64;
+    for channel in 0..3 {
+        let (mut lo, mut hi) = (3.0f64, cutoff);
+        for _ in 0..16 {
+            if lo + 0.1 >= hi {
+                break;
+            }
+            let m = 0.5 * (lo + hi);
+            if min_irradiance_over_pi(&Window::Sinc4 { w: m }.apply(l), channel) < 0.0 {
+                hi = m;
+            } else {
+                lo = m;
+            }
+        }
+        cutoff = cutoff.min(lo);
+    }
+    Window::Sinc4 { w: cutoff }
+}
+
+/// The minimum over unit normals of channel `channel` of [`irradiance_over_pi`]: the best of
+/// 2000 Fibonacci-sphere normals, each of the 8 best refined by a compass search on the sphere
+/// (steps halving from 0.05 rad to 1e-9 rad). The function is a quadratic polynomial on the
+/// sphere, smooth, so this finds its minimum to ~1e-12 of its scale.
+pub fn min_irradiance_over_pi(l: &ShCoeffs, channel: usize) -> f64 {
+    let f = |n: DVec3| irradiance_over_pi(l, n)[channel];
+    let mut starts: Vec<(f64, DVec3)> = crate::lighting::fit::fibonacci_sphere(2000)
+        .into_iter()
+        .map(|n| (f(n), n))
+        .collect();
+    starts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = f64::INFINITY;
+    for &(mut value, mut n) in starts.iter().take(8) {
+        let mut step = 0.05;
+        while step > 1e-9 {
+            let (t, b) = n.any_orthonormal_pair();
+            let mut moved = false;
+            for d in [t, -t, b, -b] {
+                let m = (n + d * step).normalize();
+                let v = f(m);
+                if v < value {
+                    (value, n, moved) = (v, m, true);
+                    break;
+                }
+            }
+            if !moved {
+                step *= 0.5;
+            }
+        }
+        best = best.min(value);
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -42,7 +42,7 @@ use super::error::SceneError;
 use super::gltf_import::{self, GltfScene};
 use super::{Ambient, Camera, Light, Material, Mesh, Object, Projection, Scene, MAX_LIGHTS};
 use crate::lighting::fit;
-use crate::lighting::{AmbientKind, AmbientModel};
+use crate::lighting::{auto, AmbientKind, AmbientModel};
 
 /// The largest accepted output width or height, in pixels.
 pub const MAX_IMAGE_SIZE: i64 = 16384;
@@ -162,6 +162,7 @@ pub fn default_scene() -> Scene {
             direction: Vec3::Y,
         }),
         background: Vec3::ZERO,
+        ambient_auto: None,
     }
 }
 
@@ -266,6 +267,7 @@ struct LightSpec {
 /// | `six_direction` | `positive_x` … `negative_z` (all six), or `preset = "lecture"` |
 /// | `cubemap` | `environment` (required), `resolution` (face size of the irradiance cube filtered on the GPU, 1..=256, default 16) |
 /// | any other model with `environment` | the model is fitted to the environment on load (`lighting::fit`); no other field |
+/// | `auto` | `environment` (required), `max_error` (default 0.05), `costs` (optional `study.json`): the cheapest setting within the budget (`lighting::auto`) |
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AmbientSpec {
@@ -286,6 +288,11 @@ pub struct AmbientSpec {
     pub environment: Option<String>,
     /// Face size of the irradiance cubemap (`cubemap` model).
     pub resolution: Option<i64>,
+    /// Largest relative RMSE of `l_A` against the exact `E/π` (`auto` model; default 0.05).
+    pub max_error: Option<f64>,
+    /// A `study.json` whose measured frame times rank the `auto` candidates (path relative to
+    /// the scene file); without it they are ranked by static cost.
+    pub costs: Option<String>,
 }
 
 impl AmbientSpec {
@@ -331,6 +338,8 @@ impl AmbientSpec {
         add("preset", self.preset.is_some());
         add("environment", self.environment.is_some());
         add("resolution", self.resolution.is_some());
+        add("max_error", self.max_error.is_some());
+        add("costs", self.costs.is_some());
         names
     }
 }
@@ -465,9 +474,13 @@ fn build_scene(ctx: &Ctx, spec: &SceneSpec) -> Result<Scene, SceneError> {
             ))
         }
     };
-    let ambient = match &spec.ambient {
-        Some(a) => ambient_from_spec(ctx, a)?,
-        None => Ambient::Model(AmbientModel::None),
+    let (ambient, ambient_auto) = match &spec.ambient {
+        Some(a) if a.model == "auto" => {
+            let (ambient, choice) = ambient_auto(ctx, a)?;
+            (ambient, Some(std::sync::Arc::new(choice)))
+        }
+        Some(a) => (ambient_from_spec(ctx, a)?, None),
+        None => (Ambient::Model(AmbientModel::None), None),
     };
     Ok(Scene {
         width,
@@ -477,6 +490,7 @@ fn build_scene(ctx: &Ctx, spec: &SceneSpec) -> Result<Scene, SceneError> {
         lights,
         ambient,
         background,
+        ambient_auto,
     })
 }
 
@@ -993,6 +1007,47 @@ fn six_direction(ctx: &Ctx, spec: &AmbientSpec) -> Result<AmbientModel, SceneErr
         out[k] = color(ctx, &field, required(ctx, &field, *c)?)?;
     }
     Ok(AmbientModel::SixDirection(out))
+}
+
+/// `model = "auto"`: the cheapest setting of [`auto::choose`] within `max_error`. An exact
+/// cubemap setting stays an environment for the renderer to filter (as `model = "cubemap"`);
+/// every other setting is its fitted model.
+fn ambient_auto(ctx: &Ctx, spec: &AmbientSpec) -> Result<(Ambient, auto::AutoChoice), SceneError> {
+    let present = spec.present_flags();
+    only_fields(
+        ctx,
+        "ambient",
+        &present,
+        &["environment", "max_error", "costs"],
+        "the \"auto\" ambient model",
+    )?;
+    let file = required(ctx, "ambient.environment", spec.environment.as_ref())?;
+    let max_error = spec.max_error.unwrap_or(0.05);
+    if !(max_error.is_finite() && max_error > 0.0) {
+        return Err(ctx.err(
+            "ambient.max_error",
+            format!("must be a positive number (got {max_error})"),
+        ));
+    }
+    let costs = match &spec.costs {
+        Some(c) => auto::CostTable::load(&ctx.base_dir.join(c))
+            .map_err(|e| ctx.err("ambient.costs", e.to_string()))?,
+        None => auto::CostTable::Static,
+    };
+    let path = ctx.base_dir.join(file);
+    let env = crate::lighting::environment::load(&path)
+        .map_err(|e| ctx.err("ambient.environment", e.to_string()))?
+        .environment();
+    let choice = auto::choose(&env, max_error, &costs)
+        .map_err(|e| ctx.err("ambient.max_error", format!("{}: {e}", path.display())))?;
+    let ambient = match choice.setting {
+        auto::Setting::Cubemap(resolution) => Ambient::FilteredCubemap {
+            environment: std::sync::Arc::new(env),
+            resolution,
+        },
+        _ => Ambient::Model(choice.winner().fitted.clone()),
+    };
+    Ok((ambient, choice))
 }
 
 /// Ambient terms computed from an environment image (`model = "cubemap"`, or any model with

@@ -123,4 +123,6 @@ pub struct Scene {
     pub ambient: Ambient,
     /// Linear colour of pixels no object covers.
     pub background: Vec3,
+    /// How `model = "auto"` chose [`Scene::ambient`], when it did.
+    pub ambient_auto: Option<std::sync::Arc<crate::lighting::auto::AutoChoice>>,
 }

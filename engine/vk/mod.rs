@@ -23,6 +23,7 @@ mod pipeline;
 mod query;
 mod resources;
 pub mod shader;
+pub mod spirv_cost;
 pub mod sync;
 
 pub use ash::vk as raw;

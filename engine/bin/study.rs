@@ -1,0 +1,159 @@
+//! `ambit study`: accuracy and cost of every ambient setting on every environment, in one run
+//! on one device; writes `study.json`, `study.md` and `pareto.png`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+
+use ambit::render::Renderer;
+use ambit::study::{self, chart, environments, report, StudyConfig, StudyEnvironment};
+use ambit::vk::{Gpu, GpuOptions};
+
+/// The `study` arguments.
+#[derive(Args)]
+pub struct StudyArgs {
+    /// Environments (equirect .hdr/.exr, KTX cubes); repeatable. Default: the five
+    /// Probulator probes (when the shared data is present) and four procedural ones.
+    #[arg(long)]
+    env: Vec<PathBuf>,
+    /// Scene file to render (its ambient is replaced by each setting). Default: the standard
+    /// scene, samples/scenes/study.toml.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Output folder for study.json, study.md and pareto.png.
+    #[arg(long, default_value = "study")]
+    out: PathBuf,
+    /// Small frames, few rounds, two environments (under a minute).
+    #[arg(long)]
+    quick: bool,
+    /// Also write the JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+/// Today's date, UTC, `YYYY-MM-DD` (days since the epoch to the civil calendar).
+fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// The environments to study (module docs of `ambit::study::environments`).
+fn environments(args: &StudyArgs) -> Result<Vec<StudyEnvironment>> {
+    let mut envs = Vec::new();
+    for path in &args.env {
+        envs.push(
+            environments::from_file(path).with_context(|| format!("--env {}", path.display()))?,
+        );
+    }
+    if envs.is_empty() {
+        let data = std::env::var_os("AMBIT_TEST_DATA")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from("../shared/data"));
+        envs = environments::probes(&data)?;
+        let procedural = environments::procedural();
+        if args.quick {
+            // One real probe (else the soft sky) and the sun: the hardest case.
+            envs.truncate(1);
+            if envs.is_empty() {
+                envs.push(procedural[0].clone());
+            }
+            envs.push(procedural[1].clone());
+        } else {
+            envs.extend(procedural);
+        }
+    } else if args.quick {
+        envs.truncate(2);
+    }
+    Ok(envs)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+/// Runs the study and writes its outputs.
+pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
+    if args.out.exists() && !args.out.is_dir() {
+        bail!("--out {}: exists and is not a folder", args.out.display());
+    }
+    if let Some(j) = &args.json {
+        crate::check_output(j, "json", "--json")?;
+    }
+    chart::font().map_err(anyhow::Error::msg)?;
+    let scene = match &args.scene {
+        Some(p) => ambit::scene::file::load_scene(p)?,
+        None => study::standard_scene(),
+    };
+    let envs = environments(args)?;
+    let config = if args.quick {
+        StudyConfig::quick()
+    } else {
+        StudyConfig::full()
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("--out {}: cannot create the folder", args.out.display()))?;
+    let gpu = Gpu::new(options)?;
+    let mut renderer = Renderer::new(&gpu)?;
+    let bar = indicatif::ProgressBar::new(1).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:40} [{bar:30}] {pos}/{len}, {elapsed} (eta {eta})",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    let result = study::run(
+        &mut renderer,
+        &scene,
+        &envs,
+        &config,
+        &today(),
+        &mut |done, total, msg| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+            bar.set_message(msg.to_string());
+        },
+    )?;
+    bar.finish_and_clear();
+    drop(renderer);
+    let json = serde_json::to_string_pretty(&report::json(&result))?;
+    write_atomic(&args.out.join("study.json"), json.as_bytes())?;
+    write_atomic(
+        &args.out.join("study.md"),
+        report::markdown(&result).as_bytes(),
+    )?;
+    let png = args.out.join("pareto.png");
+    let tmp = args.out.join("pareto.tmp.png");
+    chart::draw(&result, &tmp).map_err(anyhow::Error::msg)?;
+    std::fs::rename(&tmp, &png)?;
+    if let Some(j) = &args.json {
+        write_atomic(j, json.as_bytes())?;
+    }
+    println!(
+        "studied {} settings on {} environments ({} rows) on {}",
+        config.settings.len(),
+        result.environments.len(),
+        report::rows(&result).len(),
+        result.device
+    );
+    for name in ["study.json", "study.md", "pareto.png"] {
+        println!("wrote {}", args.out.join(name).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

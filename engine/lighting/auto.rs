@@ -1,0 +1,421 @@
+//! The study's **settings** (a model with its options: `sh9_cmgen`, `cubemap_16`, ...), their
+//! costs, and `model = "auto"`: the cheapest setting whose relative RMSE against the exact
+//! `E/π` is within a budget.
+//!
+//! Cost is either **measured** (a `study.json` written by `ambit study` on this device: the
+//! median GPU time of the forward pass at 1920×1080) or **static**: the weighted SPIR-V
+//! instruction count of the model's term in the specialised fragment shader
+//! ([`MODEL_STATIC_COST`], baked by `build.rs` with `vk::spirv_cost`). Ties (every cubemap
+//! face size has the same shader) go to the fewer bytes, then the lower error.
+#![forbid(unsafe_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::lighting::ambient::{AmbientKind, AmbientModel};
+use crate::lighting::environment::Environment;
+use crate::lighting::fit::{self, CubemapMethod, FitError, FitOptions, FitReport, Reference};
+use crate::lighting::pyramid::Pyramid;
+use crate::lighting::sh;
+
+mod baked {
+    include!(concat!(env!("OUT_DIR"), "/ambient_costs.rs"));
+}
+pub use baked::MODEL_STATIC_COST;
+
+/// One way to approximate `l_A`: a model and the options it is fitted with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Setting {
+    None,
+    Constant,
+    Hemispheric,
+    Sh4,
+    Sh9,
+    /// SH9 windowed as Filament's cmgen does by default ([`sh::cmgen_window`]).
+    Sh9Cmgen,
+    SixDirection,
+    /// The exact irradiance cubemap of this face size.
+    Cubemap(u32),
+    /// A cubemap of this face size filled with the (unwindowed) SH9 irradiance.
+    CubemapFromSh9(u32),
+}
+
+/// Bytes per texel of the irradiance cube on the GPU (`R32G32B32A32_SFLOAT`).
+pub const CUBE_TEXEL_BYTES: u64 = 16;
+
+impl Setting {
+    /// The settings `ambit study` compares, cheapest-looking first.
+    pub fn study() -> Vec<Setting> {
+        let mut all = vec![
+            Setting::None,
+            Setting::Constant,
+            Setting::Hemispheric,
+            Setting::Sh4,
+            Setting::Sh9,
+            Setting::Sh9Cmgen,
+            Setting::SixDirection,
+        ];
+        all.extend([4, 8, 16, 32, 64].map(Setting::Cubemap));
+        all.push(Setting::CubemapFromSh9(16));
+        all
+    }
+
+    /// The candidates of `model = "auto"`: every study setting but `none`.
+    pub fn candidates() -> Vec<Setting> {
+        Self::study()
+            .into_iter()
+            .filter(|s| *s != Setting::None)
+            .collect()
+    }
+
+    /// The name in reports and JSON (`sh9_cmgen`, `cubemap_16`, `cubemap_16_from_sh9`).
+    pub fn name(&self) -> String {
+        match self {
+            Setting::Sh9Cmgen => "sh9_cmgen".into(),
+            Setting::Cubemap(r) => format!("cubemap_{r}"),
+            Setting::CubemapFromSh9(r) => format!("cubemap_{r}_from_sh9"),
+            other => other.kind().name().into(),
+        }
+    }
+
+    /// Parses [`Setting::name`].
+    pub fn from_name(name: &str) -> Option<Setting> {
+        Self::study()
+            .into_iter()
+            .chain((1..=256).flat_map(|r| [Setting::Cubemap(r), Setting::CubemapFromSh9(r)]))
+            .find(|s| s.name() == name)
+    }
+
+    /// The scene-file model name.
+    pub fn kind(&self) -> AmbientKind {
+        match self {
+            Setting::None => AmbientKind::None,
+            Setting::Constant => AmbientKind::Constant,
+            Setting::Hemispheric => AmbientKind::Hemispheric,
+            Setting::Sh4 => AmbientKind::Sh4,
+            Setting::Sh9 | Setting::Sh9Cmgen => AmbientKind::Sh9,
+            Setting::SixDirection => AmbientKind::SixDirection,
+            Setting::Cubemap(_) | Setting::CubemapFromSh9(_) => AmbientKind::Cubemap,
+        }
+    }
+
+    /// Bytes of the model's parameters on the GPU: one std140 `vec4` per colour or direction
+    /// of the ambient block, or the irradiance cube's texels.
+    pub fn bytes(&self) -> u64 {
+        match self {
+            Setting::None => 0,
+            Setting::Constant => 16,
+            Setting::Hemispheric => 3 * 16,
+            Setting::Sh4 => 4 * 16,
+            Setting::Sh9 | Setting::Sh9Cmgen => 9 * 16,
+            Setting::SixDirection => 6 * 16,
+            Setting::Cubemap(r) | Setting::CubemapFromSh9(r) => {
+                6 * u64::from(*r) * u64::from(*r) * CUBE_TEXEL_BYTES
+            }
+        }
+    }
+
+    /// The static cost of the model's term ([`MODEL_STATIC_COST`]).
+    pub fn static_cost(&self) -> u32 {
+        MODEL_STATIC_COST[self.kind() as usize]
+    }
+
+    /// Fits this setting to `env`, reusing its `pyramid` and radiance SH.
+    pub fn fit(
+        &self,
+        env: &Environment,
+        pyramid: &Pyramid,
+        radiance_sh: &sh::ShCoeffs,
+    ) -> Result<AmbientModel, FitError> {
+        let mut options = FitOptions::default();
+        match *self {
+            Setting::None => return Ok(AmbientModel::None),
+            Setting::Sh9Cmgen => options.window = sh::cmgen_window(radiance_sh),
+            Setting::Cubemap(r) => options.cubemap_resolution = r,
+            Setting::CubemapFromSh9(r) => {
+                options.cubemap_resolution = r;
+                options.cubemap_method = CubemapMethod::FromSh9;
+            }
+            _ => {}
+        }
+        fit::fit_model_using(env, Some(pyramid), self.kind(), &options)
+    }
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+/// Where the costs that rank candidates come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CostTable {
+    /// [`Setting::static_cost`].
+    Static,
+    /// Measured by `ambit study` (milliseconds per setting name).
+    Measured {
+        file: PathBuf,
+        device: String,
+        ms: BTreeMap<String, f64>,
+    },
+}
+
+/// A costs file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum CostsError {
+    #[error("{path}: {reason}")]
+    Unreadable { path: PathBuf, reason: String },
+    #[error("{path}: no measured frame time for setting `{setting}` (run `ambit study` without --quick, or drop the costs file to rank by static cost)")]
+    Missing { path: PathBuf, setting: String },
+}
+
+/// The JSON row fields that [`CostTable::load`] reads from a `study.json`.
+#[derive(serde::Deserialize)]
+struct StudyRow {
+    setting: String,
+    format: String,
+    width: u32,
+    height: u32,
+    frame_ms_median: Option<f64>,
+}
+
+#[derive(serde::Deserialize)]
+struct StudyFile {
+    device: String,
+    rows: Vec<StudyRow>,
+}
+
+impl CostTable {
+    /// Reads the measured costs of a `study.json`: for each setting, the median over the
+    /// environments' rows of `frame_ms_median` at 1920×1080 in the `rgba16f` target (the
+    /// PNG default). Every auto candidate must have one.
+    pub fn load(path: &Path) -> Result<CostTable, CostsError> {
+        let unreadable = |reason: String| CostsError::Unreadable {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
+        let file: StudyFile = serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
+        let mut per: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+        for row in file.rows {
+            if row.format == "rgba16f" && (row.width, row.height) == (1920, 1080) {
+                if let Some(ms) = row.frame_ms_median.filter(|v| v.is_finite()) {
+                    per.entry(row.setting).or_default().push(ms);
+                }
+            }
+        }
+        let ms: BTreeMap<String, f64> = per
+            .into_iter()
+            .map(|(k, v)| (k, crate::stats::median(&v)))
+            .collect();
+        for s in Setting::candidates() {
+            if !ms.contains_key(&s.name()) {
+                return Err(CostsError::Missing {
+                    path: path.to_path_buf(),
+                    setting: s.name(),
+                });
+            }
+        }
+        Ok(CostTable::Measured {
+            file: path.to_path_buf(),
+            device: file.device,
+            ms,
+        })
+    }
+
+    /// The cost of `setting` (milliseconds, or weighted instructions).
+    pub fn cost(&self, setting: Setting) -> f64 {
+        match self {
+            CostTable::Static => f64::from(setting.static_cost()),
+            CostTable::Measured { ms, .. } => ms.get(&setting.name()).copied().unwrap_or(f64::NAN),
+        }
+    }
+
+    /// `"static (SPIR-V instructions)"` or `"measured (FILE, DEVICE)"`.
+    pub fn describe(&self) -> String {
+        match self {
+            CostTable::Static => "static (weighted SPIR-V instructions of the model's term)".into(),
+            CostTable::Measured { file, device, .. } => format!(
+                "measured (forward pass at 1920x1080, {} on {device})",
+                file.display()
+            ),
+        }
+    }
+}
+
+/// One candidate of an auto choice.
+#[derive(Clone, Debug, Serialize)]
+pub struct Candidate {
+    #[serde(serialize_with = "as_name")]
+    pub setting: Setting,
+    /// The scene-file model name.
+    pub model: &'static str,
+    pub rel_rmse: f64,
+    pub max_error: f64,
+    pub min_value: f64,
+    pub cost: f64,
+    pub bytes: u64,
+    pub within_budget: bool,
+    #[serde(skip)]
+    pub fitted: AmbientModel,
+}
+
+fn as_name<S: serde::Serializer>(s: &Setting, ser: S) -> Result<S::Ok, S::Error> {
+    ser.serialize_str(&s.name())
+}
+
+/// What `model = "auto"` chose and why.
+#[derive(Clone, Debug, Serialize)]
+pub struct AutoChoice {
+    /// The winning model's scene-file name.
+    pub chosen: &'static str,
+    /// The winning setting's name.
+    #[serde(serialize_with = "as_name")]
+    pub setting: Setting,
+    pub max_error_budget: f64,
+    pub cost_source: String,
+    pub candidates: Vec<Candidate>,
+}
+
+impl AutoChoice {
+    /// The winning candidate.
+    pub fn winner(&self) -> &Candidate {
+        self.candidates
+            .iter()
+            .find(|c| c.setting == self.setting)
+            .expect("the chosen setting is a candidate")
+    }
+
+    /// One line: what won, its error and cost, and what else was within budget.
+    pub fn explain(&self) -> String {
+        let w = self.winner();
+        let others: Vec<String> = self
+            .candidates
+            .iter()
+            .filter(|c| c.within_budget && c.setting != self.setting)
+            .map(|c| format!("{} ({:.4}, cost {:.4})", c.setting, c.rel_rmse, c.cost))
+            .collect();
+        format!(
+            "auto chose {} (relative RMSE {:.4} <= {} at cost {:.4}, the cheapest of {} within budget; costs: {}){}",
+            self.setting,
+            w.rel_rmse,
+            self.max_error_budget,
+            w.cost,
+            others.len() + 1,
+            self.cost_source,
+            if others.is_empty() {
+                String::new()
+            } else {
+                format!("; also within budget: {}", others.join(", "))
+            }
+        )
+    }
+}
+
+/// `model = "auto"` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum AutoError {
+    #[error("max_error must be a positive finite number (got {0})")]
+    BadBudget(f64),
+    #[error("no model reaches relative RMSE {budget}: the best is {best} with {error:.6}")]
+    Unreachable {
+        budget: f64,
+        best: String,
+        error: f64,
+    },
+    #[error(transparent)]
+    Fit(#[from] FitError),
+}
+
+/// Fits every candidate to `env`, reports each against the exact `E/π` (the same
+/// [`Reference`] as `ambient fit`), and picks the cheapest within `max_error` (module docs).
+pub fn choose(
+    env: &Environment,
+    max_error: f64,
+    costs: &CostTable,
+) -> Result<AutoChoice, AutoError> {
+    if !(max_error.is_finite() && max_error > 0.0) {
+        return Err(AutoError::BadBudget(max_error));
+    }
+    if env.samples.is_empty() {
+        return Err(FitError::EmptyEnvironment.into());
+    }
+    let pyramid = Pyramid::new(env);
+    let reference = Reference::from_pyramid(&pyramid, FitOptions::default().report_normals);
+    let radiance_sh = sh::project(env);
+    let mut candidates = Vec::new();
+    for setting in Setting::candidates() {
+        let fitted = setting.fit(env, &pyramid, &radiance_sh)?;
+        let FitReport {
+            relative_rmse,
+            max_error: max_abs,
+            min_value,
+        } = reference.report(&fitted);
+        candidates.push(Candidate {
+            setting,
+            model: setting.kind().name(),
+            rel_rmse: relative_rmse,
+            max_error: max_abs,
+            min_value,
+            cost: costs.cost(setting),
+            bytes: setting.bytes(),
+            within_budget: relative_rmse <= max_error,
+            fitted,
+        });
+    }
+    let best = candidates
+        .iter()
+        .filter(|c| c.within_budget)
+        .min_by(|a, b| {
+            (a.cost.total_cmp(&b.cost))
+                .then(a.bytes.cmp(&b.bytes))
+                .then(a.rel_rmse.total_cmp(&b.rel_rmse))
+        });
+    let Some(best) = best else {
+        let closest = candidates
+            .iter()
+            .min_by(|a, b| a.rel_rmse.total_cmp(&b.rel_rmse))
+            .expect("there are candidates");
+        return Err(AutoError::Unreachable {
+            budget: max_error,
+            best: closest.setting.name(),
+            error: closest.rel_rmse,
+        });
+    };
+    Ok(AutoChoice {
+        chosen: best.model,
+        setting: best.setting,
+        max_error_budget: max_error,
+        cost_source: costs.describe(),
+        candidates: candidates.clone(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn setting_names_round_trip_and_bytes_follow_the_gpu_layout() {
+        for s in Setting::study() {
+            assert_eq!(Setting::from_name(&s.name()), Some(s));
+        }
+        assert_eq!(Setting::from_name("cubemap_0"), None);
+        assert_eq!(Setting::Cubemap(16).bytes(), 6 * 256 * 16);
+        assert_eq!(Setting::Sh9Cmgen.bytes(), 144);
+    }
+
+    #[test]
+    fn static_costs_order_the_models_by_their_arithmetic() {
+        let c = |k: AmbientKind| MODEL_STATIC_COST[k as usize];
+        assert_eq!(c(AmbientKind::None), 0);
+        assert!(c(AmbientKind::Constant) < c(AmbientKind::Hemispheric));
+        assert!(c(AmbientKind::Hemispheric) < c(AmbientKind::Sh4));
+        assert!(c(AmbientKind::Sh4) < c(AmbientKind::Sh9));
+        // The cube's single sample instruction weighs SAMPLE_WEIGHT.
+        assert!(c(AmbientKind::Cubemap) > c(AmbientKind::Constant) + 30);
+    }
+}
