@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs the system packages ambit needs at run time and in tests, when they are missing:
 # the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver) and the Khronos validation layer,
-# and chromium, in which tests/regress_suite.rs opens the HTML report of `ambit regress`.
+# chromium, in which tests/regress_suite.rs opens the HTML report of `ambit regress`, and
+# fonts-dejavu-core, the font of the `ambit study` chart and of the probe strips' labels.
 # Run as root to install; otherwise it only reports what is missing.
 set -euo pipefail
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers chromium)
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers chromium fonts-dejavu-core)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -42,7 +42,8 @@ pub enum AmbientCommand {
         /// Face size of the cubemap model.
         #[arg(long, default_value_t = 16)]
         resolution: u32,
-        /// SH windowing (off by default): `hanning:W`, `sinc4:W` (as Filament's cmgen) or
+        /// SH windowing (off by default): `hanning:W`, `sinc4:W`, `cmgen` (sinc⁴ with the
+        /// cutoff Filament's cmgen picks automatically for this environment) or
         /// `bands:B0,B1,B2` (explicit per-band factors).
         #[arg(long)]
         window: Option<String>,
@@ -53,6 +54,23 @@ pub enum AmbientCommand {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Labelled strips of l_A(n) over the sphere (equirect, zenith on top): the exact E/π,
+    /// then the cubemap, SH9, SH4, six-direction and hemispheric fits, each under a bar
+    /// naming it and its relative RMSE.
+    Strips {
+        /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
+        #[arg(long)]
+        env: PathBuf,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Strip width; each strip is half as high.
+        #[arg(long, default_value_t = 256)]
+        width: u32,
+        /// Face size of the cubemap model.
+        #[arg(long, default_value_t = 16)]
+        resolution: u32,
     },
     /// Render l_A(n) on the GPU over a W x W/2 equirect image of directions.
     Probe {
@@ -125,6 +143,12 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
             window.as_deref(),
             *json,
         ),
+        AmbientCommand::Strips {
+            env,
+            out,
+            width,
+            resolution,
+        } => ambient_strips(gpu, env, out, *width, *resolution),
         AmbientCommand::Probe {
             scene,
             env,
@@ -172,7 +196,8 @@ fn check_resolution(resolution: u32) -> Result<()> {
 
 /// Parses `--window`: `hanning:W`, `sinc4:W` or `bands:B0,B1,B2`.
 fn parse_window(text: &str) -> Result<Window> {
-    let bad = || anyhow::anyhow!("--window {text}: expected hanning:W, sinc4:W or bands:B0,B1,B2");
+    let bad =
+        || anyhow::anyhow!("--window {text}: expected hanning:W, sinc4:W, cmgen or bands:B0,B1,B2");
     let (name, value) = text.split_once(':').ok_or_else(bad)?;
     let numbers: Vec<f64> = value
         .split(',')
@@ -199,10 +224,19 @@ fn ambient_fit(
 ) -> Result<ExitCode> {
     let kind = parse_model(model)?;
     check_resolution(options.cubemap_resolution)?;
-    let window = window.map(parse_window).transpose()?.unwrap_or_default();
+    let cmgen = window == Some("cmgen");
+    let window = match window {
+        Some("cmgen") | None => Window::None,
+        Some(w) => parse_window(w)?,
+    };
     let bar = progress();
     bar.set_message(format!("loading {}", env.display()));
     let environment = load_environment(env)?;
+    let window = if cmgen {
+        ambit::lighting::sh::cmgen_window(&ambit::lighting::sh::project(&environment))
+    } else {
+        window
+    };
     let options = FitOptions { window, ..*options };
     bar.set_message(format!(
         "fitting {} to {} samples",
@@ -308,6 +342,68 @@ fn ambient_fit_auto(
         "chosen = \"{}\"  # setting {}",
         choice.chosen, choice.setting
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `ambient strips`: each model's probe under a label with its fit error.
+fn ambient_strips(
+    gpu_options: &GpuOptions,
+    env: &Path,
+    out: &Path,
+    width: u32,
+    resolution: u32,
+) -> Result<ExitCode> {
+    check_output(out, "png", "--out")?;
+    if !(2..=4096).contains(&width) {
+        bail!("--width {width}: must be in 2..=4096");
+    }
+    check_resolution(resolution)?;
+    let bar = progress();
+    bar.set_message(format!("loading {}", env.display()));
+    let environment = load_environment(env)?;
+    let gpu = Gpu::new(gpu_options)?;
+    let probe = AmbientProbe::new(&gpu)?;
+    let options = FitOptions {
+        cubemap_resolution: resolution,
+        ..FitOptions::default()
+    };
+    let exact =
+        ambit::lighting::irradiance::exact_irradiance_many(&environment, &equirect_dirs(width));
+    let height = (width / 2).max(1);
+    let exact_frame = Frame {
+        width,
+        height,
+        pixels: exact.iter().map(|e| e.as_vec3().extend(1.0)).collect(),
+    };
+    let mut strips = vec![(
+        "exact E/π".to_string(),
+        ambit::frame::DisplayImage::from_frame(&exact_frame),
+    )];
+    for kind in [
+        AmbientKind::Cubemap,
+        AmbientKind::Sh9,
+        AmbientKind::Sh4,
+        AmbientKind::SixDirection,
+        AmbientKind::Hemispheric,
+    ] {
+        bar.set_message(format!("fitting and probing {}", kind.name()));
+        let result = fit(&environment, kind, &options)?;
+        let frame = probe.render(&gpu, &result.model, width)?;
+        let name = match kind {
+            AmbientKind::Cubemap => format!("cubemap {resolution}²"),
+            k => k.name().to_string(),
+        };
+        strips.push((
+            format!("{name}: relative RMSE {:.4}", result.report.relative_rmse),
+            ambit::frame::DisplayImage::from_frame(&frame),
+        ));
+    }
+    let image = ambit::study::strips::compose(&strips).map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
+    let tmp = out.with_extension("tmp.png");
+    image.save_png(&tmp, ambit::frame::PngCompression::Best)?;
+    std::fs::rename(&tmp, out)?;
+    println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
 

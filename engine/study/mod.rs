@@ -20,6 +20,7 @@
 pub mod chart;
 pub mod environments;
 pub mod report;
+pub mod strips;
 
 use std::path::Path;
 use std::sync::Arc;
