@@ -471,3 +471,81 @@ fn study_refuses_bad_arguments_cleanly() {
     );
     assert!(!dir.join("out/study.json").exists());
 }
+
+#[test]
+fn baked_model_costs_equal_the_shaders_reachable_instructions() {
+    // build.rs bakes MODEL_STATIC_COST from the reference variants; recount them from the
+    // compiled table with the same analysis, and check the specialised SPIR-V holds only
+    // its model's sampling (the cube alone samples an image).
+    use ambit::render::shaders::find_by_defines;
+    use ambit::vk::spirv_cost::static_cost;
+    let cost = |model: u32| {
+        let m = model.to_string();
+        let module = find_by_defines(
+            "forward.frag",
+            &[
+                ("AMBIENT_MODEL", &m),
+                ("LIGHT_SET", "100"),
+                ("SPECULAR", "0"),
+                ("EMISSION", "0"),
+                ("ORTHOGRAPHIC", "0"),
+            ],
+        )
+        .unwrap();
+        static_cost(module.words()).unwrap()
+    };
+    let none = cost(0).weighted();
+    for kind in AmbientKind::ALL {
+        let c = cost(kind as u32);
+        assert_eq!(
+            auto::MODEL_STATIC_COST[kind as usize],
+            c.weighted() - none,
+            "{kind:?}"
+        );
+        assert_eq!(
+            c.image_samples,
+            u32::from(kind == AmbientKind::Cubemap),
+            "{kind:?}"
+        );
+    }
+}
+
+#[test]
+fn probe_strips_are_labelled_and_stacked() {
+    let dir = temp_dir("strips");
+    let img = ambit::lighting::equirect::Equirect::from_fn(32, 16, |d| {
+        Vec3::new(0.2, 0.25, 0.3) * (1.0 + d.y as f32)
+    });
+    ambit::frame::Frame {
+        width: img.width,
+        height: img.height,
+        pixels: img.pixels.iter().map(|p| p.extend(1.0)).collect(),
+    }
+    .save(&dir.join("env.exr"))
+    .unwrap();
+    let out = dir.join("strips.png");
+    let o = ambit()
+        .args([
+            "ambient",
+            "strips",
+            "--width",
+            "64",
+            "--resolution",
+            "4",
+            "--env",
+        ])
+        .arg(dir.join("env.exr"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let png = image::open(&out).unwrap().to_rgb8();
+    let strip = 32 + ambit::study::strips::LABEL_HEIGHT;
+    assert_eq!((png.width(), png.height()), (64, 6 * strip));
+    // Under each label bar, the strip's top row (the zenith) is the sky's brightest value:
+    // not the bar's white, and the same for exact and hemispheric up to a few codes.
+    let top = |k: u32| png.get_pixel(32, k * strip + ambit::study::strips::LABEL_HEIGHT)[2];
+    assert!(top(0) < 250 && top(0) > 100, "{}", top(0));
+    assert!(top(5).abs_diff(top(0)) <= 12, "{} vs {}", top(5), top(0));
+}
