@@ -5,8 +5,9 @@
 //! Cost is either **measured** (a `study.json` written by `ambit study` on this device: the
 //! median GPU time of the forward pass at 1920×1080) or **static**: the weighted SPIR-V
 //! instruction count of the model's term in the specialised fragment shader
-//! ([`MODEL_STATIC_COST`], baked by `build.rs` with `vk::spirv_cost`). Ties (every cubemap
-//! face size has the same shader) go to the fewer bytes, then the lower error.
+//! ([`MODEL_STATIC_COST`], baked by `build.rs` with `vk::spirv_cost`). Candidates whose cost
+//! cannot be told apart from the cheapest's (measured: 95% intervals overlap; static: equal,
+//! as every cubemap face size has the same shader) are ranked by bytes, then error.
 #![forbid(unsafe_code)]
 
 use std::collections::BTreeMap;
@@ -155,11 +156,11 @@ impl std::fmt::Display for Setting {
 pub enum CostTable {
     /// [`Setting::static_cost`].
     Static,
-    /// Measured by `ambit study` (milliseconds per setting name).
+    /// Measured by `ambit study`: per setting name, the median and its 95% interval, ms.
     Measured {
         file: PathBuf,
         device: String,
-        ms: BTreeMap<String, f64>,
+        ms: BTreeMap<String, (f64, (f64, f64))>,
     },
 }
 
@@ -180,6 +181,7 @@ struct StudyRow {
     width: u32,
     height: u32,
     frame_ms_median: Option<f64>,
+    frame_ms_ci95: Option<(f64, f64)>,
 }
 
 #[derive(serde::Deserialize)]
@@ -199,17 +201,25 @@ impl CostTable {
         };
         let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
         let file: StudyFile = serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
-        let mut per: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+        let mut per: BTreeMap<String, Vec<(f64, (f64, f64))>> = BTreeMap::new();
         for row in file.rows {
             if row.format == "rgba16f" && (row.width, row.height) == (1920, 1080) {
                 if let Some(ms) = row.frame_ms_median.filter(|v| v.is_finite()) {
-                    per.entry(row.setting).or_default().push(ms);
+                    let ci = row.frame_ms_ci95.unwrap_or((ms, ms));
+                    per.entry(row.setting).or_default().push((ms, ci));
                 }
             }
         }
-        let ms: BTreeMap<String, f64> = per
+        // The rows of one setting share one measurement (shading cost does not depend on the
+        // environment); take the median of each bound should they differ.
+        let ms: BTreeMap<String, (f64, (f64, f64))> = per
             .into_iter()
-            .map(|(k, v)| (k, crate::stats::median(&v)))
+            .map(|(k, v)| {
+                let m = |f: fn(&(f64, (f64, f64))) -> f64| {
+                    crate::stats::median(&v.iter().map(f).collect::<Vec<_>>())
+                };
+                (k, (m(|x| x.0), (m(|x| x.1 .0), m(|x| x.1 .1))))
+            })
             .collect();
         for s in Setting::candidates() {
             if !ms.contains_key(&s.name()) {
@@ -228,9 +238,20 @@ impl CostTable {
 
     /// The cost of `setting` (milliseconds, or weighted instructions).
     pub fn cost(&self, setting: Setting) -> f64 {
+        self.interval(setting).0
+    }
+
+    /// The cost and its interval: a measurement's 95% interval, or the static cost itself.
+    pub fn interval(&self, setting: Setting) -> (f64, (f64, f64)) {
         match self {
-            CostTable::Static => f64::from(setting.static_cost()),
-            CostTable::Measured { ms, .. } => ms.get(&setting.name()).copied().unwrap_or(f64::NAN),
+            CostTable::Static => {
+                let c = f64::from(setting.static_cost());
+                (c, (c, c))
+            }
+            CostTable::Measured { ms, .. } => ms
+                .get(&setting.name())
+                .copied()
+                .unwrap_or((f64::NAN, (f64::NAN, f64::NAN))),
         }
     }
 
@@ -277,7 +298,15 @@ pub struct AutoChoice {
     pub setting: Setting,
     pub max_error_budget: f64,
     pub cost_source: String,
+    /// The cheapest candidate within budget, and those whose cost cannot be told apart from
+    /// it (the winner is the one of these with the fewest bytes).
+    #[serde(serialize_with = "as_names")]
+    pub cheapest: Vec<Setting>,
     pub candidates: Vec<Candidate>,
+}
+
+fn as_names<S: serde::Serializer>(s: &[Setting], ser: S) -> Result<S::Ok, S::Error> {
+    ser.collect_seq(s.iter().map(Setting::name))
 }
 
 impl AutoChoice {
@@ -298,8 +327,17 @@ impl AutoChoice {
             .filter(|c| c.within_budget && c.setting != self.setting)
             .map(|c| format!("{} ({:.4}, cost {:.4})", c.setting, c.rel_rmse, c.cost))
             .collect();
+        let ties = if self.cheapest.len() > 1 {
+            let names: Vec<String> = self.cheapest.iter().map(Setting::name).collect();
+            format!(
+                "; {} cannot be told apart in cost, and it needs the fewest bytes",
+                names.join(", ")
+            )
+        } else {
+            String::new()
+        };
         format!(
-            "auto chose {} (relative RMSE {:.4} <= {} at cost {:.4}, the cheapest of {} within budget; costs: {}){}",
+            "auto chose {} (relative RMSE {:.4} <= {} at cost {:.4}, of {} within budget{ties}; costs: {}){}",
             self.setting,
             w.rel_rmse,
             self.max_error_budget,
@@ -366,14 +404,32 @@ pub fn choose(
             fitted,
         });
     }
-    let best = candidates
+    // The cheapest within budget, and every candidate whose cost cannot be told apart from
+    // its (intervals overlap; for static costs: equal): of those, the fewest bytes, then the
+    // lowest error.
+    let cheapest = candidates
         .iter()
         .filter(|c| c.within_budget)
-        .min_by(|a, b| {
-            (a.cost.total_cmp(&b.cost))
-                .then(a.bytes.cmp(&b.bytes))
-                .then(a.rel_rmse.total_cmp(&b.rel_rmse))
-        });
+        .min_by(|a, b| a.cost.total_cmp(&b.cost));
+    let tied: Vec<&Candidate> = match cheapest {
+        None => Vec::new(),
+        Some(cheapest) => {
+            let (_, (lo, hi)) = costs.interval(cheapest.setting);
+            candidates
+                .iter()
+                .filter(|c| {
+                    let (_, (clo, chi)) = costs.interval(c.setting);
+                    c.within_budget && clo <= hi && lo <= chi
+                })
+                .collect()
+        }
+    };
+    let best = tied.iter().copied().min_by(|a, b| {
+        a.bytes
+            .cmp(&b.bytes)
+            .then(a.rel_rmse.total_cmp(&b.rel_rmse))
+            .then(a.cost.total_cmp(&b.cost))
+    });
     let Some(best) = best else {
         let closest = candidates
             .iter()
@@ -390,6 +446,7 @@ pub fn choose(
         setting: best.setting,
         max_error_budget: max_error,
         cost_source: costs.describe(),
+        cheapest: tied.iter().map(|c| c.setting).collect(),
         candidates: candidates.clone(),
     })
 }
