@@ -151,6 +151,9 @@ impl std::fmt::Display for Setting {
     }
 }
 
+/// A measured cost: the median and its 95% interval, ms.
+pub type Measured = (f64, (f64, f64));
+
 /// Where the costs that rank candidates come from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CostTable {
@@ -160,7 +163,7 @@ pub enum CostTable {
     Measured {
         file: PathBuf,
         device: String,
-        ms: BTreeMap<String, (f64, (f64, f64))>,
+        ms: BTreeMap<String, Measured>,
     },
 }
 
@@ -201,7 +204,7 @@ impl CostTable {
         };
         let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
         let file: StudyFile = serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
-        let mut per: BTreeMap<String, Vec<(f64, (f64, f64))>> = BTreeMap::new();
+        let mut per: BTreeMap<String, Vec<Measured>> = BTreeMap::new();
         for row in file.rows {
             if row.format == "rgba16f" && (row.width, row.height) == (1920, 1080) {
                 if let Some(ms) = row.frame_ms_median.filter(|v| v.is_finite()) {
@@ -212,10 +215,10 @@ impl CostTable {
         }
         // The rows of one setting share one measurement (shading cost does not depend on the
         // environment); take the median of each bound should they differ.
-        let ms: BTreeMap<String, (f64, (f64, f64))> = per
+        let ms: BTreeMap<String, Measured> = per
             .into_iter()
             .map(|(k, v)| {
-                let m = |f: fn(&(f64, (f64, f64))) -> f64| {
+                let m = |f: fn(&Measured) -> f64| {
                     crate::stats::median(&v.iter().map(f).collect::<Vec<_>>())
                 };
                 (k, (m(|x| x.0), (m(|x| x.1 .0), m(|x| x.1 .1))))
@@ -242,7 +245,7 @@ impl CostTable {
     }
 
     /// The cost and its interval: a measurement's 95% interval, or the static cost itself.
-    pub fn interval(&self, setting: Setting) -> (f64, (f64, f64)) {
+    pub fn interval(&self, setting: Setting) -> Measured {
         match self {
             CostTable::Static => {
                 let c = f64::from(setting.static_cost());
