@@ -4,4 +4,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 export AMBIT_VALIDATION=require
+# A clean CI build gains nothing from incremental compilation, only its overhead.
+if [ "${CI:-}" = "true" ]; then
+  export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
+fi
 cargo test --all-targets "$@"
