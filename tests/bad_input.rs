@@ -42,18 +42,16 @@ fn gltf_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// A short class for an error reason: its words up to the first detail (numbers, quotes,
-/// paths), so that counts group alike rejections.
+/// A short class for an error reason: its first words (digits masked as `N`) up to the
+/// first quoted name or path, so that counts group alike rejections.
 fn reason_class(reason: &str) -> String {
     let mut words = Vec::new();
     for w in reason.split_whitespace() {
-        if w.chars()
-            .any(|c| c.is_ascii_digit() || c == '"' || c == '/' || c == '`')
-            || words.len() == 4
-        {
+        if w.chars().any(|c| c == '"' || c == '/' || c == '`') || words.len() == 4 {
             break;
         }
-        words.push(w.trim_end_matches([':', ',', '(']));
+        let masked = w.replace(|c: char| c.is_ascii_digit(), "N");
+        words.push(masked.trim_end_matches([':', ',', '(']).to_owned());
         if w.ends_with(':') || w.ends_with(',') {
             break;
         }
@@ -61,13 +59,11 @@ fn reason_class(reason: &str) -> String {
     words.join(" ")
 }
 
-/// Files the validator accepts that this importer still rejects, each with a one-line reason
-/// (not yet supported): glTF 2.1 `minVersion`, and buffers without `uri` that no accessor uses.
-const KNOWN_VALID_REJECTED: [&str; 3] = [
-    "asset/min_version_valid.gltf",
-    "root/named_objects.gltf",
-    "root/unused_objects.gltf",
-];
+/// Files the validator reports error-free whose scene draws a mesh that reads `buffers[0]`,
+/// a buffer with no `uri` in a `.gltf`: its bytes exist nowhere (the validator checks the
+/// JSON's structure, not that data is supplied), so no loader can draw them. They must be
+/// rejected for exactly that reason, naming the buffer; every other valid file must load.
+const VALID_BUT_DATA_MISSING: [&str; 2] = ["root/named_objects.gltf", "root/unused_objects.gltf"];
 
 /// Every file of the validator's test corpus loads (required when the validator reports no
 /// error) or is rejected with one line naming the file; counts by reason are printed.
@@ -82,6 +78,7 @@ fn khronos_validator_corpus_loads_or_is_rejected_by_reason() {
     assert_eq!(files.len(), 372, "the corpus has 372 files");
     let mut by_reason: BTreeMap<String, usize> = BTreeMap::new();
     let (mut loaded, mut rejected, mut valid) = (0, 0, 0);
+    let (mut valid_loaded, mut missing_data_rejected) = (0, 0);
     let mut failures = Vec::new();
     for path in files {
         let report: Option<serde_json::Value> =
@@ -100,12 +97,21 @@ fn khronos_validator_corpus_loads_or_is_rejected_by_reason() {
             move || load_gltf(&p),
         );
         match outcome {
-            Ok(_) => loaded += 1,
+            Ok(_) => {
+                loaded += 1;
+                valid_loaded += usize::from(errors == 0);
+            }
             Err(e) => {
                 rejected += 1;
                 let text = e.to_string();
                 *by_reason.entry(reason_class(&e.reason)).or_default() += 1;
-                if errors == 0 && !KNOWN_VALID_REJECTED.iter().any(|k| path.ends_with(k)) {
+                let data_missing = VALID_BUT_DATA_MISSING.iter().any(|k| path.ends_with(k));
+                if data_missing {
+                    missing_data_rejected += 1;
+                    if e.field != "buffers[0]" || !e.reason.starts_with("has no uri") {
+                        failures.push(format!("not rejected for its uri-less buffer: {text}"));
+                    }
+                } else if errors == 0 {
                     failures.push(format!("valid per the validator, not loaded: {text}"));
                 }
                 if e.file != path
@@ -119,12 +125,21 @@ fn khronos_validator_corpus_loads_or_is_rejected_by_reason() {
             }
         }
     }
-    eprintln!("khronos glTF-Validator corpus: {loaded} loaded, {rejected} rejected ({valid} valid per the validator, all but {} loaded)", KNOWN_VALID_REJECTED.len());
+    eprintln!(
+        "khronos glTF-Validator corpus: {loaded} loaded, {rejected} rejected ({valid} valid per \
+         the validator: all loaded but the {missing_data_rejected} whose drawn buffer has no data)"
+    );
     for (reason, n) in &by_reason {
         eprintln!("  {n:4}  {reason}");
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_eq!(loaded + rejected, 372);
+    assert_eq!(missing_data_rejected, VALID_BUT_DATA_MISSING.len());
+    assert_eq!(
+        valid_loaded,
+        valid - VALID_BUT_DATA_MISSING.len(),
+        "every other valid file loads"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -434,7 +434,8 @@ fn pyramid_walk_is_exact_for_signed_and_overlapping_samples() {
 /// procedural 4096×2048 HDR sky written to a temporary folder, `ambit ambient fit` of every
 /// model, `ambit render` of a cubemap scene lit by it on the GPU and with `--reference`, and
 /// `ambit compare` of the two under the README's policy. Each process must finish in 2 s
-/// (`AMBIT_BENCH_LIMIT_S` overrides; 2 cores, lavapipe).
+/// (`AMBIT_BENCH_LIMIT_S` overrides; 2 cores, lavapipe). `AMBIT_BENCH_KEEP=DIR` writes the
+/// files to `DIR` and keeps them (to profile one command by hand).
 #[test]
 #[ignore = "timing benchmark; run in release with scripts/bench-real-size.sh"]
 fn real_size_whole_process_timings() {
@@ -442,7 +443,10 @@ fn real_size_whole_process_timings() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(2.0);
-    let dir = std::env::temp_dir().join(format!("ambit-bench-{}", std::process::id()));
+    let keep = std::env::var_os("AMBIT_BENCH_KEEP").map(PathBuf::from);
+    let dir = keep.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("ambit-bench-{}", std::process::id()))
+    });
     std::fs::create_dir_all(&dir).unwrap();
     let hdr = dir.join("sky4096.hdr");
     let img = realistic_sky(4096, 2048);
@@ -539,7 +543,9 @@ resolution = 16
     }
     let (_, report) = run(&["compare", "gpu.exr", "cpu.exr"]);
     eprintln!("{report}");
-    std::fs::remove_dir_all(&dir).unwrap();
+    if keep.is_none() {
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
     assert!(slow.is_empty(), "over {limit} s: {}", slow.join(", "));
 }
 

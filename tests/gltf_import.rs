@@ -203,6 +203,74 @@ fn bad_mesh_data_names_the_file_and_field() {
     assert!(e.reason.contains("run past the buffer view"), "{e}");
 }
 
+/// `asset.minVersion`: any 2.x not above `asset.version` loads (the importer checks every
+/// property it reads); above the version, another major or not a version is an error naming
+/// the field.
+#[test]
+fn min_version_is_checked_against_the_version() {
+    let with = |version: &str, min: &str| {
+        mesh_gltf(&TETRA, &TETRA_INDICES, None, None).replacen(
+            r#""asset": {"version": "2.0"}"#,
+            &format!(r#""asset": {{"version": "{version}", "minVersion": "{min}"}}"#),
+            1,
+        )
+    };
+    for (version, min) in [("2.0", "2.0"), ("2.1", "2.1"), ("2.1", "2.0")] {
+        let (_, r) = load_text("minv_ok", &with(version, min));
+        let scene = r.unwrap_or_else(|e| panic!("{version}/{min}: {e}"));
+        assert_eq!(scene.objects.len(), 1);
+    }
+    for (version, min, why) in [
+        ("2.0", "2.1", "greater than asset.version"),
+        ("2.0", "3.0", "expected 2.x"),
+        ("2.0", "two", "not a <major>.<minor> version"),
+    ] {
+        let (path, r) = load_text("minv_bad", &with(version, min));
+        let e = r.expect_err(min);
+        assert_eq!(
+            (e.file.as_path(), e.field.as_str()),
+            (path.as_path(), "asset.minVersion")
+        );
+        assert!(e.reason.contains(why), "{min}: {e}");
+    }
+}
+
+/// A buffer without `uri` in a `.gltf` is fine while nothing reads it; read by a drawn mesh
+/// it is an error naming the buffer and who reads it.
+#[test]
+fn buffers_without_uri_fail_only_when_read() {
+    let gltf = mesh_gltf(&TETRA, &TETRA_INDICES, None, None);
+    let extra = gltf.replacen(
+        "\"}],\n  \"bufferViews\"",
+        "\"}, {\"byteLength\": 64}],\n  \"bufferViews\"",
+        1,
+    );
+    assert_ne!(extra, gltf);
+    let (_, r) = load_text("uri_unused", &extra);
+    let scene = r.expect("an unread uri-less buffer is fine");
+    assert_eq!(scene.objects.len(), 1);
+
+    let read = extra.replacen(
+        r#"{"buffer": 0, "byteOffset": 0,"#,
+        r#"{"buffer": 1, "byteOffset": 0,"#,
+        1,
+    );
+    assert_ne!(read, extra);
+    let (path, r) = load_text("uri_read", &read);
+    let e = r.expect_err("a read uri-less buffer has no data");
+    assert_eq!(
+        (e.file.as_path(), e.field.as_str()),
+        (path.as_path(), "buffers[1]")
+    );
+    assert!(
+        e.reason.starts_with("has no uri")
+            && e.reason
+                .contains("meshes[0].primitives[0].attributes.POSITION")
+            && e.reason.contains("bufferViews[0]"),
+        "{e}"
+    );
+}
+
 const LIGHTS_GLTF: &str = r#"{
   "asset": {"version": "2.0"},
   "extensionsUsed": ["KHR_lights_punctual"],
@@ -514,7 +582,7 @@ fn gltf_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// The number of validator files reported error-free that this importer loads (measured,
 /// pinned as a lower bound).
-const VALID_VALIDATOR_FILES_LOADED: usize = 126;
+const VALID_VALIDATOR_FILES_LOADED: usize = 127;
 
 #[test]
 fn khronos_validator_corpus_never_panics_and_errors_name_the_file() {

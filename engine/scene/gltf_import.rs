@@ -117,7 +117,8 @@ fn load_unguarded(path: &Path) -> Result<GltfScene, SceneError> {
     let (json, bin) = split_container(path, &bytes)?;
     let root = parse_json(path, json)?;
     let base_dir = path.parent().unwrap_or(Path::new(""));
-    let buffers = load_buffers(path, base_dir, &root, bin);
+    let glb = bytes.starts_with(GLB_MAGIC);
+    let buffers = load_buffers(path, base_dir, &root, bin, glb);
     let asset = Asset {
         file: path,
         root,
@@ -227,13 +228,7 @@ fn parse_json(file: &Path, json: &[u8]) -> Result<Root, SceneError> {
         ));
     }
     if let Some(min) = &root.asset.min_version {
-        if min != "2.0" {
-            return Err(SceneError::new(
-                file,
-                "asset.minVersion",
-                format!("unsupported glTF minVersion \"{min}\" (expected 2.0)"),
-            ));
-        }
+        check_min_version(file, min, version)?;
     }
     if let Some((i, ext)) = root
         .extensions_required
@@ -248,6 +243,35 @@ fn parse_json(file: &Path, json: &[u8]) -> Result<Root, SceneError> {
         ));
     }
     Ok(root)
+}
+
+/// `<major>.<minor>` as numbers.
+fn parse_version(v: &str) -> Option<(u32, u32)> {
+    let (major, minor) = v.split_once('.')?;
+    Some((major.parse().ok()?, minor.parse().ok()?))
+}
+
+/// Checks `asset.minVersion` against `asset.version`: it must be `2.x` and not greater than
+/// the version (the spec's rule). A 2.x minor version above 2.0 is accepted, as an unknown
+/// minor `version` is: minor versions of glTF 2 add only optional properties, and this
+/// importer checks every property it reads (so such an asset loads, as the validator
+/// reports it valid).
+fn check_min_version(file: &Path, min: &str, version: &str) -> Result<(), SceneError> {
+    let err = |reason: String| Err(SceneError::new(file, "asset.minVersion", reason));
+    let Some(m) = parse_version(min) else {
+        return err(format!("\"{min}\" is not a <major>.<minor> version"));
+    };
+    if m.0 != 2 {
+        return err(format!(
+            "unsupported glTF minVersion \"{min}\" (expected 2.x)"
+        ));
+    }
+    if parse_version(version).is_some_and(|v| m > v) {
+        return err(format!(
+            "minVersion \"{min}\" is greater than asset.version \"{version}\""
+        ));
+    }
+    Ok(())
 }
 
 /// Rewrites what `gltf-json` is stricter about than the glTF spec, in parts this importer
@@ -296,13 +320,15 @@ fn relax_json(v: &mut serde_json::Value, parent: Option<&str>) {
 }
 
 /// Loads every buffer: the GLB BIN chunk, a data URI, or a file relative to the glTF.
-/// A buffer that cannot be loaded is kept as its error, reported when something reads it
-/// (a file may declare buffers it never uses).
+/// A buffer that cannot be loaded (no uri in a `.gltf`, a missing file, …) is kept as its
+/// error, reported only when something the scene draws reads it: a file may declare buffers
+/// it never uses.
 fn load_buffers(
     file: &Path,
     base_dir: &Path,
     root: &Root,
     bin: Option<&[u8]>,
+    glb: bool,
 ) -> Vec<Result<Vec<u8>, SceneError>> {
     let mut bin = bin;
     root.buffers
@@ -312,7 +338,15 @@ fn load_buffers(
             let field = format!("buffers[{i}]");
             let data = match &buffer.uri {
                 None => bin.take().map(<[u8]>::to_vec).ok_or_else(|| {
-                    SceneError::new(file, &field, "no uri and no GLB BIN chunk to use")
+                    let why = if !glb {
+                        "has no uri, so its data is missing (in a .gltf every buffer that \
+                         is used needs a file or data: URI; only a .glb's first buffer may \
+                         omit it)"
+                    } else {
+                        "has no uri and there is no GLB BIN chunk left for it (only the \
+                         first buffer of a .glb may omit its uri)"
+                    };
+                    SceneError::new(file, &field, why)
                 })?,
                 Some(uri) if uri.starts_with("data:") => decode_data_uri(uri)
                     .map_err(|r| SceneError::new(file, format!("{field}.uri"), r))?,
@@ -413,7 +447,14 @@ impl Asset<'_> {
             .ok_or_else(|| self.err(field, format!("bufferViews[{index}] does not exist")))?;
         let buffer = match self.buffers.get(view.buffer.value()) {
             Some(Ok(b)) => b,
-            Some(Err(e)) => return Err(e.clone()),
+            Some(Err(e)) => {
+                let mut e = e.clone();
+                e.reason = format!(
+                    "{} (read by {field} through bufferViews[{index}])",
+                    e.reason
+                );
+                return Err(e);
+            }
             None => {
                 return Err(self.err(
                     field,
