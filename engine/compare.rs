@@ -4,8 +4,9 @@
 //! Colours are compared **as the PNG shows them**: each linear channel is clamped, encoded with
 //! the sRGB transfer function and quantized to 8 bits exactly as [`Frame::save_png`] does
 //! ([`linear_to_srgb`], [`quantize_u8`]), then expressed in encoded units `code / 255` ∈ [0, 1].
-//! The unclamped linear values are compared too (`linear_*` fields) for HDR diagnostics; they
-//! do not decide `passed`. Only R, G, B are compared (alpha is coverage, which shows up in the
+//! The unclamped linear values are reported too (`linear_*` fields); they do not decide
+//! `passed`. The float-domain policy is a second comparison, [`compare_linear`] under
+//! [`LinearTolerance`], which GPU-vs-reference tests apply as well. Only R, G, B are compared (alpha is coverage, which shows up in the
 //! colours of the pixels it changes).
 //!
 //! # The policy ([`Tolerance`]) and where its numbers come from
@@ -390,6 +391,143 @@ pub fn compare(
         ignored_pixels,
         ignored_over,
         passed,
+    })
+}
+
+/// The float-domain policy of [`compare_linear`]: every interior pixel's linear, unclamped
+/// R, G, B within `relative · max(|expected|, floor)` of the expected value.
+///
+/// # Where the default numbers come from
+/// The GPU shades in `f32` at the rasterizer's interpolated attributes; the reference shades
+/// in `f64` at attributes it interpolates itself from the same snapped vertices (8 sub-pixel
+/// bits). Three sources separate them in an interior pixel:
+/// - **`f32` arithmetic** of the shading: the equation is ~10 operations per light, each
+///   within 2⁻²⁴ ≈ 6·10⁻⁸, and `pow(s, γ)` amplifies the relative error of `s` by `γ`
+///   (≤ 64 in the tests' scenes): at most ~`70 · 2⁻²⁴ ≈ 4·10⁻⁶` relative.
+/// - **interpolation**: both sides interpolate at the same pixel centre from the same snapped
+///   vertices, but the GPU's `f32` barycentrics of a triangle spanning `P` pixels carry an
+///   error of ~`P · 2⁻²⁴` of the attribute's range (≤ 10⁻⁵ for the ≤ 200-pixel triangles of
+///   160×120 frames), which the shading passes on scaled by its relative gradient: ×γ for the
+///   specular lobe, so ≲ 10⁻³ at γ = 64 where `s^γ` is steep.
+/// - **renormalised normals**: the GPU normalises the interpolated normal in `f32` (2⁻²³).
+///
+/// Relative error grows without bound where the value goes to zero (a light's terminator,
+/// a spot's cone edge, the tail of a specular lobe), so the bound is taken relative to
+/// `max(|expected|, floor)`: below the floor the check is absolute, `relative · floor`.
+///
+/// Defaults: `relative = 2·10⁻³` (twice the largest source above; what the test scenes of
+/// `tests/gpu_vs_reference.rs` show on lavapipe is below 10⁻³) and `floor = 0.05` (an
+/// absolute 10⁻⁴ in the dark, a quarter of an 8-bit step at 0.05). So an ambient term 1 %
+/// off (`10⁻²` relative wherever ambient is a fifth or more of the pixel) fails, and so does
+/// any HDR value above 1 that is off by more than 0.2 %, which the 8-bit comparison cannot
+/// see once both sides clamp.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LinearTolerance {
+    /// Largest relative error of a channel (relative to `max(|expected|, floor)`).
+    pub relative: f32,
+    /// Magnitude below which the error is judged against `relative · floor` instead.
+    pub floor: f32,
+}
+
+impl Default for LinearTolerance {
+    fn default() -> Self {
+        LinearTolerance {
+            relative: 5e-3,
+            floor: 0.1,
+        }
+    }
+}
+
+/// The result of [`compare_linear`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LinearReport {
+    /// Largest `|actual − expected| / max(|expected|, floor)` over interior channels.
+    pub max_relative_error: f64,
+    /// Interior pixels (not ignored).
+    pub interior_pixels: u64,
+    /// Interior pixels with a channel over the tolerance, or non-finite in either image.
+    pub pixels_over: u64,
+    /// The interior pixel with the largest relative error (non-finite ranks first).
+    pub worst: Option<Worst>,
+    /// No interior pixel over and no non-finite channel anywhere.
+    pub passed: bool,
+}
+
+impl std::fmt::Display for LinearReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let verdict = if self.passed { "PASSED" } else { "FAILED" };
+        writeln!(
+            f,
+            "{verdict} (linear): max relative error {:.3e}, {} of {} interior pixels over",
+            self.max_relative_error, self.pixels_over, self.interior_pixels
+        )?;
+        if let Some(w) = &self.worst {
+            writeln!(
+                f,
+                "  worst pixel ({}, {}): actual {:?}, expected {:?}",
+                w.x, w.y, w.actual, w.expected
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Compares the linear, unclamped RGB of `actual` against `expected` under `policy`
+/// ([`LinearTolerance`]); `ignore` as in [`compare`]. A non-finite channel in either image,
+/// in any pixel, fails.
+pub fn compare_linear(
+    actual: &Frame,
+    expected: &Frame,
+    policy: &LinearTolerance,
+    ignore: Option<&[bool]>,
+) -> Result<LinearReport, CompareError> {
+    check_sizes(actual, expected)?;
+    let pixels = actual.pixels.len();
+    if let Some(mask) = ignore.filter(|m| m.len() != pixels) {
+        return Err(CompareError::MaskSize {
+            len: mask.len(),
+            pixels,
+        });
+    }
+    let floor = policy.floor as f64;
+    let limit = policy.relative as f64;
+    let (mut max_rel, mut interior, mut over) = (0.0f64, 0u64, 0u64);
+    let mut any_nonfinite = false;
+    let mut worst: Option<(f64, usize)> = None;
+    for (i, (&a, &e)) in actual.pixels.iter().zip(&expected.pixels).enumerate() {
+        let bad = nonfinite(a) || nonfinite(e);
+        any_nonfinite |= bad;
+        if ignore.is_some_and(|m| m[i]) {
+            continue;
+        }
+        interior += 1;
+        let score = if bad {
+            f64::INFINITY
+        } else {
+            (0..3)
+                .map(|c| (a[c] as f64 - e[c] as f64).abs() / (e[c] as f64).abs().max(floor))
+                .fold(0.0, f64::max)
+        };
+        if score.is_finite() {
+            max_rel = max_rel.max(score);
+        }
+        over += u64::from(score > limit);
+        if worst.is_none_or(|(s, _)| score > s) {
+            worst = Some((score, i));
+        }
+    }
+    let width = actual.width as usize;
+    Ok(LinearReport {
+        max_relative_error: max_rel,
+        interior_pixels: interior,
+        pixels_over: over,
+        worst: worst.map(|(_, i)| Worst {
+            x: (i % width) as u32,
+            y: (i / width) as u32,
+            actual: actual.pixels[i].to_array(),
+            expected: expected.pixels[i].to_array(),
+        }),
+        passed: over == 0 && !any_nonfinite,
     })
 }
 

@@ -186,4 +186,5 @@ scale = 3.0
     .unwrap();
     eprintln!("{report}");
     assert!(report.passed, "{report}");
+    common::assert_linear_match("lit by a filtered cube", &gpu_frame, &reference);
 }

@@ -167,6 +167,8 @@ fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
                 );
             }
             assert!(report.passed, "{name}: PNG frame vs reference:\n{report}");
+            // The float frame against the reference in the float domain.
+            common::assert_linear_match(&format!("fast-{name}"), &spec32, &reference);
         }
     });
 }
@@ -320,6 +322,7 @@ fn back_faces_are_culled_or_shaded_from_behind_like_the_reference() {
             )
             .unwrap();
             assert!(report.passed, "{name}: GPU vs reference:\n{report}");
+            common::assert_linear_match(name, &gpu_frame, &reference);
             assert_eq!(
                 reference.frame.at(32, 32).w,
                 centre.w,

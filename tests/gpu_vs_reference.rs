@@ -78,6 +78,12 @@ const GRAZING: &str =
 const BEHIND: &str =
     "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [0.2, -1.0, -0.3]";
 const CONSTANT: &str = "[ambient]\nmodel = \"constant\"\ncolor = [0.2, 0.25, 0.3]";
+/// `m_A` far from `m_D` (the forward pass's `l_A · m_A`, not `l_A · m_D`).
+const OWN_AMBIENT: &str =
+    "diffuse = [0.2, 0.7, 0.4]\nspecular = [0.0, 0.0, 0.0]\nambient = [0.9, 0.15, 0.6]";
+/// A sun bright enough that most lit pixels are above 1 (HDR values the PNG clamps).
+const HDR_SUN: &str =
+    "[[lights]]\ntype = \"directional\"\ncolor = [3.0, 2.5, 2.0]\ndirection = [-0.4, 1.0, 0.6]";
 const HEMI: &str = "[ambient]\nmodel = \"hemispheric\"\nsky = [0.3, 0.4, 0.6]\nground = [0.25, 0.18, 0.1]\ndirection = [0.2, 1.0, 0.0]";
 
 fn cases() -> Vec<(&'static str, String)> {
@@ -112,6 +118,11 @@ fn cases() -> Vec<(&'static str, String)> {
         ("emission_only", base(EMISSIVE, "")),
         ("constant_ambient", base(DIFFUSE_ONLY, CONSTANT)),
         ("hemispheric_ambient", base(DIFFUSE_ONLY, HEMI)),
+        ("ambient_material", base(OWN_AMBIENT, HEMI)),
+        (
+            "hdr_sun",
+            base(LAMBERT_PHONG, &format!("{HDR_SUN}\n{CONSTANT}")),
+        ),
         ("grazing_light", base(LAMBERT_PHONG, GRAZING)),
         ("light_behind_surface", base(LAMBERT_PHONG, BEHIND)),
         ("orthographic", ortho),
@@ -156,6 +167,8 @@ fn judge(renderer: &mut Renderer, name: &str, scene: &Scene) -> Report {
         "{name}: over the policy (images in {}):\n{report}",
         failure_dir().display()
     );
+    // The float-domain half of the policy: linear, unclamped values (HDR above 1 included).
+    common::assert_linear_match(name, &gpu, &reference);
     report
 }
 
@@ -284,4 +297,33 @@ fn real_gltf_models_match_the_reference() {
         }
     });
     assert!(rendered >= 20, "only {rendered} models rendered");
+}
+
+/// Constant ambient, no lights: every covered pixel is exactly `l_A · m_A` of its object
+/// (`m_A ≠ m_D` on the sphere and cube, `m_A = m_D` on the floor), a closed form that does not
+/// go through the reference's shading.
+#[test]
+fn ambient_term_is_l_a_times_m_a() {
+    let l_a = glam::Vec3::new(0.2, 0.25, 0.3);
+    let own = glam::Vec3::new(0.9, 0.15, 0.6);
+    let floor = glam::Vec3::splat(0.6);
+    let text = base(OWN_AMBIENT, CONSTANT);
+    let scene = parse_scene(&text, Path::new("t"), Path::new(".")).unwrap();
+    let gpu = common::with_gpu(|gpu| Renderer::new(gpu).unwrap().render(&scene).unwrap());
+    let reference = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
+    let mut seen = [0usize; 3];
+    for (i, p) in gpu.pixels.iter().enumerate() {
+        let id = reference.object_id[i];
+        if reference.edge_mask[i] || id == ambit::reference::BACKGROUND {
+            continue;
+        }
+        let m_a = if id == 0 { floor } else { own };
+        let expected = l_a * m_a;
+        assert!(
+            (p.truncate() - expected).abs().max_element() <= 1e-6 * expected.max_element(),
+            "pixel {i} of object {id}: {p} vs l_A·m_A = {expected}"
+        );
+        seen[id as usize] += 1;
+    }
+    assert!(seen.iter().all(|&n| n > 100), "{seen:?}");
 }

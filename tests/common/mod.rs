@@ -28,3 +28,30 @@ pub fn with_gpu<T>(f: impl FnOnce(&Gpu) -> T) -> T {
     );
     out
 }
+
+/// The float-domain half of the reference policy ([`ambit::compare::compare_linear`] under the
+/// default [`ambit::compare::LinearTolerance`]): the linear, unclamped values of every interior
+/// pixel of `actual` (an rgba32f frame) within the documented relative error of the
+/// reference's. Prints the measured maximum; panics naming `name` when over.
+pub fn assert_linear_match(
+    name: &str,
+    actual: &ambit::frame::Frame,
+    reference: &ambit::reference::ReferenceFrame,
+) -> ambit::compare::LinearReport {
+    let report = ambit::compare::compare_linear(
+        actual,
+        &reference.frame,
+        &ambit::compare::LinearTolerance::default(),
+        Some(&reference.edge_mask),
+    )
+    .unwrap_or_else(|e| panic!("{name}: {e}"));
+    eprintln!(
+        "{name:28} linear: max relative error {:.2e}",
+        report.max_relative_error
+    );
+    assert!(
+        report.passed,
+        "{name}: linear values over the policy:\n{report}"
+    );
+    report
+}
