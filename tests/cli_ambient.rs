@@ -59,7 +59,6 @@ fn fit_prints_scene_file_keys_that_load_back_as_the_same_model() {
         let v: serde_json::Value = serde_json::from_str(&json).unwrap();
         assert_eq!(v["model"], model);
         let err = &v["error"];
-        assert!(err["relative_rmse"].as_f64().unwrap() >= 0.0);
         // The text form is a valid [ambient] table; loading it gives the model the fit printed.
         let text = run_ok(
             ambit()
@@ -96,6 +95,51 @@ fn fit_prints_scene_file_keys_that_load_back_as_the_same_model() {
             assert!(
                 (m.eval(n) - fitted.eval(n)).abs().max_element() < 1e-6,
                 "{model} at {n}"
+            );
+        }
+        // Sky over ground gives exactly E/π = a + b·n_y (a = (sky + ground)/2,
+        // b = (sky − ground)/2), mean square a² + b²/3 over the sphere. The constant fit `a`
+        // leaves b·n_y (mean square b²/3); the six-direction fit leaves b(y − 5y|y|/4) (mean
+        // square b²/48, tests/independent_checks.rs); the others reproduce it (< 1e-2 below).
+        let residual = match model {
+            "constant" => Some(1.0 / 3.0),
+            "six_direction" => Some(1.0 / 48.0),
+            _ => None,
+        };
+        if let Some(r) = residual {
+            let (sky, ground) = ([0.8, 0.6, 0.4], [0.1, 0.2, 0.3]);
+            let (mut num, mut den) = (0.0, 0.0);
+            for c in 0..3 {
+                let (a, b) = ((sky[c] + ground[c]) / 2.0, (sky[c] - ground[c]) / 2.0);
+                num += ambit::lighting::fit::LUMINANCE[c] * b * b * r;
+                den += ambit::lighting::fit::LUMINANCE[c] * (a * a + b * b / 3.0);
+            }
+            // And the printed model itself: `a` everywhere (constant), or `a` on ±x, ±z and
+            // `a ± 5b/4` on ±y (six-direction).
+            for (n, s) in [
+                (glam::Vec3::X, 0.0),
+                (glam::Vec3::Y, 1.0),
+                (glam::Vec3::NEG_Y, -1.0),
+            ] {
+                let got = m.eval(n);
+                for c in 0..3 {
+                    let (a, b) = ((sky[c] + ground[c]) / 2.0, (sky[c] - ground[c]) / 2.0);
+                    let want = if model == "constant" {
+                        a
+                    } else {
+                        a + s * 1.25 * b
+                    };
+                    assert!(
+                        (f64::from(got[c]) - want).abs() < 1e-2,
+                        "{model} at {n}: {got} vs closed form {want}"
+                    );
+                }
+            }
+            let want = (num / den).sqrt();
+            let got = err["relative_rmse"].as_f64().unwrap();
+            assert!(
+                (got - want).abs() < 0.03 * want,
+                "{model}: relative RMSE {got} vs closed form {want}"
             );
         }
         // Sky/ground: hemispheric, SH4 and SH9 reproduce the exact E/π closely.

@@ -15,7 +15,9 @@ use ambit::lighting::environment::{self, Environment, Sample};
 use ambit::lighting::equirect::Equirect;
 use ambit::lighting::irradiance::{self, brute_force_many, cube_texel_dirs};
 use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE};
-use ambit::render::irradiance::{read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK};
+use ambit::render::irradiance::{
+    read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK, NODES_PER_BUFFER,
+};
 use glam::{DVec3, Vec3};
 
 /// The cube's texels as `E/π` values in `cube_texel_dirs` order.
@@ -60,7 +62,16 @@ fn fibonacci_env(n: usize) -> Environment {
 #[test]
 fn gpu_filter_sums_every_sample_around_the_loop_limit() {
     let dirs = cube_texel_dirs(3);
-    let sizes = [65_535usize, 65_536, 65_537, 131_072, 3 * CHUNK as usize + 7];
+    // Past the loop limit, past one chunk, and past one storage buffer (two buffers, one of
+    // them partial).
+    let sizes = [
+        65_535usize,
+        65_536,
+        65_537,
+        131_072,
+        3 * CHUNK as usize + 7,
+        NODES_PER_BUFFER + 4_099,
+    ];
     let envs: Vec<Environment> = sizes.iter().map(|&n| fibonacci_env(n)).collect();
     let cpu: Vec<Vec<DVec3>> = envs.iter().map(|e| brute_force_many(e, &dirs)).collect();
     let gpu: Vec<Vec<DVec3>> = common::with_gpu(|gpu| {

@@ -719,6 +719,15 @@ fn primitive_mesh(
     )?))
 }
 
+/// `m` with every triangle's winding reversed (vertices 1 and 2 swapped).
+fn reversed_winding(m: &Mesh) -> Mesh {
+    let mut m = m.clone();
+    for t in m.indices.chunks_exact_mut(3) {
+        t.swap(1, 2);
+    }
+    m
+}
+
 /// Positions, optional normals and a triangle list → a mesh; bad normals → flat normals.
 fn assemble_mesh(
     asset: &Asset,
@@ -992,6 +1001,13 @@ impl<'a> Importer<'a> {
             for (pj, prim) in mesh.primitives.iter().enumerate() {
                 let Some(m) = self.mesh(mi, pj, prim)? else {
                     continue;
+                };
+                // glTF: a negative determinant makes the front faces clockwise; the engine's
+                // are counter-clockwise, so a mirrored node draws its triangles reversed.
+                let m = if world.determinant() < 0.0 {
+                    Arc::new(reversed_winding(&m))
+                } else {
+                    m
                 };
                 let material_index = prim.material.map(|i| i.value());
                 let material = self.material(material_index)?;
