@@ -59,10 +59,10 @@ files_of() {
 tests_of() {
     if [[ -n "$tests_override" ]]; then echo "$tests_override"; return; fi
     case "$1" in
-        lighting) echo "--test lighting_closed_form --test independent_checks --test ambient_gpu" ;;
+        lighting) echo "--test lighting_closed_form --test independent_checks --test ambient_gpu --test cli_ambient" ;;
         reference) echo "--test reference_closed_form --test gpu_vs_reference" ;;
-        compare) echo "--test compare_metrics" ;;
-        scene) echo "--test scene_file --test gltf_import" ;;
+        compare) echo "--test compare_metrics --test gpu_vs_reference" ;;
+        scene) echo "--test scene_file --test gltf_import --test gltf_accessors" ;;
     esac
 }
 
@@ -75,6 +75,9 @@ for m in "${modules[@]}"; do
     mkdir -p "mutants.out/$m"
     echo "== $m: $files, tests: $(tests_of "$m")" >&2
     for t in $(tests_of "$m"); do args+=(--cargo-arg="$t"); done
+    # Every listed binary runs even after one fails (the log says which tests caught what);
+    # no debug info for this crate: the rebuild per mutant is the cost.
+    args+=(--cargo-arg=--no-fail-fast --cargo-arg=--config=profile.dev.package.ambit.debug=0)
     nice -n 19 cargo mutants "${args[@]}" || true
 done
 

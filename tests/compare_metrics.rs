@@ -1,7 +1,8 @@
 //! Image metrics against hand-computed values.
 
 use ambit::compare::{
-    compare, diff_heatmap, heatmap_color, write_failure_images, CompareError, Tolerance,
+    compare, compare_linear, diff_heatmap, heatmap_color, write_failure_images, CompareError,
+    LinearTolerance, Tolerance,
 };
 use ambit::frame::{srgb_to_linear, Frame};
 use glam::Vec4;
@@ -190,4 +191,103 @@ fn failure_images_are_written_side_by_side() {
     let diff = image::open(dir.join("case.diff.png")).unwrap().to_rgb8();
     assert_eq!(diff.get_pixel(0, 0).0, [255, 0, 0]);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A frame of linear values `v` (RGB), alpha 1.
+fn flat(v: [f32; 3]) -> Frame {
+    Frame::filled(W, H, Vec4::new(v[0], v[1], v[2], 1.0))
+}
+
+#[test]
+fn linear_policy_measures_relative_error_above_the_floor_and_absolute_below() {
+    let policy = LinearTolerance::default();
+    assert_eq!((policy.relative, policy.floor), (5e-3, 0.1));
+    let expected = flat([0.5, 0.2, 0.01]);
+    let r = compare_linear(&expected, &expected, &policy, None).unwrap();
+    assert_eq!((r.max_relative_error, r.pixels_over), (0.0, 0));
+    assert_eq!(r.interior_pixels, (W * H) as u64);
+    assert!(r.passed);
+    // One pixel's red 0.4 % high: 4e-3, within; 1 % high: over, and named as the worst.
+    for (scale, over) in [(1.004f32, false), (1.01, true)] {
+        let mut actual = expected.clone();
+        actual.pixels[(3 * W + 5) as usize].x *= scale;
+        let r = compare_linear(&actual, &expected, &policy, None).unwrap();
+        let want = f64::from(0.5 * scale - 0.5) / 0.5;
+        assert!((r.max_relative_error - want).abs() < 1e-6, "{r}");
+        assert_eq!((r.pixels_over, r.passed), (u64::from(over), !over), "{r}");
+        let w = r.worst.unwrap();
+        assert_eq!((w.x, w.y, w.expected[0]), (5, 3, 0.5));
+    }
+    // Below the floor the error is taken against 0.1: blue 0.01 + 4e-4 is 4e-3 (within),
+    // + 6e-4 is 6e-3 (over), although both are 4-6 % of the value.
+    for (delta, over) in [(4e-4f32, false), (6e-4, true)] {
+        let actual = flat([0.5, 0.2, 0.01 + delta]);
+        let r = compare_linear(&actual, &expected, &policy, None).unwrap();
+        assert!(
+            (r.max_relative_error - f64::from(delta) / 0.1).abs() < 1e-6,
+            "{r}"
+        );
+        assert_eq!(r.pixels_over, if over { (W * H) as u64 } else { 0 });
+        assert_eq!(r.passed, !over);
+    }
+}
+
+#[test]
+fn linear_policy_sees_hdr_errors_the_8_bit_policy_cannot() {
+    // Both clamp to white in the PNG, so the 8-bit comparison is exact; 2.0 vs 2.02 is 1 % off.
+    let expected = flat([2.0, 1.5, 3.0]);
+    let actual = flat([2.02, 1.5, 3.0]);
+    let eight = compare(&actual, &expected, &Tolerance::default(), None).unwrap();
+    assert!(eight.passed && eight.max_abs_error == [0.0; 3]);
+    let r = compare_linear(&actual, &expected, &LinearTolerance::default(), None).unwrap();
+    assert!(!r.passed);
+    assert!((r.max_relative_error - 0.01).abs() < 1e-6, "{r}");
+    assert!(r.to_string().starts_with("FAILED (linear)"), "{r}");
+}
+
+#[test]
+fn linear_policy_ignores_masked_pixels_but_never_a_non_finite_one() {
+    let expected = flat([0.5, 0.5, 0.5]);
+    let mut actual = expected.clone();
+    actual.pixels[7].y = 0.9;
+    let mut mask = vec![false; (W * H) as usize];
+    mask[7] = true;
+    let policy = LinearTolerance::default();
+    let r = compare_linear(&actual, &expected, &policy, Some(&mask)).unwrap();
+    assert!(r.passed && r.max_relative_error == 0.0, "{r}");
+    assert_eq!(r.interior_pixels, (W * H) as u64 - 1);
+    actual.pixels[7].y = f32::NAN;
+    let r = compare_linear(&actual, &expected, &policy, Some(&mask)).unwrap();
+    assert!(!r.passed, "NaN in an ignored pixel still fails");
+    let r = compare_linear(&actual, &expected, &policy, None).unwrap();
+    assert_eq!(r.pixels_over, 1);
+    assert_eq!((r.worst.unwrap().x, r.worst.unwrap().y), (7, 0));
+    assert!(matches!(
+        compare_linear(&Frame::filled(2, 2, Vec4::ONE), &expected, &policy, None),
+        Err(CompareError::SizeMismatch { .. })
+    ));
+    assert!(matches!(
+        compare_linear(&expected, &expected, &policy, Some(&[false; 3])),
+        Err(CompareError::MaskSize { len: 3, .. })
+    ));
+}
+
+#[test]
+fn the_text_report_gives_errors_in_codes() {
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    actual.pixels[0].y = code(103);
+    let text = compare(&actual, &expected, &Tolerance::default(), None)
+        .unwrap()
+        .to_string();
+    assert!(text.starts_with("FAILED: 16x8 pixels"), "{text}");
+    assert!(
+        text.contains("max abs error (codes/255): [0.00, 3.00, 0.00]"),
+        "{text}"
+    );
+    assert!(
+        text.contains("pixels over tolerance:     1 of 128"),
+        "{text}"
+    );
+    assert!(text.contains("worst pixel (0, 0)"), "{text}");
 }

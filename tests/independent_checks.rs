@@ -201,13 +201,12 @@ fn six_face_files_are_seen_at_their_axes_on_the_gpu() {
         (cube, probe)
     });
     assert_eq!((probe.width, probe.height), (width, height));
-    for f in 0..6 {
+    for (f, (name, _)) in FACES.iter().enumerate() {
         let got = cube.texel(f, 4, 4).as_dvec3();
         let want = axis_irradiance(f);
         assert!(
             (got - want).abs().max_element() < 1e-3,
-            "GPU cube face {} centre: {got} vs closed form {want}",
-            FACES[f].0
+            "GPU cube face {name} centre: {got} vs closed form {want}"
         );
     }
     // u = 0.75 is +X, u = 0.25 is −X (conventions.md), v = 0.5 the horizon.
