@@ -400,27 +400,27 @@ pub fn compare(
 /// # Where the default numbers come from
 /// The GPU shades in `f32` at the rasterizer's interpolated attributes; the reference shades
 /// in `f64` at attributes it interpolates itself from the same snapped vertices (8 sub-pixel
-/// bits). Three sources separate them in an interior pixel:
-/// - **`f32` arithmetic** of the shading: the equation is ~10 operations per light, each
-///   within 2⁻²⁴ ≈ 6·10⁻⁸, and `pow(s, γ)` amplifies the relative error of `s` by `γ`
-///   (≤ 64 in the tests' scenes): at most ~`70 · 2⁻²⁴ ≈ 4·10⁻⁶` relative.
-/// - **interpolation**: both sides interpolate at the same pixel centre from the same snapped
-///   vertices, but the GPU's `f32` barycentrics of a triangle spanning `P` pixels carry an
-///   error of ~`P · 2⁻²⁴` of the attribute's range (≤ 10⁻⁵ for the ≤ 200-pixel triangles of
-///   160×120 frames), which the shading passes on scaled by its relative gradient: ×γ for the
-///   specular lobe, so ≲ 10⁻³ at γ = 64 where `s^γ` is steep.
-/// - **renormalised normals**: the GPU normalises the interpolated normal in `f32` (2⁻²³).
-///
+/// bits, same pixel centres). What separates them in an interior pixel:
+/// - **`f32` arithmetic** of the shading: ~10 roundings per light, each within
+///   2⁻²⁴ ≈ 6·10⁻⁸, with `pow(s, γ)` amplifying the relative error of `s` by `γ` (≤ 64 in
+///   the tests' scenes): ≲ `70 · 2⁻²⁴ ≈ 4·10⁻⁶` relative. Negligible.
+/// - **interpolation**: the two rasterizers evaluate the attributes at the same centre but
+///   by different arithmetic (llvmpipe: `f32` plane equations from one vertex; the
+///   reference: `f64` barycentrics), so the interpolated position and normal differ by a small
+///   fraction of a texel's worth of attribute, which the shading passes on scaled by its
+///   gradient: largest in specular lobes (×γ) and across a spot's cone edge, where the value
+///   changes by its whole size within a few pixels. Measured on lavapipe over every scene the
+///   8-bit policy judges: ≤ 2·10⁻⁴ absolute at values ≤ 0.12, i.e. ≤ 3.3·10⁻³ of
+///   `max(|expected|, 0.1)` (the spot_and_point sample), typically ≤ 2·10⁻³.
 /// Relative error grows without bound where the value goes to zero (a light's terminator,
-/// a spot's cone edge, the tail of a specular lobe), so the bound is taken relative to
-/// `max(|expected|, floor)`: below the floor the check is absolute, `relative · floor`.
+/// a spot's cone edge, the tail of a specular lobe), so the bound is relative to
+/// `max(|expected|, floor)`: below the floor it is absolute, `relative · floor`.
 ///
-/// Defaults: `relative = 2·10⁻³` (twice the largest source above; what the test scenes of
-/// `tests/gpu_vs_reference.rs` show on lavapipe is below 10⁻³) and `floor = 0.05` (an
-/// absolute 10⁻⁴ in the dark, a quarter of an 8-bit step at 0.05). So an ambient term 1 %
-/// off (`10⁻²` relative wherever ambient is a fifth or more of the pixel) fails, and so does
-/// any HDR value above 1 that is off by more than 0.2 %, which the 8-bit comparison cannot
-/// see once both sides clamp.
+/// Defaults: `relative = 5·10⁻³` (1.5× the largest measured) and `floor = 0.1` (absolute
+/// 5·10⁻⁴ in the dark, a fifth of an 8-bit sRGB step at 0.1). So an ambient term 1 % off fails
+/// (10⁻² relative wherever ambient is half the pixel or more, and in every pixel of an
+/// ambient-only scene), and so does an HDR value above 1 that is off by more than 0.5 %,
+/// which the 8-bit comparison cannot see once both sides clamp.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct LinearTolerance {
     /// Largest relative error of a channel (relative to `max(|expected|, floor)`).
