@@ -1,7 +1,8 @@
 //! Sample 2, ambient only: fit SH9 to an environment with ambit's fitting code, then shade a
 //! mesh with the host's *own* pipeline (plain `ash`, its own GLSL compiled at run time with
-//! naga) that pastes `shaders/include/ambient.glsl` (`ambit::render::AMBIENT_GLSL`) and calls
-//! `ambit_ambient(model, p, n)` with the parameters of `pack_ambient`. The image is checked
+//! naga) that pastes `shaders/include/ambient.glsl` (`ambit::render::AMBIENT_GLSL`), pointing
+//! `AMBIENT_PARAMS` at its own uniform block filled by `pack_ambient`, and calls
+//! `ambient_radiance(model, n)`. The image is checked
 //! against ambit's CPU reference renderer of the same scene and, at the centre pixel, against
 //! the model evaluated on the CPU.
 //!
@@ -44,15 +45,16 @@ void main() {
 }
 "#;
 
-/// The host's fragment shader; `AMBIENT_GLSL` is pasted after the version line.
+/// The host's fragment shader; `AMBIENT_GLSL` is pasted after its `AMBIENT_PARAMS`.
 const FRAGMENT: &str = r#"#version 450
-//AMBIENT
 layout(std140, set = 0, binding = 0) uniform AmbientBlock { uint model; vec4 p[9]; } ambient;
+#define AMBIENT_PARAMS ambient.p
+//AMBIENT
 layout(location = 0) in vec3 v_normal;
 layout(location = 0) out vec4 out_color;
 void main() {
     vec3 n = normalize(v_normal);
-    out_color = vec4(ambit_ambient(ambient.model, ambient.p, n), 1.0);
+    out_color = vec4(ambient_radiance(ambient.model, n), 1.0);
 }
 "#;
 

@@ -15,7 +15,9 @@ use ambit::lighting::environment::{self, Environment, Sample};
 use ambit::lighting::equirect::Equirect;
 use ambit::lighting::irradiance::{self, brute_force_many, cube_texel_dirs};
 use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE};
-use ambit::render::irradiance::{read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK};
+use ambit::render::irradiance::{
+    read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK, NODES_PER_BUFFER,
+};
 use glam::{DVec3, Vec3};
 
 /// The cube's texels as `E/π` values in `cube_texel_dirs` order.
@@ -60,7 +62,16 @@ fn fibonacci_env(n: usize) -> Environment {
 #[test]
 fn gpu_filter_sums_every_sample_around_the_loop_limit() {
     let dirs = cube_texel_dirs(3);
-    let sizes = [65_535usize, 65_536, 65_537, 131_072, 3 * CHUNK as usize + 7];
+    // Past the loop limit, past one chunk, and past one storage buffer (two buffers, one of
+    // them partial).
+    let sizes = [
+        65_535usize,
+        65_536,
+        65_537,
+        131_072,
+        3 * CHUNK as usize + 7,
+        NODES_PER_BUFFER + 4_099,
+    ];
     let envs: Vec<Environment> = sizes.iter().map(|&n| fibonacci_env(n)).collect();
     let cpu: Vec<Vec<DVec3>> = envs.iter().map(|e| brute_force_many(e, &dirs)).collect();
     let gpu: Vec<Vec<DVec3>> = common::with_gpu(|gpu| {
@@ -434,7 +445,8 @@ fn pyramid_walk_is_exact_for_signed_and_overlapping_samples() {
 /// procedural 4096×2048 HDR sky written to a temporary folder, `ambit ambient fit` of every
 /// model, `ambit render` of a cubemap scene lit by it on the GPU and with `--reference`, and
 /// `ambit compare` of the two under the README's policy. Each process must finish in 2 s
-/// (`AMBIT_BENCH_LIMIT_S` overrides; 2 cores, lavapipe).
+/// (`AMBIT_BENCH_LIMIT_S` overrides; 2 cores, lavapipe). `AMBIT_BENCH_KEEP=DIR` writes the
+/// files to `DIR` and keeps them (to profile one command by hand).
 #[test]
 #[ignore = "timing benchmark; run in release with scripts/bench-real-size.sh"]
 fn real_size_whole_process_timings() {
@@ -442,7 +454,10 @@ fn real_size_whole_process_timings() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(2.0);
-    let dir = std::env::temp_dir().join(format!("ambit-bench-{}", std::process::id()));
+    let keep = std::env::var_os("AMBIT_BENCH_KEEP").map(PathBuf::from);
+    let dir = keep.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("ambit-bench-{}", std::process::id()))
+    });
     std::fs::create_dir_all(&dir).unwrap();
     let hdr = dir.join("sky4096.hdr");
     let img = realistic_sky(4096, 2048);
@@ -539,7 +554,9 @@ resolution = 16
     }
     let (_, report) = run(&["compare", "gpu.exr", "cpu.exr"]);
     eprintln!("{report}");
-    std::fs::remove_dir_all(&dir).unwrap();
+    if keep.is_none() {
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
     assert!(slow.is_empty(), "over {limit} s: {}", slow.join(", "));
 }
 

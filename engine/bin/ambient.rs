@@ -8,9 +8,10 @@ use anyhow::{bail, Result};
 use clap::Subcommand;
 
 use ambit::frame::Frame;
+use ambit::lighting::auto::{self, CostTable};
 use ambit::lighting::environment::Environment;
 use ambit::lighting::equirect::Equirect;
-use ambit::lighting::fit::{fit, CubemapMethod, FitOptions};
+use ambit::lighting::fit::{fit, CubemapMethod, FitOptions, FitReport, FitResult};
 use ambit::lighting::sh::Window;
 use ambit::lighting::AmbientKind;
 use ambit::render::irradiance::IrradianceFilter;
@@ -27,13 +28,22 @@ pub enum AmbientCommand {
         /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
         #[arg(long)]
         env: PathBuf,
-        /// constant, hemispheric, sh4, sh9, cubemap or six_direction.
+        /// constant, hemispheric, sh4, sh9, cubemap, six_direction, or auto (the cheapest
+        /// setting whose relative RMSE is within --max-error).
         #[arg(long)]
         model: String,
+        /// Budget of `--model auto`: largest relative RMSE against the exact E/π.
+        #[arg(long)]
+        max_error: Option<f64>,
+        /// `--model auto`: rank candidates by the frame times measured in this study.json
+        /// (else by static cost).
+        #[arg(long)]
+        costs: Option<PathBuf>,
         /// Face size of the cubemap model.
         #[arg(long, default_value_t = 16)]
         resolution: u32,
-        /// SH windowing (off by default): `hanning:W`, `sinc4:W` (as Filament's cmgen) or
+        /// SH windowing (off by default): `hanning:W`, `sinc4:W`, `cmgen` (sinc⁴ with the
+        /// cutoff Filament's cmgen picks automatically for this environment) or
         /// `bands:B0,B1,B2` (explicit per-band factors).
         #[arg(long)]
         window: Option<String>,
@@ -44,6 +54,23 @@ pub enum AmbientCommand {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Labelled strips of l_A(n) over the sphere (equirect, zenith on top): the exact E/π,
+    /// then the cubemap, SH9, SH4, six-direction and hemispheric fits, each under a bar
+    /// naming it and its relative RMSE.
+    Strips {
+        /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
+        #[arg(long)]
+        env: PathBuf,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Strip width; each strip is half as high.
+        #[arg(long, default_value_t = 256)]
+        width: u32,
+        /// Face size of the cubemap model.
+        #[arg(long, default_value_t = 16)]
+        resolution: u32,
     },
     /// Render l_A(n) on the GPU over a W x W/2 equirect image of directions.
     Probe {
@@ -79,10 +106,28 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
         AmbientCommand::Fit {
             env,
             model,
+            max_error,
+            costs,
+            json,
+            ..
+        } if model == "auto" => ambient_fit_auto(env, *max_error, costs.as_deref(), *json),
+        AmbientCommand::Fit {
+            env,
+            model,
+            max_error,
+            costs,
+            ..
+        } if max_error.is_some() || costs.is_some() => {
+            bail!("--model {model}: --max-error and --costs only apply to --model auto")
+        }
+        AmbientCommand::Fit {
+            env,
+            model,
             resolution,
             window,
             from_sh9,
             json,
+            ..
         } => ambient_fit(
             env,
             model,
@@ -98,6 +143,12 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
             window.as_deref(),
             *json,
         ),
+        AmbientCommand::Strips {
+            env,
+            out,
+            width,
+            resolution,
+        } => ambient_strips(gpu, env, out, *width, *resolution),
         AmbientCommand::Probe {
             scene,
             env,
@@ -145,7 +196,8 @@ fn check_resolution(resolution: u32) -> Result<()> {
 
 /// Parses `--window`: `hanning:W`, `sinc4:W` or `bands:B0,B1,B2`.
 fn parse_window(text: &str) -> Result<Window> {
-    let bad = || anyhow::anyhow!("--window {text}: expected hanning:W, sinc4:W or bands:B0,B1,B2");
+    let bad =
+        || anyhow::anyhow!("--window {text}: expected hanning:W, sinc4:W, cmgen or bands:B0,B1,B2");
     let (name, value) = text.split_once(':').ok_or_else(bad)?;
     let numbers: Vec<f64> = value
         .split(',')
@@ -172,10 +224,19 @@ fn ambient_fit(
 ) -> Result<ExitCode> {
     let kind = parse_model(model)?;
     check_resolution(options.cubemap_resolution)?;
-    let window = window.map(parse_window).transpose()?.unwrap_or_default();
+    let cmgen = window == Some("cmgen");
+    let window = match window {
+        Some("cmgen") | None => Window::None,
+        Some(w) => parse_window(w)?,
+    };
     let bar = progress();
     bar.set_message(format!("loading {}", env.display()));
     let environment = load_environment(env)?;
+    let window = if cmgen {
+        ambit::lighting::sh::cmgen_window(&ambit::lighting::sh::project(&environment))
+    } else {
+        window
+    };
     let options = FitOptions { window, ..*options };
     bar.set_message(format!(
         "fitting {} to {} samples",
@@ -207,6 +268,142 @@ fn ambient_fit(
         "# fit error vs exact E/pi on {} normals: relative RMSE {:.4}, max error {:.4}, min value {:.4}",
         options.report_normals, r.relative_rmse, r.max_error, r.min_value
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `ambient fit --model auto`: every candidate's error and cost, and the winner.
+fn ambient_fit_auto(
+    env: &Path,
+    max_error: Option<f64>,
+    costs: Option<&Path>,
+    json: bool,
+) -> Result<ExitCode> {
+    let Some(max_error) = max_error else {
+        bail!("--model auto needs --max-error E (largest relative RMSE, e.g. 0.05)");
+    };
+    let costs = match costs {
+        Some(path) => CostTable::load(path)?,
+        None => CostTable::Static,
+    };
+    let bar = progress();
+    bar.set_message(format!("loading {}", env.display()));
+    let environment = load_environment(env)?;
+    bar.set_message("fitting every candidate");
+    let choice = auto::choose(&environment, max_error, &costs)
+        .map_err(|e| anyhow::anyhow!("--env {}: {e}", env.display()))?;
+    bar.finish_and_clear();
+    if json {
+        let mut value = serde_json::to_value(&choice)?;
+        value["parameters"] = match choice.setting {
+            auto::Setting::Cubemap(r) => serde_json::json!({
+                "model": "cubemap",
+                "environment": env.display().to_string(),
+                "resolution": r,
+            }),
+            _ => {
+                let w = choice.winner();
+                serde_json::to_value(FitResult {
+                    model: w.fitted.clone(),
+                    report: FitReport {
+                        relative_rmse: w.rel_rmse,
+                        max_error: w.max_error,
+                        min_value: w.min_value,
+                    },
+                })?
+            }
+        };
+        println!("{}", serde_json::to_string_pretty(&value)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "# {:<20} {:>10} {:>10} {:>10} {:>12} {:>8}  within {}",
+        "setting", "rel RMSE", "max err", "min value", "cost", "bytes", max_error
+    );
+    for c in &choice.candidates {
+        println!(
+            "# {:<20} {:>10.5} {:>10.5} {:>10.5} {:>12.4} {:>8}  {}",
+            c.setting.name(),
+            c.rel_rmse,
+            c.max_error,
+            c.min_value,
+            c.cost,
+            c.bytes,
+            if c.setting == choice.setting {
+                "chosen"
+            } else if c.within_budget {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+    }
+    println!("# {}", choice.explain());
+    println!(
+        "chosen = \"{}\"  # setting {}",
+        choice.chosen, choice.setting
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `ambient strips`: each model's probe under a label with its fit error.
+fn ambient_strips(
+    gpu_options: &GpuOptions,
+    env: &Path,
+    out: &Path,
+    width: u32,
+    resolution: u32,
+) -> Result<ExitCode> {
+    check_output(out, "png", "--out")?;
+    if !(2..=4096).contains(&width) {
+        bail!("--width {width}: must be in 2..=4096");
+    }
+    check_resolution(resolution)?;
+    let bar = progress();
+    bar.set_message(format!("loading {}", env.display()));
+    let environment = load_environment(env)?;
+    let gpu = Gpu::new(gpu_options)?;
+    let probe = AmbientProbe::new(&gpu)?;
+    let options = FitOptions {
+        cubemap_resolution: resolution,
+        ..FitOptions::default()
+    };
+    let exact =
+        ambit::lighting::irradiance::exact_irradiance_many(&environment, &equirect_dirs(width));
+    let height = (width / 2).max(1);
+    let exact_frame = Frame {
+        width,
+        height,
+        pixels: exact.iter().map(|e| e.as_vec3().extend(1.0)).collect(),
+    };
+    let mut strips = vec![(
+        "exact E/π".to_string(),
+        ambit::frame::DisplayImage::from_frame(&exact_frame),
+    )];
+    for kind in [
+        AmbientKind::Cubemap,
+        AmbientKind::Sh9,
+        AmbientKind::Sh4,
+        AmbientKind::SixDirection,
+        AmbientKind::Hemispheric,
+    ] {
+        bar.set_message(format!("fitting and probing {}", kind.name()));
+        let result = fit(&environment, kind, &options)?;
+        let frame = probe.render(&gpu, &result.model, width)?;
+        let name = match kind {
+            AmbientKind::Cubemap => format!("cubemap {resolution}²"),
+            k => k.name().to_string(),
+        };
+        strips.push((
+            format!("{name}: relative RMSE {:.4}", result.report.relative_rmse),
+            ambit::frame::DisplayImage::from_frame(&frame),
+        ));
+    }
+    let image = ambit::study::strips::compose(&strips).map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
+    let tmp = out.with_extension("tmp.png");
+    image.save_png(&tmp, ambit::frame::PngCompression::Best)?;
+    std::fs::rename(&tmp, out)?;
+    println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -11,8 +11,9 @@ pub mod shaders;
 pub mod targets;
 
 /// The GLSL of ambit's ambient models, standalone (no bindings, no includes): paste it into
-/// a shader of your own and call `ambit_ambient(model, p, n)` with the parameters of
-/// [`gpu_layout::pack_ambient`]. The file documents the layout of every model's parameters.
+/// a shader of your own after `#define AMBIENT_PARAMS <a vec4[9] holding what
+/// [`gpu_layout::pack_ambient`] returns>` (and optionally `AMBIENT_CUBE`, a `samplerCube`), then
+/// call `ambient_radiance(model, n)`. The file documents the layout of every model's parameters.
 ///
 /// ```
 /// use ambit::lighting::AmbientModel;
@@ -28,7 +29,7 @@ pub mod targets;
 /// let (kind, p) = pack_ambient(&sky);
 /// assert_eq!(kind as u32, 2); // AMBIENT_HEMISPHERIC in ambient.glsl
 /// assert_eq!(p[0], [0.3, 0.4, 0.6, 0.0]); // sky, then ground, then the direction
-/// assert!(ambit::render::AMBIENT_GLSL.contains("vec3 ambit_ambient(uint model, vec4 p[9], vec3 n)"));
+/// assert!(ambit::render::AMBIENT_GLSL.contains("vec3 ambient_radiance(uint model, vec3 n)"));
 /// ```
 pub const AMBIENT_GLSL: &str = include_str!("../../shaders/include/ambient.glsl");
 

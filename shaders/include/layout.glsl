@@ -10,8 +10,7 @@
 #define PROJECTION_PERSPECTIVE 0u
 #define PROJECTION_ORTHOGRAPHIC 1u
 
-// AmbientKind ids: AMBIENT_* in ambient.glsl (included here).
-#include "ambient.glsl"
+// AmbientKind ids: AMBIENT_* in ambient.glsl (included by ambient_bindings.glsl).
 
 struct Light {
     vec3 position;
