@@ -134,6 +134,7 @@ pub fn scene(model: AmbientModel, size: u32) -> Scene {
         lights: vec![],
         ambient: Ambient::Model(model),
         background: Vec3::ZERO,
+        ambient_auto: None,
     }
 }
 

@@ -173,8 +173,17 @@ impl Gpu {
                 Ok(value)
             }
             Err(e) => {
-                // SAFETY: wait for whatever may still run before freeing what it uses.
-                let _ = unsafe { device.device_wait_idle() };
+                // SAFETY: wait for whatever may still run before freeing what it uses: the
+                // whole device when it is ambit's, else only ambit's queue (a caller's other
+                // queues are none of ambit's business).
+                let _ = unsafe {
+                    if shared.owns_device {
+                        device.device_wait_idle()
+                    } else {
+                        let queue = shared.queue.lock().unwrap_or_else(|p| p.into_inner());
+                        device.queue_wait_idle(*queue)
+                    }
+                };
                 discard(cb, fence);
                 Err(e)
             }

@@ -6,7 +6,8 @@
 // Before the file, define where the parameters live:
 //   AMBIENT_PARAMS  (required) an expression of type vec4[9]: the nine slots that
 //                   `ambit::render::gpu_layout::pack_ambient` produces (`PackedAmbient`);
-//                   only .xyz is read. In a std140 or std430 block `uint model; vec4 p[9];`
+//                   only .xyz is read (left undefined, the compiler reports it as an
+//                   unknown identifier). In a std140 or std430 block `uint model; vec4 p[9];`
 //                   puts p at offset 16 with stride 16 (the layout of `PackedAmbient`).
 //   AMBIENT_CUBE    (optional) a samplerCube expression, e.g. `samplerCube(tex, smp)`: the
 //                   irradiance cube (already E/π) of the cubemap model, sampled at LOD 0.
@@ -36,10 +37,6 @@
 #define AMBIENT_SH9 4u
 #define AMBIENT_CUBEMAP 5u
 #define AMBIENT_SIX_DIRECTION 6u
-
-#ifndef AMBIENT_PARAMS
-#error "ambient.glsl: define AMBIENT_PARAMS (a vec4[9] expression) before this file"
-#endif
 
 vec3 ambient_sh4(vec3 n) {
     return AMBIENT_PARAMS[0].xyz
