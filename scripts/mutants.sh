@@ -13,7 +13,7 @@
 # --tests ARGS  cargo test target arguments to use instead of each module's own list
 #               (e.g. "--test lighting_closed_form" to measure the suite without a file).
 # Results: mutants.out/<module>/mutants.out/{outcomes.json,missed.txt,caught.txt,...}.
-# Equivalent mutants are excluded in .cargo/mutants.toml, each with its reason.
+# Mutants found equivalent are to be excluded in .cargo/mutants.toml (exclude_re), each with a one-line reason.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
