@@ -98,7 +98,7 @@ pub(crate) struct CommandState {
 /// The memory allocator: ambit's own, or the caller's (shared, never dropped by ambit
 /// while the caller holds it).
 pub(crate) enum AllocatorRef {
-    Own(ManuallyDrop<Mutex<Allocator>>),
+    Own(ManuallyDrop<Box<Mutex<Allocator>>>),
     Caller(Arc<Mutex<Allocator>>),
 }
 
@@ -119,7 +119,7 @@ pub(crate) struct Shared {
 impl Shared {
     pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
         let mutex = match &self.allocator {
-            AllocatorRef::Own(a) => &**a,
+            AllocatorRef::Own(a) => &***a,
             AllocatorRef::Caller(a) => &**a,
         };
         mutex.lock().unwrap_or_else(|p| p.into_inner())
@@ -616,7 +616,7 @@ impl Gpu {
                 buffer_device_address: false,
                 allocation_sizes: Default::default(),
             }) {
-                Ok(a) => AllocatorRef::Own(ManuallyDrop::new(Mutex::new(a))),
+                Ok(a) => AllocatorRef::Own(ManuallyDrop::new(Box::new(Mutex::new(a)))),
                 Err(e) => {
                     destroy_all(instance, &device);
                     return Err(VkError::Allocation {
