@@ -215,14 +215,27 @@ pub fn run(size: u32) -> anyhow::Result<Frame> {
         report.passed,
         "the host's ambient.glsl frame differs from the CPU reference"
     );
-    // The centre pixel sees the normal +Z (up to the tessellation): l_A(+Z) from the CPU model.
-    let centre = frame.at(size / 2, size / 2).truncate();
-    let expected = model.eval(Vec3::Z);
+    // The centre pixel, checked against the CPU model at the normal it sees: the ray through
+    // the pixel's centre (conventions: centre at (i + ½, j + ½), row 0 on top) from the
+    // camera at (0, 0, 3) meets the unit sphere where the normal is the hit point (up to the
+    // tessellation: measured 4·10⁻⁵ relative on lavapipe at 64², tolerance 10⁻³).
+    let (i, j) = (size / 2, size / 2);
+    let half = (25f32.to_radians()).tan();
+    let ndc = |k: u32| (k as f32 + 0.5) / size as f32 * 2.0 - 1.0;
+    let dir = Vec3::new(ndc(i) * half, -ndc(j) * half, -1.0).normalize();
+    let eye = Vec3::new(0.0, 0.0, 3.0);
+    let b = eye.dot(dir);
+    let t = -b - (b * b - (eye.length_squared() - 1.0)).sqrt();
+    let normal = (eye + t * dir).normalize();
+    let centre = frame.at(i, j).truncate();
+    let expected = model.eval(normal);
     let rel = (centre - expected).abs().max_element() / expected.max_element().max(1e-6);
-    println!("centre pixel {centre} vs l_A(+Z) = {expected} (relative difference {rel:.2e})");
+    println!(
+        "pixel ({i}, {j}) {centre} vs l_A({normal}) = {expected} (relative difference {rel:.2e})"
+    );
     ensure!(
-        rel < 2e-2,
-        "centre pixel {centre} is not l_A(+Z) = {expected}"
+        rel < 1e-3,
+        "pixel ({i}, {j}) {centre} is not l_A({normal}) = {expected}"
     );
     Ok(frame)
 }

@@ -1,7 +1,7 @@
 //! Sample 3, a regression test in a test harness: render a scene built in code and compare
-//! it with a golden image from a `#[test]` (this example is built with `test = true`, so
-//! `cargo test --all-targets` runs that test). `main` runs the same check and exits
-//! non-zero on a mismatch.
+//! it with a golden image from a `#[test]`. `cargo test --example regression` runs those
+//! tests on their own; `tests/samples.rs` includes this file, so `cargo test` runs them in CI.
+//! `main` runs the same check and exits non-zero on a mismatch.
 //!
 //! The golden (`samples/golden/regression.png`, 8-bit sRGB) was rendered by this code on
 //! lavapipe and checked against ambit's CPU reference when written. To re-bless it after an
@@ -13,7 +13,7 @@
 use std::path::{Path, PathBuf};
 
 use ambit::compare::{compare, Report, Tolerance};
-use ambit::frame::{DisplayImage, Frame, PngCompression};
+use ambit::frame::{srgb8_to_linear, DisplayImage, Frame, PngCompression};
 use ambit::reference::{render as reference_render, ReferenceOptions};
 use ambit::render::Renderer;
 use ambit::scene::builder::{CameraDesc, LightDesc, MaterialDesc, ObjectDesc, SceneBuilder};
@@ -98,8 +98,25 @@ pub fn render(scene: &Scene) -> anyhow::Result<Frame> {
 /// Compares a frame's display image with the golden PNG (2 codes, no pixel over).
 pub fn check_against_golden(frame: &Frame, golden: &Path) -> anyhow::Result<Report> {
     let expected = Frame::load(golden)?;
-    // Errors are measured on the display encoding, so the golden's 8 bits lose nothing.
-    Ok(compare(frame, &expected, &Tolerance::default(), None)?)
+    // Like for like: the frame as the golden stores it (8-bit sRGB, clamped, opaque).
+    let display = DisplayImage::from_frame(frame);
+    let actual = Frame {
+        width: frame.width,
+        height: frame.height,
+        pixels: display
+            .rgb
+            .chunks_exact(3)
+            .map(|c| {
+                glam::Vec4::new(
+                    srgb8_to_linear(c[0]),
+                    srgb8_to_linear(c[1]),
+                    srgb8_to_linear(c[2]),
+                    1.0,
+                )
+            })
+            .collect(),
+    };
+    Ok(compare(&actual, &expected, &Tolerance::default(), None)?)
 }
 
 /// The whole check: render, compare with the golden (or bless it when asked).
