@@ -9,7 +9,7 @@
 //! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
 //! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
-//! - [`bench`], [`stats`]: interleaved frame benchmarks and their statistics.
+//! - [`mod@bench`], [`stats`]: interleaved frame benchmarks and their statistics.
 //! - [`regress`]: regression suites, their goldens, policy and reports (no GPU code).
 //! - [`testdata`]: where tests find the shared data.
 //!

@@ -129,8 +129,11 @@ impl ShaderSelection {
 /// What a scene's frame must compute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FeatureSet {
+    /// Directional lights.
     pub directional_lights: usize,
+    /// Point lights.
     pub point_lights: usize,
+    /// Spot lights.
     pub spot_lights: usize,
     /// Some material has `m_S > 0` and there is a light to reflect.
     pub specular: bool,
@@ -140,11 +143,13 @@ pub struct FeatureSet {
     pub ambient: AmbientKind,
     /// The scene's ambient model, whether or not it contributes.
     pub scene_ambient: AmbientKind,
+    /// The camera is orthographic.
     pub orthographic: bool,
     /// Objects drawn with back faces culled (closed meshes, single-sided glTF).
     pub one_sided_objects: usize,
     /// Objects shaded on both sides.
     pub two_sided_objects: usize,
+    /// What the frame's outputs need of the target.
     pub outputs: OutputNeeds,
 }
 
@@ -394,7 +399,9 @@ fn sphere_ndc_bounds(
 /// The fragment shader chosen for a frame, and why.
 #[derive(Clone, Debug)]
 pub struct VariantChoice {
+    /// Specialised or uber, as asked.
     pub selection: ShaderSelection,
+    /// The fragment module.
     pub module: &'static ShaderModuleInfo,
     /// One line per decision: what was fixed at compile time, what fell back and why.
     pub reasons: Vec<String>,

@@ -14,13 +14,16 @@ use glam::{Mat4, Vec3};
 use crate::lighting::{AmbientKind, AmbientModel};
 use crate::scene::{Camera, Light, Material, Projection, MAX_LIGHTS};
 
-/// `Light::kind` values (`LIGHT_*` in layout.glsl).
+/// `Light::kind` values (`LIGHT_*` in layout.glsl): directional light.
 pub const LIGHT_DIRECTIONAL: u32 = 0;
+/// Point light.
 pub const LIGHT_POINT: u32 = 1;
+/// Spot light.
 pub const LIGHT_SPOT: u32 = 2;
 
-/// `FrameUniforms::projection_kind` values (`PROJECTION_*` in layout.glsl).
+/// `FrameUniforms::projection_kind` values (`PROJECTION_*` in layout.glsl): perspective.
 pub const PROJECTION_PERSPECTIVE: u32 = 0;
+/// Orthographic camera.
 pub const PROJECTION_ORTHOGRAPHIC: u32 = 1;
 
 /// Per-draw push constants (128 bytes: lavapipe's and the spec's guaranteed minimum).
@@ -34,6 +37,7 @@ pub struct DrawPush {
     pub normal_matrix: [[f32; 4]; 3],
     /// Index of the object's entry in the materials storage buffer.
     pub object: u32,
+    /// std430 padding.
     pub _pad: [u32; 3],
 }
 
@@ -67,8 +71,11 @@ pub struct GpuLight {
     pub direction: [f32; 3],
     /// Decay exponent `β`.
     pub decay: f32,
+    /// Spot: cosine of the inner cone angle `c_in`.
     pub cos_inner: f32,
+    /// Spot: cosine of the outer cone angle `c_out`.
     pub cos_outer: f32,
+    /// std140 padding.
     pub _pad: [f32; 2],
 }
 
@@ -78,19 +85,23 @@ pub struct GpuLight {
 pub struct FrameUniforms {
     /// World → Vulkan clip, column-major.
     pub view_proj: [[f32; 4]; 4],
+    /// Camera position (world).
     pub camera_position: [f32; 3],
     /// `PROJECTION_*`.
     pub projection_kind: u32,
     /// Unit view direction (used for `ω_r` with an orthographic camera).
     pub camera_forward: [f32; 3],
+    /// Lights used of `lights`.
     pub light_count: u32,
     /// [`AmbientKind`] id.
     pub ambient_model: u32,
+    /// std140 padding.
     pub _pad0: [u32; 3],
     /// Ambient parameters, `.xyz` of each entry: constant `[0] = l_A`; hemispheric
     /// `[0] = l_U, [1] = l_D, [2] = d`; SH `[0..4]` / `[0..9]` in the lecture's order;
     /// six-direction `[0..6] = +x, −x, +y, −y, +z, −z`.
     pub ambient: [[f32; 4]; 9],
+    /// The lights, `light_count` of them used.
     pub lights: [GpuLight; MAX_LIGHTS],
 }
 

@@ -28,6 +28,7 @@ use crate::vk::{
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FilterPush {
+    /// Cube face size in texels.
     pub resolution: u32,
     /// First node of this dispatch's chunk (within the bound buffer).
     pub first: u32,
@@ -42,8 +43,11 @@ pub struct FilterPush {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct EnvNode {
+    /// Red: first moment in xyz, sign in w.
     pub r: [f32; 4],
+    /// Green, likewise.
     pub g: [f32; 4],
+    /// Blue, likewise.
     pub b: [f32; 4],
 }
 

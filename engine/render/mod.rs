@@ -1,5 +1,6 @@
 //! Rendering on the GPU: layouts shared with the shaders, feature analysis, passes and the
 //! renderer.
+#![warn(missing_docs)]
 
 pub mod features;
 pub mod gpu_layout;

@@ -22,7 +22,9 @@ use crate::vk::{
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct ProbePush {
+    /// Output width in texels.
     pub width: u32,
+    /// Output height in texels.
     pub height: u32,
 }
 

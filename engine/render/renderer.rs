@@ -40,20 +40,29 @@ pub use super::features::{ShaderSelection, TargetFormat};
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
     #[error(transparent)]
+    /// A failure of the Vulkan layer.
     Vk(#[from] VkError),
     #[error("scene has {0} lights; at most {MAX_LIGHTS} are supported")]
+    /// More lights than the uniform block holds.
     TooManyLights(usize),
     #[error("object \"{object}\": index {index} out of range for {vertices} vertices")]
+    /// A mesh index past its vertices.
     BadIndex {
+        /// The object's name.
         object: String,
+        /// The bad index.
         index: u32,
+        /// The mesh's vertex count.
         vertices: usize,
     },
     #[error("{0}")]
+    /// Something the renderer cannot draw, said in the message.
     Unsupported(String),
     #[error("no frame has been read back yet")]
+    /// A frame was asked for before any was read back.
     NothingRead,
     #[error("render target: {0}")]
+    /// The caller's render target is unusable (format, layers, extent), said in the message.
     Target(String),
 }
 
@@ -155,7 +164,9 @@ impl RenderTarget<'_> {
 /// How one frame is rendered: which fragment shader and which colour target.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FrameOptions {
+    /// Specialised variant or the uber shader.
     pub selection: ShaderSelection,
+    /// The colour target's format.
     pub format: TargetFormat,
 }
 
@@ -179,8 +190,11 @@ impl Default for FrameOptions {
 /// What a frame will run: the scene's features, the chosen fragment variant and the target.
 #[derive(Clone, Debug)]
 pub struct FramePlan {
+    /// What the scene's frame computes.
     pub features: FeatureSet,
+    /// The fragment shader and why.
     pub variant: VariantChoice,
+    /// The colour target's format.
     pub format: TargetFormat,
     /// Whether the frame uses a depth attachment (cleared, tested, never stored); see
     /// [`depth_needed`].
@@ -190,6 +204,7 @@ pub struct FramePlan {
 /// GPU time of each pass of the last frame, in milliseconds.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PassTimes {
+    /// `(pass name, milliseconds)` in recording order: `forward`, `readback`.
     pub passes: Vec<(&'static str, f64)>,
 }
 

@@ -6,7 +6,9 @@ pub use crate::vk::shader::{
     BindingInfo, BindingKind, BlockLayout, MemberLayout, ShaderModuleInfo, ShaderStage,
 };
 
-/// The generated table of modules.
+/// The generated table of modules: one `static` per module, named `FILE__VARIANT`, and
+/// `ALL`, every module sorted by file then variant.
+#[allow(missing_docs)]
 pub mod generated {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }

@@ -29,7 +29,9 @@ impl TargetFormat {
 
 /// A colour (+ depth) target of one size and format with its host-visible readback buffer.
 pub struct Targets {
+    /// The colour image.
     pub color: Image,
+    /// The depth image, when the frame tests depth.
     pub depth: Option<Image>,
     format: TargetFormat,
     readback: Readback,

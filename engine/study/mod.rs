@@ -1,5 +1,5 @@
 //! `ambit study`: what accuracy costs in time. For each environment and each
-//! [`Setting`](crate::lighting::auto::Setting), in one run on one device:
+//! [`Setting`], in one run on one device:
 //! - **accuracy** of `l_A` against the exact `E/π` on the fit report's normals (the same
 //!   [`Reference`] and [`FitReport`] as `ambient fit` and the tests: one implementation);
 //! - **image error** of a frame of the standard scene against the same frame lit by the exact

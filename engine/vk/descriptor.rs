@@ -12,7 +12,9 @@ use super::resources::{Buffer, Image, Sampler};
 
 /// What to bind at one binding of set 0.
 pub enum DescriptorWrite<'r> {
+    /// A uniform buffer, whole.
     UniformBuffer(&'r Buffer),
+    /// A storage buffer, whole.
     StorageBuffer(&'r Buffer),
     /// Sampled image in `ShaderRead` (its default view: 2D or cube).
     SampledImage(&'r Image),
@@ -20,6 +22,7 @@ pub enum DescriptorWrite<'r> {
     StorageImage(&'r Image),
     /// A caller's image as a storage image in `GENERAL` (a cube through its 2D-array view).
     ExternalStorageImage(&'r ExternalImage),
+    /// A sampler.
     Sampler(&'r Sampler),
 }
 

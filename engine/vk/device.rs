@@ -14,6 +14,7 @@ use super::instance::{Instance, ValidationLog, ValidationMode};
 /// How to open the GPU.
 #[derive(Clone, Debug)]
 pub struct GpuOptions {
+    /// Whether to enable the validation layer.
     pub validation: ValidationMode,
     /// Pick the device whose name contains this (case-insensitive).
     pub device_name: Option<String>,
@@ -32,18 +33,29 @@ impl GpuOptions {
 /// What the selected device is and the limits the engine checks.
 #[derive(Clone, Debug)]
 pub struct DeviceInfo {
+    /// The device's name (`VkPhysicalDeviceProperties::deviceName`).
     pub name: String,
+    /// Discrete, integrated, virtual GPU, CPU or other.
     pub device_type: String,
+    /// Driver name and version.
     pub driver: String,
+    /// The device's Vulkan version, `major.minor.patch`.
     pub api_version: String,
+    /// `maxImageDimension2D`.
     pub max_image_dimension_2d: u32,
+    /// `maxImageDimensionCube`.
     pub max_image_dimension_cube: u32,
+    /// `maxPushConstantsSize`, bytes.
     pub max_push_constants_size: u32,
+    /// `maxUniformBufferRange`, bytes.
     pub max_uniform_buffer_range: u32,
+    /// `maxComputeWorkGroupInvocations`.
     pub max_compute_work_group_invocations: u32,
+    /// `subPixelPrecisionBits`.
     pub sub_pixel_precision_bits: u32,
     /// Nanoseconds per timestamp tick; `None` when the queue has no timestamps.
     pub timestamp_period_ns: Option<f32>,
+    /// Whether the validation layer is on.
     pub validation: bool,
 }
 
@@ -51,11 +63,17 @@ pub struct DeviceInfo {
 /// included): steady-state frames must leave these unchanged.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ObjectCounts {
+    /// Buffers.
     pub buffers: u64,
+    /// Images.
     pub images: u64,
+    /// Descriptor sets.
     pub descriptor_sets: u64,
+    /// Pipelines.
     pub pipelines: u64,
+    /// Command buffers.
     pub command_buffers: u64,
+    /// Fences.
     pub fences: u64,
 }
 

@@ -5,8 +5,6 @@
 //! everything recorded through them afterwards is checked by ambit where it can (formats,
 //! extents, declared layouts) and by the validation layer otherwise.
 
-#![warn(missing_docs)]
-
 use ash::vk;
 
 use super::error::VkError;

@@ -17,6 +17,7 @@
 //!   waits idle, frees the command pool, drops the allocator, destroys the device, the
 //!   debug messenger and the instance, in that order.
 #![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
 
 mod command;
 mod descriptor;

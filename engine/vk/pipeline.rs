@@ -12,18 +12,26 @@ use super::shader::{BindingKind, ShaderModuleInfo, ShaderStage};
 /// Interleaved vertex attributes at binding 0: `(location, format, offset)`.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct VertexLayout {
+    /// Bytes from one vertex to the next.
     pub stride: u32,
+    /// `(location, format, byte offset)` of each attribute.
     pub attributes: Vec<(u32, vk::Format, u32)>,
 }
 
 /// A graphics pipeline description.
 #[derive(Clone, Debug)]
 pub struct GraphicsDesc<'s> {
+    /// Debug name of the pipeline and its layouts.
     pub name: &'s str,
+    /// The vertex module.
     pub vertex: &'static ShaderModuleInfo,
+    /// The fragment module.
     pub fragment: &'static ShaderModuleInfo,
+    /// The vertex input.
     pub vertex_layout: VertexLayout,
+    /// The colour attachment's format (dynamic rendering).
     pub color_format: vk::Format,
+    /// The depth attachment's format, if the pipeline tests depth (`LESS`, writes on).
     pub depth_format: Option<vk::Format>,
 }
 

@@ -32,9 +32,13 @@ fn to_allocator(location: MemoryLocation) -> gpu_allocator::MemoryLocation {
 /// Description of a buffer.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct BufferDesc {
+    /// Debug name.
     pub name: String,
+    /// Size in bytes.
     pub size: u64,
+    /// Vulkan usage.
     pub usage: vk::BufferUsageFlags,
+    /// Where its memory lives.
     pub location: MemoryLocation,
 }
 
@@ -189,6 +193,7 @@ impl Drop for Buffer {
 /// 2D image or cubemap.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ImageKind {
+    /// One 2D layer.
     D2,
     /// Six layers, `+X, −X, +Y, −Y, +Z, −Z`, with a cube view (and a 2D-array view for
     /// storage writes, since naga cannot write `imageCube`).
@@ -198,11 +203,17 @@ pub enum ImageKind {
 /// Description of an image (one mip level).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct ImageDesc {
+    /// Debug name.
     pub name: String,
+    /// 2D or cube.
     pub kind: ImageKind,
+    /// Texel format.
     pub format: vk::Format,
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
+    /// Vulkan usage.
     pub usage: vk::ImageUsageFlags,
 }
 

@@ -6,27 +6,39 @@
 /// Pipeline stage of a module.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShaderStage {
+    /// Vertex shader.
     Vertex,
+    /// Fragment shader.
     Fragment,
+    /// Compute shader.
     Compute,
 }
 
 /// What a descriptor binding holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BindingKind {
+    /// `uniform` block (`UNIFORM_BUFFER`).
     UniformBuffer,
+    /// `buffer` block (`STORAGE_BUFFER`).
     StorageBuffer,
+    /// `texture*` (`SAMPLED_IMAGE`).
     SampledImage,
+    /// `image*` (`STORAGE_IMAGE`).
     StorageImage,
+    /// `sampler` (`SAMPLER`).
     Sampler,
 }
 
 /// One descriptor binding used by a module.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BindingInfo {
+    /// Descriptor set index.
     pub set: u32,
+    /// Binding index within the set.
     pub binding: u32,
+    /// What it holds.
     pub kind: BindingKind,
+    /// The GLSL variable's name.
     pub name: &'static str,
 }
 
@@ -34,18 +46,26 @@ pub struct BindingInfo {
 /// start (for array element 0), `stride` non-zero for the array entries (`path` ends in `[]`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MemberLayout {
+    /// Member path, e.g. `lights[].color`.
     pub path: &'static str,
+    /// Byte offset from the block start.
     pub offset: u32,
+    /// Size in bytes.
     pub size: u32,
+    /// Array stride in bytes; 0 for a non-array member.
     pub stride: u32,
 }
 
 /// A uniform or push-constant block as naga laid it out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BlockLayout {
+    /// The block's type name.
     pub type_name: &'static str,
+    /// The block's instance name.
     pub instance: &'static str,
+    /// Size in bytes.
     pub size: u32,
+    /// Every member, flattened.
     pub members: &'static [MemberLayout],
 }
 
@@ -65,9 +85,13 @@ pub struct ShaderModuleInfo {
     pub variant: &'static str,
     /// The preprocessor defines this permutation was compiled with, `(name, value)`.
     pub defines: &'static [(&'static str, &'static str)],
+    /// The module's stage.
     pub stage: ShaderStage,
+    /// `local_size` of a compute module (unused for other stages).
     pub workgroup_size: [u32; 3],
+    /// Every descriptor binding the module uses.
     pub bindings: &'static [BindingInfo],
+    /// The push-constant block, if any.
     pub push_constants: Option<BlockLayout>,
     /// `(set, binding, layout)` of each uniform block.
     pub uniform_blocks: &'static [(u32, u32, BlockLayout)],

@@ -8,9 +8,13 @@ use ash::vk;
 pub enum ImageState {
     /// Contents undefined (freshly created, or about to be fully overwritten).
     Undefined,
+    /// Written by a copy (`TRANSFER_DST_OPTIMAL`).
     TransferDst,
+    /// Read by a copy (`TRANSFER_SRC_OPTIMAL`).
     TransferSrc,
+    /// Rendered to as the colour attachment.
     ColorAttachment,
+    /// Tested and written as the depth attachment.
     DepthAttachment,
     /// Sampled by fragment or compute shaders.
     ShaderRead,
@@ -23,11 +27,15 @@ pub enum ImageState {
 pub enum BufferState {
     /// Written by the host before submission (made visible by the submission itself).
     HostWrite,
+    /// Read by a copy.
     TransferSrc,
+    /// Written by a copy or `vkCmdUpdateBuffer`.
     TransferDst,
     /// Read by the host after the submission.
     HostRead,
+    /// Written (and read) by compute shaders.
     ComputeWrite,
+    /// Read by vertex, fragment or compute shaders (uniform or storage).
     ShaderRead,
 }
 
