@@ -9,3 +9,7 @@ if [ "${CI:-}" = "true" ]; then
   export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 fi
 cargo test --all-targets "$@"
+# Doctests (not part of --all-targets) and the API docs, warnings as errors: every public
+# item of the embedding API is documented (measured: ~3 s and ~57 s on a clean doc build).
+cargo test --doc
+RUSTDOCFLAGS="${RUSTDOCFLAGS:-} -D warnings" cargo doc --no-deps

@@ -204,6 +204,26 @@ pub fn fit_with_reference(
 }
 
 /// Fits model `kind` to `env` without a report.
+///
+/// ```
+/// use ambit::lighting::environment::Procedural;
+/// use ambit::lighting::fit::{fit_model, FitOptions};
+/// use ambit::lighting::AmbientKind;
+/// use ambit::render::gpu_layout::pack_ambient;
+/// use glam::Vec3;
+///
+/// // A sky of constant radiance 0.5: l_A is 0.5 for every normal.
+/// let env = Procedural::Constant { radiance: Vec3::splat(0.5) }.environment(16);
+/// let sh9 = fit_model(&env, AmbientKind::Sh9, &FitOptions::default())?;
+/// for n in [Vec3::X, Vec3::Y, -Vec3::Z] {
+///     assert!((sh9.eval(n) - Vec3::splat(0.5)).abs().max_element() < 1e-3);
+/// }
+/// // What a shader using ambient.glsl reads: the model id and nine vec4 slots.
+/// let (kind, p) = pack_ambient(&sh9);
+/// assert_eq!(kind, AmbientKind::Sh9);
+/// assert!((p[0][0] - 0.5).abs() < 1e-3); // c00: the constant term
+/// # Ok::<(), ambit::lighting::fit::FitError>(())
+/// ```
 pub fn fit_model(
     env: &Environment,
     kind: AmbientKind,
