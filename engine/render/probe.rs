@@ -1,6 +1,6 @@
 //! The ambient probe pass: `l_A(n)` of an ambient model over every direction of an
 //! equirectangular image, evaluated by the same shader code as the forward pass
-//! (`shaders/ambient_probe.comp` includes `ambient.glsl`).
+//! (`shaders/ambient_probe.comp` includes `ambient.glsl` through `ambient_bindings.glsl`).
 #![forbid(unsafe_code)]
 
 use ash::vk;
