@@ -6,20 +6,32 @@ use glam::{Mat4, Vec3, Vec4};
 /// How the camera projects.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
-    /// Vertical field of view in radians.
-    Perspective { fov_y: f32 },
-    /// Half the visible height in world units; the width follows the aspect ratio.
-    Orthographic { half_height: f32 },
+    /// A perspective projection.
+    Perspective {
+        /// Vertical field of view in radians.
+        fov_y: f32,
+    },
+    /// An orthographic projection.
+    Orthographic {
+        /// Half the visible height in world units; the width follows the aspect ratio.
+        half_height: f32,
+    },
 }
 
 /// A look-at camera. Looks from `position` toward `target`; `up` need not be orthogonal.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// Eye position (world).
     pub position: Vec3,
+    /// The point looked at (world).
     pub target: Vec3,
+    /// Up hint (world).
     pub up: Vec3,
+    /// How it projects.
     pub projection: Projection,
+    /// Near plane distance (> 0).
     pub near: f32,
+    /// Far plane distance (> near).
     pub far: f32,
 }
 

@@ -276,18 +276,31 @@ struct LightSpec {
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AmbientSpec {
+    /// The model's name (`none`, `constant`, `hemispheric`, `sh4`, `sh9`, `cubemap`, `six_direction`, `auto`).
     pub model: String,
+    /// `constant`: `l_A`.
     pub color: Option<[f32; 3]>,
+    /// `hemispheric`: `l_U`.
     pub sky: Option<[f32; 3]>,
+    /// `hemispheric`: `l_D`.
     pub ground: Option<[f32; 3]>,
+    /// `hemispheric`: the up direction `d` (default +Y).
     pub direction: Option<[f32; 3]>,
+    /// `sh4` / `sh9`: the coefficients in the lecture's order.
     pub coefficients: Option<Vec<[f32; 3]>>,
+    /// `six_direction`: `c+x`.
     pub positive_x: Option<[f32; 3]>,
+    /// `six_direction`: `c−x`.
     pub negative_x: Option<[f32; 3]>,
+    /// `six_direction`: `c+y`.
     pub positive_y: Option<[f32; 3]>,
+    /// `six_direction`: `c−y`.
     pub negative_y: Option<[f32; 3]>,
+    /// `six_direction`: `c+z`.
     pub positive_z: Option<[f32; 3]>,
+    /// `six_direction`: `c−z`.
     pub negative_z: Option<[f32; 3]>,
+    /// `six_direction`: `"lecture"`, the lecture's six colours.
     pub preset: Option<String>,
     /// An environment image path (relative to the scene file) to filter or fit.
     pub environment: Option<String>,

@@ -6,8 +6,11 @@ use glam::Vec3;
 /// An indexed triangle list with one normal per vertex.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions (model space).
     pub positions: Vec<Vec3>,
+    /// Unit vertex normals, one per position.
     pub normals: Vec<Vec3>,
+    /// Three indices per triangle, counter-clockwise seen from the front.
     pub indices: Vec<u32>,
 }
 

@@ -3,6 +3,7 @@
 //! Conventions (conventions.md): right-handed, +Y up, metres; linear RGB; the camera looks down
 //! its local −Z; Vulkan clip space (y down in the framebuffer, depth in [0, 1]).
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod camera;
 pub mod error;
@@ -62,24 +63,40 @@ impl Default for Material {
 /// A light of the course's models (conventions.md, "Lights").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Light {
-    /// `direction`: unit vector from the surface toward the light.
-    Directional { color: Vec3, direction: Vec3 },
+    /// A directional light.
+    Directional {
+        /// Radiance `l`.
+        color: Vec3,
+        /// Unit vector from the surface toward the light.
+        direction: Vec3,
+    },
     /// `l(x) = color · (distance / |p − x|)^decay`.
     Point {
+        /// Radiance `l` at the reference distance.
         color: Vec3,
+        /// Position `p` (world).
         position: Vec3,
+        /// Reference distance `g`.
         distance: f32,
+        /// Decay exponent `β`.
         decay: f32,
     },
     /// As point, times `clamp((dot(−d, direction) − cos_outer) / (cos_inner − cos_outer))`;
     /// `direction` is the unit axis from the light into the scene; `cos_outer < cos_inner`.
     Spot {
+        /// Radiance `l` at the reference distance, on the axis.
         color: Vec3,
+        /// Position `p` (world).
         position: Vec3,
+        /// Unit axis from the light into the scene.
         direction: Vec3,
+        /// Reference distance `g`.
         distance: f32,
+        /// Decay exponent `β`.
         decay: f32,
+        /// Cosine of the inner cone angle `c_in` (full intensity inside).
         cos_inner: f32,
+        /// Cosine of the outer cone angle `c_out` (dark outside).
         cos_outer: f32,
     },
 }
@@ -89,7 +106,9 @@ pub enum Light {
 /// CPU reference with its own implementation of the same filter).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Ambient {
+    /// A model with its parameters (a cubemap model carries its map).
     Model(AmbientModel),
+    /// An irradiance cube to filter from an environment.
     FilteredCubemap {
         /// Environment radiance (samples with exact solid angles).
         environment: Arc<crate::lighting::environment::Environment>,
@@ -101,9 +120,13 @@ pub enum Ambient {
 /// One drawable: a mesh, its model-to-world transform and its material.
 #[derive(Clone, Debug)]
 pub struct Object {
+    /// Name (in error messages and debug labels).
     pub name: String,
+    /// The mesh, shared between objects.
     pub mesh: Arc<Mesh>,
+    /// Model → world.
     pub transform: Mat4,
+    /// Its material.
     pub material: Material,
     /// Shaded on both sides, the normal turned toward the viewer on back faces (the built-in
     /// plane, glTF `doubleSided`); otherwise one-sided: back faces are culled (the built-in
@@ -118,9 +141,13 @@ pub struct Scene {
     pub width: u32,
     /// Output height in pixels.
     pub height: u32,
+    /// The camera.
     pub camera: Camera,
+    /// What is drawn, in order.
     pub objects: Vec<Object>,
+    /// The lights (at most `MAX_LIGHTS`).
     pub lights: Vec<Light>,
+    /// The ambient term.
     pub ambient: Ambient,
     /// Linear colour of pixels no object covers.
     pub background: Vec3,
