@@ -4,6 +4,7 @@
 //! to a colour that the engine clamps at zero (an SH fit can ring below zero; see
 //! [`AmbientModel::eval`]). The same numbers are packed for the GPU by `gpu_layout`.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use glam::Vec3;
 
@@ -30,11 +31,17 @@ pub enum AmbientModel {
     /// No ambient term.
     None,
     /// `l_A = color`.
-    Constant { color: Vec3 },
+    Constant {
+        /// `l_A`.
+        color: Vec3,
+    },
     /// `((n·d+1)/2) sky + ((1−n·d)/2) ground`, `direction` unit.
     Hemispheric {
+        /// `l_U`, for normals along `direction`.
         sky: Vec3,
+        /// `l_D`, for normals against it.
         ground: Vec3,
+        /// The unit up direction `d`.
         direction: Vec3,
     },
     /// SH l ≤ 1, lecture's coefficients `c00, c11, c1-1, c10`.
@@ -51,12 +58,19 @@ pub enum AmbientModel {
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum AmbientKind {
+    /// `AMBIENT_NONE`.
     None = 0,
+    /// `AMBIENT_CONSTANT`.
     Constant = 1,
+    /// `AMBIENT_HEMISPHERIC`.
     Hemispheric = 2,
+    /// `AMBIENT_SH4`.
     Sh4 = 3,
+    /// `AMBIENT_SH9`.
     Sh9 = 4,
+    /// `AMBIENT_CUBEMAP`.
     Cubemap = 5,
+    /// `AMBIENT_SIX_DIRECTION`.
     SixDirection = 6,
 }
 

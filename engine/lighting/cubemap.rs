@@ -23,6 +23,7 @@
 //! corner the fourth texel does not exist; Vulkan allows any combination, and we use the
 //! average of the three texels that meet at the corner, which makes sampling continuous there.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use glam::{DVec3, Vec3};
 
@@ -33,7 +34,9 @@ pub const FACE_NAMES: [&str; 6] = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
 /// each face `size × size` texels, row-major, row 0 = `t = 0` (the top row).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cubemap {
+    /// Face size in texels.
     pub size: u32,
+    /// The six faces' texels.
     pub faces: [Vec<Vec3>; 6],
 }
 

@@ -11,6 +11,7 @@
 //! - equirect → environment ([`Environment::from_equirect`]): the equirect pixels themselves,
 //!   no resampling. Prefer this for projections and fits.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -24,30 +25,58 @@ use crate::lighting::ktx;
 /// Loading an environment failed. Every message names the file and the reason.
 #[derive(Debug, thiserror::Error)]
 pub enum EnvironmentError {
+    /// The file cannot be read.
     #[error("{path}: cannot read environment: {reason}")]
-    Read { path: PathBuf, reason: String },
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The file's contents are not a valid environment.
     #[error("{path}: invalid environment: {reason}")]
-    Format { path: PathBuf, reason: String },
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A texel is NaN or infinite.
     #[error("{path}: non-finite radiance {value} at {location} (environments must be finite)")]
     NonFinite {
+        /// The file.
         path: PathBuf,
+        /// Which texel.
         location: String,
+        /// Its value.
         value: String,
     },
+    /// Not `.hdr`, `.exr`, `.ktx` or `.ktx2`.
     #[error("{path}: unsupported environment extension (use .hdr, .exr, .ktx or .ktx2)")]
-    Extension { path: PathBuf },
+    Extension {
+        /// The file.
+        path: PathBuf,
+    },
     #[error(
         "{path}: environment too large: {what} is {samples} samples, which would need about \
          {need_gib:.1} GiB; the limit is {limit} samples ({budget} GiB at {per_sample} bytes \
          per sample, e.g. a 20480x10240 equirect): downsample it"
     )]
+    /// The environment would need more memory than ambit allows.
     TooLarge {
+        /// The file.
         path: PathBuf,
+        /// What is too large (e.g. the image size).
         what: String,
+        /// Its samples.
         samples: u64,
+        /// Memory it would need, GiB.
         need_gib: f64,
+        /// The most samples allowed.
         limit: u64,
+        /// The memory budget, GiB.
         budget: u64,
+        /// Bytes per sample.
         per_sample: u64,
     },
 }
@@ -100,13 +129,16 @@ pub struct Sample {
 /// of [`Procedural::Sun`] is added on top of the sky as `sun − sky`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Environment {
+    /// The samples, with exact solid angles summing to 4π.
     pub samples: Vec<Sample>,
 }
 
 /// An environment image as loaded from a file.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EnvironmentImage {
+    /// An equirectangular image (`.hdr`, `.exr`).
     Equirect(Equirect),
+    /// A cubemap (`.ktx`, `.ktx2`).
     Cubemap(Cubemap),
 }
 
@@ -416,15 +448,29 @@ pub fn load_ktx(path: &Path) -> Result<Cubemap, EnvironmentError> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Procedural {
     /// The same radiance in every direction.
-    Constant { radiance: Vec3 },
+    Constant {
+        /// The radiance.
+        radiance: Vec3,
+    },
     /// `sky` where `dir·up > 0`, `ground` below (`up` need not be unit).
-    SkyGround { sky: Vec3, ground: Vec3, up: Vec3 },
+    SkyGround {
+        /// Radiance above the horizon.
+        sky: Vec3,
+        /// Radiance below it.
+        ground: Vec3,
+        /// The up direction.
+        up: Vec3,
+    },
     /// A disc of radiance `sun` and angular radius `angular_radius` (radians) about
     /// `direction`, on a constant `sky`.
     Sun {
+        /// Radiance of the sky.
         sky: Vec3,
+        /// Radiance of the disc.
         sun: Vec3,
+        /// The disc's centre direction.
         direction: Vec3,
+        /// The disc's angular radius, radians.
         angular_radius: f64,
     },
 }

@@ -24,6 +24,7 @@
 //! ([`AmbientModel::eval`], clamped at 0) with the exact value on a fixed Fibonacci sphere of
 //! [`FitOptions::report_normals`] normals (2000 by default).
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use std::sync::Arc;
 
@@ -61,6 +62,7 @@ pub struct FitOptions {
     pub window: Window,
     /// Face size of the cubemap model, texels.
     pub cubemap_resolution: u32,
+    /// How the cubemap model's irradiance is computed.
     pub cubemap_method: CubemapMethod,
     /// Face size of the cube of normals the six-direction NNLS is solved over.
     pub six_direction_resolution: u32,
@@ -83,10 +85,13 @@ impl Default for FitOptions {
 /// Fitting failed.
 #[derive(Debug, thiserror::Error)]
 pub enum FitError {
+    /// The model `none` has nothing to fit.
     #[error("cannot fit ambient model `none` to an environment")]
     NoneModel,
+    /// The environment is empty.
     #[error("environment has no samples")]
     EmptyEnvironment,
+    /// The six-direction NNLS failed.
     #[error("six-direction fit: {0}")]
     Nnls(#[from] NnlsError),
 }
@@ -106,14 +111,18 @@ pub struct FitReport {
 /// A fitted model and its report. Serializes with the scene file's keys, plus `"error"`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitResult {
+    /// The fitted model.
     pub model: AmbientModel,
+    /// How well it fits.
     pub report: FitReport,
 }
 
 /// The exact `E/π` at a fixed set of normals, computed once and shared between fits.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
+    /// Unit normals (Fibonacci sphere).
     pub normals: Vec<DVec3>,
+    /// Exact `E/π` at each normal.
     pub values: Vec<DVec3>,
 }
 
