@@ -11,7 +11,9 @@
 //!
 //! `AMBIT_VALIDATION=require cargo run --example ambient_only -- [SIZE]`
 
-#[cfg(not(test))]
+// The host, relative to this file: the example's own module, or this sample's when
+// tests/samples.rs includes the file.
+#[path = "host/mod.rs"]
 mod host;
 
 use std::path::PathBuf;
@@ -32,7 +34,7 @@ use ambit::vk::{ExternalImage, ExternalState, Gpu};
 use anyhow::{ensure, Context};
 use glam::{Mat4, Vec3};
 
-use crate::host::Host;
+use self::host::Host;
 
 const VERTEX: &str = r#"#version 450
 layout(push_constant) uniform Push { mat4 view_proj; } push;

@@ -3,12 +3,15 @@
 //! forward pass into its own command buffer and its own image (`Renderer::record`), copies
 //! the image into its own buffer, and checks the pixels against ambit's CPU reference
 //! renderer. Three frames are recorded into three command buffers submitted together: no
-//! wait between frames. Exits non-zero when a check fails or the validation layer (the
+//! wait between frames; the first with ambit's own depth image, the last two with the
+//! host's (the last frame is the one checked). Exits non-zero when a check fails or the validation layer (the
 //! host's own messenger) reports anything.
 //!
 //! `AMBIT_VALIDATION=require cargo run --example embed -- [WIDTH HEIGHT]`
 
-#[cfg(not(test))]
+// The host, relative to this file: the example's own module, or this sample's when
+// tests/samples.rs includes the file.
+#[path = "host/mod.rs"]
 mod host;
 
 use ambit::compare::{compare, Tolerance};
@@ -19,7 +22,7 @@ use ambit::vk::raw as vk;
 use ambit::vk::{ExternalCommandBuffer, ExternalImage, Gpu};
 use anyhow::ensure;
 
-use crate::host::Host;
+use self::host::Host;
 
 /// Renders the default scene at `width × height` through the host's device; returns the
 /// frame read back from the host's image.
@@ -31,6 +34,13 @@ pub fn run(width: u32, height: u32) -> anyhow::Result<Frame> {
         height,
         format,
         vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+    )?;
+    let depth_format = vk::Format::D32_SFLOAT;
+    let depth = host.image(
+        width,
+        height,
+        depth_format,
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
     )?;
     let readback = host.buffer(
         width as u64 * height as u64 * 16,
@@ -48,6 +58,9 @@ pub fn run(width: u32, height: u32) -> anyhow::Result<Frame> {
         // SAFETY: the host's image and view, alive until after the submission completes.
         let image =
             unsafe { ExternalImage::new_2d(color.image, color.view, format, width, height) };
+        // SAFETY: as above, the host's depth image and view.
+        let depth_image =
+            unsafe { ExternalImage::new_2d(depth.image, depth.view, depth_format, width, height) };
         let mut cbs = Vec::new();
         for frame in 0..3 {
             let cb = host.begin()?;
@@ -60,9 +73,24 @@ pub fn run(width: u32, height: u32) -> anyhow::Result<Frame> {
             } else {
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL
             };
+            // Frame 0 lets ambit bring its own depth image; frames 1 and 2 use the host's
+            // (first from UNDEFINED, then from the layout frame 1 left it in).
+            let depth_from = if frame == 1 {
+                vk::ImageLayout::UNDEFINED
+            } else {
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL
+            };
             let target = RenderTarget {
                 color: TargetImage::new(&image, from, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)?,
-                depth: None,
+                depth: (frame > 0)
+                    .then(|| {
+                        TargetImage::new(
+                            &depth_image,
+                            depth_from,
+                            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                        )
+                    })
+                    .transpose()?,
             };
             renderer.record(&scene, &mut cmd, &target)?;
             host.record_copy_to_buffer(cb, &color, 16, &readback);
@@ -90,6 +118,7 @@ pub fn run(width: u32, height: u32) -> anyhow::Result<Frame> {
         "the embedded frame differs from the CPU reference"
     );
     host.destroy_image(color);
+    host.destroy_image(depth);
     host.destroy_buffer(readback);
     host.finish()?;
     Ok(frame)
