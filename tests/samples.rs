@@ -4,6 +4,10 @@
 //! any error or warning, leaks at device destruction included. Plus the embedding API's own
 //! failure paths: a missing device feature, a wrong declared image state.
 
+// The samples that use the host declare it themselves (each is also an example of its own),
+// so this binary holds one copy per sample: separate modules, no shared state.
+#![allow(clippy::duplicate_mod)]
+
 #[path = "../samples/host/mod.rs"]
 mod host;
 
