@@ -27,4 +27,5 @@ pub mod scene;
 pub mod stats;
 pub mod study;
 pub mod testdata;
+pub mod timings;
 pub mod vk;

@@ -14,7 +14,7 @@ use ambit::lighting::cubemap::{self, Cubemap};
 use ambit::lighting::environment::{self, Environment, Sample};
 use ambit::lighting::equirect::Equirect;
 use ambit::lighting::irradiance::{self, brute_force_many, cube_texel_dirs};
-use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE};
+use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE, WALK_RESOLUTION};
 use ambit::render::irradiance::{
     read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK, NODES_PER_BUFFER,
 };
@@ -56,7 +56,7 @@ fn fibonacci_env(n: usize) -> Environment {
             radiance: DVec3::new(0.2, 0.5, 0.3) + DVec3::new(3.0, 1.0, 2.0) * (k as f64 / n as f64),
         })
         .collect();
-    Environment { samples }
+    Environment::from_samples(samples)
 }
 
 #[test]
@@ -98,12 +98,10 @@ fn gpu_filter_sums_every_sample_around_the_loop_limit() {
 #[ignore = "measures driver behaviour; prints the result"]
 fn measure_the_loop_limit() {
     let env = fibonacci_env(131_072);
-    let nodes: Vec<EnvNode> = env.samples.iter().map(EnvNode::sample).collect();
+    let nodes: Vec<EnvNode> = env.iter().map(|s| EnvNode::sample(&s)).collect();
     let dirs = cube_texel_dirs(2);
     let exact = brute_force_many(&env, &dirs);
-    let first = Environment {
-        samples: env.samples[..65_535].to_vec(),
-    };
+    let first = Environment::from_samples(env.range(0..65_535).collect());
     let truncated = brute_force_many(&first, &dirs);
     common::with_gpu(|gpu| {
         for variant in ["default", "flat"] {
@@ -211,7 +209,7 @@ fn equirect_2048x1024_filters_exactly_on_the_gpu_and_matches_closed_forms() {
         sun,
     );
     let env = Environment::from_equirect(&img);
-    assert_eq!(env.samples.len(), 2048 * 1024);
+    assert_eq!(env.len(), 2048 * 1024);
     let res = 3;
     let dirs = cube_texel_dirs(res);
     let gpu = gpu_filter(&env, res, FilterMode::Exact);
@@ -319,7 +317,7 @@ fn ktx2_cube_of_512_faces_filters_exactly_on_the_gpu_and_matches_the_cpu_filter(
     let loaded = environment::load(&path);
     std::fs::remove_file(&path).unwrap();
     let env = loaded.unwrap().environment();
-    assert_eq!(env.samples.len(), 6 * 512 * 512);
+    assert_eq!(env.len(), 6 * 512 * 512);
     let res = 3;
     let dirs = cube_texel_dirs(res);
     let gpu = gpu_filter(&env, res, FilterMode::Exact);
@@ -399,14 +397,35 @@ fn pyramid_fast_path_stays_within_its_bound_and_1e3_of_the_brute_force() {
          error ≤ {worst_err:.2e}·mean, ≤ {worst_rel:.2e}·exact",
         cut.level,
         cut.nodes.len(),
-        env.samples.len()
+        env.len()
     );
     assert!(worst_bound <= CUT_TOLERANCE, "bound {worst_bound:e}");
     assert!(worst_rel <= 1e-3, "relative error {worst_rel:e}");
     assert!(
-        cut.nodes.len() < env.samples.len() / 20,
+        cut.nodes.len() < env.len() / 20,
         "the cut must be much smaller"
     );
+
+    // The bounded walk (fit reports and the CPU filter above EXACT_WALK_LIMIT samples) gives
+    // the cut of WALK_RESOLUTION and its bound without building it.
+    assert_eq!(res, WALK_RESOLUTION);
+    let mut worst_walk = 0.0f64;
+    for (&n, e) in dirs.iter().zip(&exact) {
+        let (got, bound) = pyramid.irradiance_bounded(n);
+        let (want, want_bound) = (cut.irradiance(n), cut.bound_at(n));
+        for c in 0..3 {
+            assert!(
+                (got[c] - want[c]).abs() <= 1e-10 * want[c].abs(),
+                "{n}: {got} vs {want}"
+            );
+            assert!((bound[c] - want_bound[c]).abs() <= 1e-10 * want_bound[c] + 1e-300);
+            let err = (got[c] - e[c]).abs();
+            assert!(err <= bound[c] * (1.0 + 1e-9) + 1e-12 * e[c].abs());
+            worst_walk = worst_walk.max(err / e[c].abs());
+        }
+    }
+    eprintln!("bounded walk vs exact: max relative error {worst_walk:.2e}");
+    assert!(worst_walk <= 1e-3, "{worst_walk:e}");
 
     // The GPU fast path (run's default for this size) sums the same cut.
     let gpu = gpu_filter(&env, res, FilterMode::Auto);

@@ -29,7 +29,7 @@ fn linear_env(n: usize) -> Environment {
             radiance: A + B * dir,
         })
         .collect();
-    Environment { samples }
+    Environment::from_samples(samples)
 }
 
 /// The six-direction least-squares fit of `E/π = a + k·n_y` (`k = 2b/3`, the band-1 factor

@@ -248,8 +248,8 @@ proptest! {
         match ambit::lighting::environment::load(&path) {
             Ok(img) => {
                 let env = img.environment();
-                prop_assert!(!env.samples.is_empty());
-                prop_assert!(env.samples.iter().all(|s| s.radiance.is_finite()));
+                prop_assert!(!env.is_empty());
+                prop_assert!(env.iter().all(|s| s.radiance.is_finite()));
             }
             Err(e) => one_line_naming(&e.to_string(), &path.display().to_string())?,
         }

@@ -184,7 +184,7 @@ fn parse_model(name: &str) -> Result<AmbientKind> {
 }
 
 fn load_environment(path: &Path) -> Result<Environment> {
-    Ok(ambit::lighting::environment::load(path)?.environment())
+    Ok(ambit::lighting::environment::load(path)?.into_environment())
 }
 
 fn check_resolution(resolution: u32) -> Result<()> {
@@ -231,7 +231,9 @@ fn ambient_fit(
     };
     let bar = progress();
     bar.set_message(format!("loading {}", env.display()));
+    let t = ambit::timings::phase("load environment");
     let environment = load_environment(env)?;
+    t.end();
     let window = if cmgen {
         ambit::lighting::sh::cmgen_window(&ambit::lighting::sh::project(&environment))
     } else {
@@ -241,10 +243,14 @@ fn ambient_fit(
     bar.set_message(format!(
         "fitting {} to {} samples",
         kind.name(),
-        environment.samples.len()
+        environment.len()
     ));
+    let t = ambit::timings::phase("fit (all)");
     let result = fit(&environment, kind, &options)?;
+    t.end();
+    let t = ambit::timings::phase("drop environment");
     drop(environment);
+    t.end();
     bar.finish_and_clear();
     let value = serde_json::to_value(&result)?;
     if json {

@@ -172,6 +172,7 @@ fn gpu_options(cli: &Cli) -> GpuOptions {
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
+    let _t = ambit::timings::phase("whole process");
     match run(&cli) {
         Ok(code) => code,
         Err(e) => {

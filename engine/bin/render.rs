@@ -11,6 +11,7 @@ use ambit::frame::{DisplayImage, PngCompression};
 use ambit::render::{
     FrameOptions, FramePlan, OutputNeeds, Renderer, ShaderSelection, TargetFormat,
 };
+use ambit::timings::phase;
 use ambit::vk::{Gpu, GpuOptions};
 
 /// The parsed `render` arguments.
@@ -120,7 +121,11 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
         )
     })?;
     let frame_options = frame_options(args)?;
+    let bar = crate::progress();
+    bar.set_message("loading the scene");
+    let t = phase("load scene");
     let mut scene = crate::load_scene(args.scene)?;
+    t.end();
     for (flag, v) in [("--width", args.width), ("--height", args.height)] {
         if v == Some(0) {
             bail!("{flag} must be at least 1");
@@ -165,11 +170,15 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
 
     let start = Instant::now();
     let (display, float) = if args.reference {
+        bar.set_message("rendering with the CPU reference");
+        let _t = phase("reference render");
         let r = ambit::reference::render(&scene, &ambit::reference::ReferenceOptions::default())?;
         (DisplayImage::from_frame(&r.frame), Some(r.frame))
     } else {
         let t = Instant::now();
+        let p = phase("open device");
         let gpu = Gpu::new(options)?;
+        p.end();
         log::info!("device opened in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
         let limit = gpu.info().max_image_dimension_2d;
         if scene.width > limit || scene.height > limit {
@@ -180,8 +189,11 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
             );
         }
         let t = Instant::now();
+        bar.set_message("rendering on the GPU");
+        let p = phase("render on GPU");
         let mut renderer = Renderer::new(&gpu)?;
         renderer.render_with(&scene, &frame_options)?;
+        p.end();
         log::info!(
             "first frame (pipeline, uploads, shader JIT, readback) in {:.1} ms",
             t.elapsed().as_secs_f64() * 1e3
@@ -189,6 +201,7 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
         for (pass, ms) in &renderer.last_pass_times().passes {
             log::info!("gpu pass {pass}: {ms:.3} ms");
         }
+        let _t = phase("read back");
         if args.exr.is_some() {
             let frame = renderer.frame()?;
             (DisplayImage::from_frame(&frame), Some(frame))
@@ -198,18 +211,23 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
     };
     let elapsed = start.elapsed();
     let t = Instant::now();
+    bar.set_message("writing");
+    let p = phase("write PNG");
     display.save_png(args.out, png).context("writing the PNG")?;
     log::info!(
         "PNG encoded and written in {:.1} ms",
         t.elapsed().as_secs_f64() * 1e3
     );
+    p.end();
     if let Some(e) = args.exr {
+        let _t = phase("write EXR");
         float
             .as_ref()
             .expect("EXR output renders to a float target")
             .save_exr(e)
             .context("writing the EXR")?;
     }
+    bar.finish_and_clear();
     println!(
         "rendered {name} at {}x{} with the {} in {:.1} ms",
         scene.width,

@@ -381,7 +381,7 @@ pub fn choose(
     if !(max_error.is_finite() && max_error > 0.0) {
         return Err(AutoError::BadBudget(max_error));
     }
-    if env.samples.is_empty() {
+    if env.is_empty() {
         return Err(FitError::EmptyEnvironment.into());
     }
     let pyramid = Pyramid::new(env);

@@ -20,6 +20,7 @@ use glam::{DVec3, Vec3};
 use crate::lighting::cubemap::{self, Cubemap};
 use crate::lighting::equirect::{self, Equirect};
 use crate::lighting::ktx;
+use crate::lighting::rgbe;
 
 /// Loading an environment failed. Every message names the file and the reason.
 #[derive(Debug, thiserror::Error)]
@@ -55,10 +56,11 @@ pub enum EnvironmentError {
 /// The memory an environment may take while it is loaded, fitted and filtered: 24 GiB.
 pub const MEMORY_BUDGET: u64 = 24 << 30;
 
-/// Peak bytes per environment sample over the load → fit/filter pipeline: the decoded float
-/// pixels (12, twice while the decoder's buffer is converted), the [`Sample`]s (56) and the
-/// pyramid's sorted copy (48 + 4 while sorting), less what is freed on the way (counted from
-/// the data structures; README, "Bounded memory").
+/// Bytes per environment sample budgeted over the load → fit/filter pipeline, an upper bound
+/// counted from the data structures (README, "Bounded memory"): an equirect holds its float
+/// pixels (12; 24 while a general decoder's buffer is converted, or 12 + ~4 of `.hdr` file
+/// bytes) and the pyramid's sample indices (4 + 4 while sorting); a cube also holds [`Sample`]s
+/// (56) and its file's texels (up to 16).
 pub const PEAK_BYTES_PER_SAMPLE: u64 = 112;
 
 /// The most samples an environment may have: [`MEMORY_BUDGET`] / [`PEAK_BYTES_PER_SAMPLE`]
@@ -98,9 +100,240 @@ pub struct Sample {
 /// Distant radiance as a set of samples whose solid angles partition the sphere (sum 4π).
 /// A sample's radiance may be negative only where samples overlap on purpose (the sun disc
 /// of [`Procedural::Sun`] is added on top of the sky as `sun − sky`).
+///
+/// An equirect keeps only its pixels (12 bytes each) and per-row and per-column tables; its
+/// samples are made on the fly ([`Environment::sample`], [`Environment::iter`]), identical to
+/// materialised ones, so real sizes cost no 56-byte [`Sample`] per pixel.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Environment {
-    pub samples: Vec<Sample>,
+    repr: Repr,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Repr {
+    Samples(Vec<Sample>),
+    Equirect(EquirectGrid),
+}
+
+impl Default for Repr {
+    fn default() -> Self {
+        Repr::Samples(Vec::new())
+    }
+}
+
+/// An equirect's pixels and the separable parts of its mapping.
+#[derive(Clone, Debug, PartialEq)]
+struct EquirectGrid {
+    width: usize,
+    /// `1 / width`, for the row of a sample index (exact: see [`EquirectGrid::row_col`]).
+    inv_width: f64,
+    pixels: Vec<Vec3>,
+    /// Per row: `sin θ`, `cos θ`, the pixel solid angle.
+    rows: Vec<[f64; 3]>,
+    /// Per column: `sin φ`, `cos φ`.
+    cols: Vec<[f64; 2]>,
+}
+
+impl EquirectGrid {
+    fn new(img: Equirect) -> EquirectGrid {
+        let (w, h) = (img.width, img.height);
+        EquirectGrid {
+            width: w as usize,
+            inv_width: 1.0 / w as f64,
+            rows: (0..h)
+                .map(|j| {
+                    let (st, ct) = (PI * ((j as f64 + 0.5) / h as f64)).sin_cos();
+                    [st, ct, equirect::row_solid_angle(w, h, j)]
+                })
+                .collect(),
+            cols: (0..w)
+                .map(|i| {
+                    let (sp, cp) = (2.0 * PI * ((i as f64 + 0.5) / w as f64) - PI).sin_cos();
+                    [sp, cp]
+                })
+                .collect(),
+            pixels: img.pixels,
+        }
+    }
+
+    /// Row and column of sample `k`. `(k + ½)/W` is at least `1/2W` from an integer, more than
+    /// the f64 rounding of the product (`≈ H·2⁻⁵¹`) for any image under 10¹⁵ pixels, so the
+    /// floor is exact.
+    fn row_col(&self, k: usize) -> (usize, usize) {
+        let j = ((k as f64 + 0.5) * self.inv_width) as usize;
+        (j, k - j * self.width)
+    }
+
+    fn at(&self, k: usize, j: usize, i: usize) -> Sample {
+        let [st, ct, sa] = self.rows[j];
+        let [sp, cp] = self.cols[i];
+        Sample {
+            dir: DVec3::new(st * sp, ct, -st * cp),
+            solid_angle: sa,
+            radiance: self.pixels[k].as_dvec3(),
+        }
+    }
+}
+
+/// The samples of an [`Environment`] over an index range, in order.
+pub struct SampleIter<'e> {
+    env: &'e Environment,
+    k: usize,
+    end: usize,
+    /// Row and column of `k` (equirect only).
+    j: usize,
+    i: usize,
+}
+
+impl Iterator for SampleIter<'_> {
+    type Item = Sample;
+
+    fn next(&mut self) -> Option<Sample> {
+        if self.k >= self.end {
+            return None;
+        }
+        let s = match &self.env.repr {
+            Repr::Samples(v) => v[self.k],
+            Repr::Equirect(g) => {
+                let s = g.at(self.k, self.j, self.i);
+                self.i += 1;
+                if self.i == g.width {
+                    self.i = 0;
+                    self.j += 1;
+                }
+                s
+            }
+        };
+        self.k += 1;
+        Some(s)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.end - self.k;
+        (n, Some(n))
+    }
+}
+
+impl ExactSizeIterator for SampleIter<'_> {}
+
+/// Samples per part of [`Environment::par_map_parts`].
+pub const PART: usize = 1 << 16;
+
+impl Environment {
+    /// An environment of explicit samples.
+    pub fn from_samples(samples: Vec<Sample>) -> Environment {
+        Environment {
+            repr: Repr::Samples(samples),
+        }
+    }
+
+    /// The pixels of an equirect image, each with its exact solid angle (copies the pixels;
+    /// [`Environment::from_equirect_owned`] does not).
+    pub fn from_equirect(img: &Equirect) -> Environment {
+        Environment::from_equirect_owned(img.clone())
+    }
+
+    /// [`Environment::from_equirect`], keeping the image's pixels.
+    pub fn from_equirect_owned(img: Equirect) -> Environment {
+        Environment {
+            repr: Repr::Equirect(EquirectGrid::new(img)),
+        }
+    }
+
+    /// The texels of a cubemap, each with its exact solid angle.
+    pub fn from_cubemap(cube: &Cubemap) -> Environment {
+        Environment::from_samples(
+            cube.texels()
+                .map(|t| Sample {
+                    dir: t.dir,
+                    solid_angle: t.solid_angle,
+                    radiance: t.value.as_dvec3(),
+                })
+                .collect(),
+        )
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        match &self.repr {
+            Repr::Samples(v) => v.len(),
+            Repr::Equirect(g) => g.pixels.len(),
+        }
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Sample `k` (panics when `k >= len()`, like indexing).
+    pub fn sample(&self, k: usize) -> Sample {
+        match &self.repr {
+            Repr::Samples(v) => v[k],
+            Repr::Equirect(g) => {
+                let (j, i) = g.row_col(k);
+                g.at(k, j, i)
+            }
+        }
+    }
+
+    /// Every sample, in order.
+    pub fn iter(&self) -> SampleIter<'_> {
+        self.range(0..self.len())
+    }
+
+    /// The samples `range` (clamped to `len()`), in order.
+    pub fn range(&self, range: std::ops::Range<usize>) -> SampleIter<'_> {
+        let end = range.end.min(self.len());
+        let k = range.start.min(end);
+        let (j, i) = match &self.repr {
+            Repr::Equirect(g) => g.row_col(k),
+            Repr::Samples(_) => (0, 0),
+        };
+        SampleIter {
+            env: self,
+            k,
+            end,
+            j,
+            i,
+        }
+    }
+
+    /// Maps `f` over consecutive index ranges of [`PART`] samples, in parallel, in order.
+    pub fn par_map_parts<R: Send>(&self, f: impl Fn(std::ops::Range<usize>) -> R + Sync) -> Vec<R> {
+        let parts: Vec<std::ops::Range<usize>> = (0..self.len().div_ceil(PART))
+            .map(|p| p * PART..((p + 1) * PART).min(self.len()))
+            .collect();
+        crate::lighting::irradiance::parallel_map(&parts, |r| f(r.clone()))
+    }
+
+    /// Adds a sample (an equirect becomes explicit samples first).
+    pub fn push(&mut self, sample: Sample) {
+        if let Repr::Equirect(_) = self.repr {
+            self.repr = Repr::Samples(self.iter().collect());
+        }
+        if let Repr::Samples(v) = &mut self.repr {
+            v.push(sample);
+        }
+    }
+
+    /// Every sample as an explicit list.
+    pub fn to_samples(&self) -> Vec<Sample> {
+        self.iter().collect()
+    }
+
+    /// Sum of the samples' solid angles (4π for a complete environment).
+    pub fn total_solid_angle(&self) -> f64 {
+        self.iter().map(|s| s.solid_angle).sum()
+    }
+
+    /// Mean radiance over the sphere, `Σ L dΩ / 4π`.
+    pub fn mean_radiance(&self) -> DVec3 {
+        self.iter()
+            .map(|s| s.radiance * s.solid_angle)
+            .sum::<DVec3>()
+            / (4.0 * PI)
+    }
 }
 
 /// An environment image as loaded from a file.
@@ -110,65 +343,20 @@ pub enum EnvironmentImage {
     Cubemap(Cubemap),
 }
 
-impl Environment {
-    /// The pixels of an equirect image, each with its exact solid angle.
-    pub fn from_equirect(img: &Equirect) -> Environment {
-        let (w, h) = (img.width, img.height);
-        let mut samples = Vec::with_capacity(img.pixels.len());
-        // The mapping is separable: sin/cos of φ per column and of θ per row, once each.
-        let columns: Vec<(f64, f64)> = (0..w)
-            .map(|i| (2.0 * PI * ((i as f64 + 0.5) / w as f64) - PI).sin_cos())
-            .collect();
-        for j in 0..h {
-            let sa = equirect::row_solid_angle(w, h, j);
-            let (st, ct) = (PI * ((j as f64 + 0.5) / h as f64)).sin_cos();
-            let row = &img.pixels[(j * w) as usize..((j + 1) * w) as usize];
-            for (&(sp, cp), p) in columns.iter().zip(row) {
-                samples.push(Sample {
-                    dir: DVec3::new(st * sp, ct, -st * cp),
-                    solid_angle: sa,
-                    radiance: p.as_dvec3(),
-                });
-            }
-        }
-        Environment { samples }
-    }
-
-    /// The texels of a cubemap, each with its exact solid angle.
-    pub fn from_cubemap(cube: &Cubemap) -> Environment {
-        Environment {
-            samples: cube
-                .texels()
-                .map(|t| Sample {
-                    dir: t.dir,
-                    solid_angle: t.solid_angle,
-                    radiance: t.value.as_dvec3(),
-                })
-                .collect(),
-        }
-    }
-
-    /// Sum of the samples' solid angles (4π for a complete environment).
-    pub fn total_solid_angle(&self) -> f64 {
-        self.samples.iter().map(|s| s.solid_angle).sum()
-    }
-
-    /// Mean radiance over the sphere, `Σ L dΩ / 4π`.
-    pub fn mean_radiance(&self) -> DVec3 {
-        self.samples
-            .iter()
-            .map(|s| s.radiance * s.solid_angle)
-            .sum::<DVec3>()
-            / (4.0 * PI)
-    }
-}
-
 impl EnvironmentImage {
     /// The image's pixels or texels as an environment.
     pub fn environment(&self) -> Environment {
         match self {
             EnvironmentImage::Equirect(e) => Environment::from_equirect(e),
             EnvironmentImage::Cubemap(c) => Environment::from_cubemap(c),
+        }
+    }
+
+    /// [`EnvironmentImage::environment`], keeping an equirect's pixels rather than copying.
+    pub fn into_environment(self) -> Environment {
+        match self {
+            EnvironmentImage::Equirect(e) => Environment::from_equirect_owned(e),
+            EnvironmentImage::Cubemap(c) => Environment::from_cubemap(&c),
         }
     }
 
@@ -287,6 +475,37 @@ pub fn load(path: &Path) -> Result<EnvironmentImage, EnvironmentError> {
 /// Reads any image `image` can decode as linear RGB: float formats (`.hdr`, `.exr`) as stored,
 /// 8/16-bit formats decoded from sRGB.
 fn read_rgb(path: &Path, faces: u64) -> Result<(u32, u32, Vec<Vec3>), EnvironmentError> {
+    let what = |w: u32, h: u32| {
+        if faces == 1 {
+            format!("a {w}x{h} image")
+        } else {
+            format!("{faces} faces of {w}x{h}")
+        }
+    };
+    // Radiance files in the common layout: our own decoder (rgbe.rs), much faster.
+    if extension(path) == "hdr" {
+        let t = crate::timings::phase("read file");
+        let bytes = std::fs::read(path).map_err(|e| read_err(path, e))?;
+        t.end();
+        if let rgbe::Layout::Rle {
+            width,
+            height,
+            data,
+        } = rgbe::layout(&bytes).map_err(|e| read_err(path, e))?
+        {
+            check_size(
+                path,
+                what(width, height),
+                (width as u64 * height as u64).saturating_mul(faces),
+            )?;
+            let _t = crate::timings::phase("decode RGBE");
+            if let Some(pixels) =
+                rgbe::decode(&bytes, width, height, data).map_err(|e| read_err(path, e))?
+            {
+                return Ok((width, height, pixels));
+            }
+        }
+    }
     let open = || {
         image::ImageReader::open(path)
             .map_err(|e| read_err(path, e))?
@@ -297,11 +516,7 @@ fn read_rgb(path: &Path, faces: u64) -> Result<(u32, u32, Vec<Vec3>), Environmen
     let (w, h) = open()?.into_dimensions().map_err(|e| read_err(path, e))?;
     check_size(
         path,
-        if faces == 1 {
-            format!("a {w}x{h} image")
-        } else {
-            format!("{faces} faces of {w}x{h}")
-        },
+        what(w, h),
         (w as u64).saturating_mul(h as u64).saturating_mul(faces),
     )?;
     let mut reader = open()?;
@@ -309,7 +524,10 @@ fn read_rgb(path: &Path, faces: u64) -> Result<(u32, u32, Vec<Vec3>), Environmen
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(MEMORY_BUDGET);
     reader.limits(limits);
+    let decode = crate::timings::phase("read + decode image");
     let img = reader.decode().map_err(|e| read_err(path, e))?;
+    decode.end();
+    let _convert = crate::timings::phase("convert pixels");
     let float = matches!(
         img.color(),
         image::ColorType::Rgb32F | image::ColorType::Rgba32F
@@ -333,6 +551,7 @@ fn read_rgb(path: &Path, faces: u64) -> Result<(u32, u32, Vec<Vec3>), Environmen
 /// Loads an equirect `.hdr`/`.exr` (width = 2 × height is not required, any size ≥ 1).
 pub fn load_equirect(path: &Path) -> Result<Equirect, EnvironmentError> {
     let (width, height, pixels) = read_rgb(path, 1)?;
+    let _check = crate::timings::phase("check finite");
     if width == 0 || height == 0 {
         return Err(format_err(path, "empty image"));
     }
@@ -491,7 +710,7 @@ impl Procedural {
                 for s in 0..sectors {
                     let phi = 2.0 * PI * (s as f64 + 0.5) / sectors as f64;
                     let dir = axis * theta.cos() + (t1 * phi.cos() + t2 * phi.sin()) * theta.sin();
-                    env.samples.push(Sample {
+                    env.push(Sample {
                         dir,
                         solid_angle: sa,
                         radiance: excess,

@@ -125,10 +125,11 @@ impl Reference {
         Reference { normals, values }
     }
 
-    /// [`Reference::new`] from the environment's already built pyramid (the same values).
+    /// [`Reference::new`] from the environment's already built pyramid (the same values up to
+    /// [`crate::lighting::pyramid::EXACT_WALK_LIMIT`] samples; the bounded walk above).
     pub fn from_pyramid(pyramid: &Pyramid, count: usize) -> Reference {
         let normals = fibonacci_sphere(count);
-        let values = pyramid.irradiance_many(&normals);
+        let values = pyramid.irradiance_fit_many(&normals);
         Reference { normals, values }
     }
 
@@ -180,13 +181,16 @@ pub fn fit(
     kind: AmbientKind,
     options: &FitOptions,
 ) -> Result<FitResult, FitError> {
-    if env.samples.is_empty() {
+    if env.is_empty() {
         return Err(FitError::EmptyEnvironment);
     }
     // One pyramid serves the report and the fits that need exact irradiance.
     let pyramid = Pyramid::new(env);
     let reference = Reference::from_pyramid(&pyramid, options.report_normals);
+    let t = crate::timings::phase("fit model");
     let model = fit_model_using(env, Some(&pyramid), kind, options)?;
+    t.end();
+    let _t = crate::timings::phase("fit report");
     let report = reference.report(&model);
     Ok(FitResult { model, report })
 }
@@ -229,7 +233,7 @@ pub fn fit_model_using(
         }
         (None, _) => None,
     };
-    if env.samples.is_empty() {
+    if env.is_empty() {
         return Err(FitError::EmptyEnvironment);
     }
     let radiance_sh = sh::project(env);
@@ -376,7 +380,7 @@ pub fn six_direction_of(pyramid: &Pyramid, resolution: u32) -> Result<AmbientMod
             }
         }
     }
-    let exact = pyramid.irradiance_many(&normals);
+    let exact = pyramid.irradiance_fit_many(&normals);
     let rows: Vec<Vec<f64>> = normals
         .iter()
         .zip(&weights)

@@ -32,7 +32,7 @@ use crate::lighting::sh;
 /// `E(n)/π` at unit normal `n`: the exact quadrature over the environment's samples (f64).
 pub fn exact_irradiance(env: &Environment, n: DVec3) -> DVec3 {
     let mut acc = DVec3::ZERO;
-    for s in &env.samples {
+    for s in env.iter() {
         let c = n.dot(s.dir);
         if c > 0.0 {
             acc += s.radiance * (c * s.solid_angle);
@@ -44,7 +44,7 @@ pub fn exact_irradiance(env: &Environment, n: DVec3) -> DVec3 {
 /// [`exact_irradiance`] at many normals, in parallel, through the environment's pyramid (the
 /// same sum up to rounding; module docs).
 pub fn exact_irradiance_many(env: &Environment, normals: &[DVec3]) -> Vec<DVec3> {
-    if env.samples.len() <= 4096 || normals.len() <= 4 {
+    if env.len() <= 4096 || normals.len() <= 4 {
         return brute_force_many(env, normals);
     }
     Pyramid::new(env).irradiance_many(normals)
@@ -54,7 +54,6 @@ pub fn exact_irradiance_many(env: &Environment, normals: &[DVec3]) -> Vec<DVec3>
 pub fn brute_force_many(env: &Environment, normals: &[DVec3]) -> Vec<DVec3> {
     // Premultiply radiance by solid angle once.
     let weighted: Vec<(DVec3, DVec3)> = env
-        .samples
         .iter()
         .map(|s| (s.dir, s.radiance * s.solid_angle))
         .collect();
@@ -110,18 +109,21 @@ pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -
 }
 
 /// The exact irradiance cubemap (`E/π` per texel, module formula) of face size `resolution`.
+/// Above [`crate::lighting::pyramid::EXACT_WALK_LIMIT`] samples, the bounded walk
+/// ([`Pyramid::irradiance_fit_many`]: ≤ 1e-3 of the mean radiance from the exact value).
 pub fn irradiance_cubemap(env: &Environment, resolution: u32) -> Cubemap {
-    from_values(
-        resolution,
-        exact_irradiance_many(env, &cube_texel_dirs(resolution)),
-    )
+    let dirs = cube_texel_dirs(resolution);
+    if env.len() <= 4096 || dirs.len() <= 4 {
+        return from_values(resolution, brute_force_many(env, &dirs));
+    }
+    irradiance_cubemap_of(&Pyramid::new(env), resolution)
 }
 
 /// [`irradiance_cubemap`] from an already built pyramid.
 pub fn irradiance_cubemap_of(pyramid: &Pyramid, resolution: u32) -> Cubemap {
     from_values(
         resolution,
-        pyramid.irradiance_many(&cube_texel_dirs(resolution)),
+        pyramid.irradiance_fit_many(&cube_texel_dirs(resolution)),
     )
 }
 

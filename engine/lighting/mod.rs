@@ -3,7 +3,7 @@
 //!
 //! - [`ambient`]: the lecture's models `l_A(n)` and their evaluation.
 //! - [`cubemap`], [`equirect`]: environment images, their mappings and sampling.
-//! - [`ktx`]: KTX 1/2 cubemap readers; [`environment`]: loading, procedural environments and
+//! - [`ktx`]: KTX 1/2 cubemap readers; [`rgbe`]: a fast Radiance `.hdr` decoder; [`environment`]: loading, procedural environments and
 //!   the sample-set form every projection works on.
 //! - [`sh`]: real SH l ≤ 2, projection, windows, the lecture's coefficients.
 //! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference);
@@ -23,6 +23,7 @@ pub mod irradiance;
 pub mod ktx;
 pub mod nnls;
 pub mod pyramid;
+pub mod rgbe;
 pub mod sh;
 
 pub use ambient::{AmbientKind, AmbientModel};

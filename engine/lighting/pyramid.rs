@@ -53,14 +53,13 @@ pub const MAX_FINEST: u32 = 256;
 /// Target of the cut's error bound, relative to the mean radiance of each channel.
 pub const CUT_TOLERANCE: f64 = 1e-3;
 
-/// One environment sample as the pyramid stores it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Leaf {
-    /// Unit direction.
-    pub dir: DVec3,
-    /// `L ΔΩ` per channel.
-    pub weight: DVec3,
-}
+/// Above this many samples, [`Pyramid::irradiance_fit_many`] (fit reports, the six-direction
+/// and cubemap fits, the reference renderer's filter) takes the bounded walk instead of the
+/// exact one: 4 M, so a 2048×1024 equirect stays exact and a 4096×2048 one is fast.
+pub const EXACT_WALK_LIMIT: usize = 1 << 22;
+
+/// Output face size whose cut the bounded walk follows ([`Pyramid::irradiance_bounded`]).
+pub const WALK_RESOLUTION: u32 = 16;
 
 /// The merged moments of a cell.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -82,12 +81,13 @@ impl Moments {
         self.negative += o.negative;
     }
 
-    fn add_leaf(&mut self, l: &Leaf) {
+    /// Adds one sample: direction `dir`, `L ΔΩ` per channel `weight`.
+    fn add_leaf(&mut self, dir: DVec3, weight: DVec3) {
         for c in 0..3 {
-            self.first[c] += l.dir * l.weight[c];
+            self.first[c] += dir * weight[c];
         }
-        self.positive += l.weight.max(DVec3::ZERO);
-        self.negative += (-l.weight).max(DVec3::ZERO);
+        self.positive += weight.max(DVec3::ZERO);
+        self.negative += (-weight).max(DVec3::ZERO);
     }
 
     /// Whether no sample carries radiance.
@@ -133,13 +133,15 @@ struct Level {
     cells: Vec<Cell>,
 }
 
-/// The pyramid of an environment (module docs).
+/// The pyramid of an environment (module docs). It refers to the environment's samples by
+/// index (4 bytes each) rather than copying them.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Pyramid {
+pub struct Pyramid<'e> {
+    env: &'e Environment,
     /// Coarsest first: `levels[k].size = 2^k`.
     levels: Vec<Level>,
-    /// The samples, grouped by finest cell.
-    leaves: Vec<Leaf>,
+    /// The sample indices, grouped by finest cell.
+    leaves: Vec<u32>,
     /// `leaves[start[c]..start[c + 1]]` are the samples of finest cell `c`.
     start: Vec<u32>,
     /// `Σ |L_c| ΔΩ` over the whole environment.
@@ -190,23 +192,28 @@ fn cone(size: u32, face: usize, i: u32, j: u32) -> (DVec3, f64) {
     (axis, (sin_r + 1e-12).min(1.0))
 }
 
-impl Pyramid {
+impl<'e> Pyramid<'e> {
     /// Builds the pyramid of `env` (cost linear in its samples).
-    pub fn new(env: &Environment) -> Pyramid {
-        let finest = finest_size(env.samples.len());
+    pub fn new(env: &'e Environment) -> Pyramid<'e> {
+        let _t = crate::timings::phase("pyramid build");
+        assert!(
+            env.len() < u32::MAX as usize,
+            "environments are limited to MAX_SAMPLES"
+        );
+        let finest = finest_size(env.len());
         let cells_of = |size: u32| 6 * size as usize * size as usize;
         let n_cells = cells_of(finest);
-        // Counting sort of the samples by finest cell.
-        let owner: Vec<u32> = {
-            let chunks: Vec<&[crate::lighting::environment::Sample]> =
-                env.samples.chunks(1 << 16).collect();
-            parallel_map(&chunks, |part| {
-                part.iter()
+        // Counting sort of the sample indices by finest cell.
+        let t = crate::timings::phase("  pyramid: cell of each sample");
+        let owner: Vec<u32> = env
+            .par_map_parts(|part| {
+                env.range(part)
                     .map(|s| cell_of(s.dir, finest) as u32)
                     .collect::<Vec<u32>>()
             })
-            .concat()
-        };
+            .concat();
+        t.end();
+        let t = crate::timings::phase("  pyramid: counting sort");
         let mut start = vec![0u32; n_cells + 1];
         for &c in &owner {
             start[c as usize + 1] += 1;
@@ -215,51 +222,49 @@ impl Pyramid {
             start[c + 1] += start[c];
         }
         let mut next = start.clone();
-        let mut leaves = vec![
-            Leaf {
-                dir: DVec3::ZERO,
-                weight: DVec3::ZERO,
-            };
-            env.samples.len()
-        ];
-        for (s, &c) in env.samples.iter().zip(&owner) {
+        let mut leaves = vec![0u32; env.len()];
+        for (k, &c) in owner.iter().enumerate() {
             let slot = &mut next[c as usize];
-            leaves[*slot as usize] = Leaf {
-                dir: s.dir,
-                weight: s.radiance * s.solid_angle,
-            };
+            leaves[*slot as usize] = k as u32;
             *slot += 1;
         }
         drop(owner);
+        t.end();
+        let t = crate::timings::phase("  pyramid: finest cells");
         // Finest level from the samples, coarser levels from their children.
         let geometry = |size: u32| -> Vec<Cell> {
-            (0..6)
-                .flat_map(|face| {
-                    (0..size).flat_map(move |j| {
-                        (0..size).map(move |i| {
-                            let (axis, sin_r) = cone(size, face, i, j);
-                            Cell {
-                                moments: Moments::default(),
-                                axis,
-                                sin_r,
-                            }
-                        })
+            let rows: Vec<(usize, u32)> = (0..6)
+                .flat_map(|face| (0..size).map(move |j| (face, j)))
+                .collect();
+            parallel_map(&rows, |&(face, j)| {
+                (0..size)
+                    .map(|i| {
+                        let (axis, sin_r) = cone(size, face, i, j);
+                        Cell {
+                            moments: Moments::default(),
+                            axis,
+                            sin_r,
+                        }
                     })
-                })
-                .collect()
+                    .collect::<Vec<Cell>>()
+            })
+            .concat()
         };
         let mut fine = geometry(finest);
         let ranges: Vec<usize> = (0..n_cells).collect();
         let moments = parallel_map(&ranges, |&c| {
             let mut m = Moments::default();
-            for l in &leaves[start[c] as usize..start[c + 1] as usize] {
-                m.add_leaf(l);
+            for &k in &leaves[start[c] as usize..start[c + 1] as usize] {
+                let s = env.sample(k as usize);
+                m.add_leaf(s.dir, s.radiance * s.solid_angle);
             }
             m
         });
         for (cell, m) in fine.iter_mut().zip(moments) {
             cell.moments = m;
         }
+        t.end();
+        let _t = crate::timings::phase("  pyramid: coarser levels");
         let mut levels = vec![Level {
             size: finest,
             cells: fine,
@@ -288,6 +293,7 @@ impl Pyramid {
             .map(|c| c.moments.positive + c.moments.negative)
             .sum();
         Pyramid {
+            env,
             levels,
             leaves,
             start,
@@ -343,10 +349,11 @@ impl Pyramid {
                 let f = &cell.moments.first;
                 acc += DVec3::new(n.dot(f[0]), n.dot(f[1]), n.dot(f[2]));
             } else if level == last {
-                for leaf in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
-                    let c = n.dot(leaf.dir);
+                for &k in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
+                    let s = self.env.sample(k as usize);
+                    let c = n.dot(s.dir);
                     if c > 0.0 {
-                        acc += leaf.weight * c;
+                        acc += s.radiance * s.solid_angle * c;
                     }
                 }
             } else {
@@ -363,20 +370,98 @@ impl Pyramid {
 
     /// [`Pyramid::irradiance`] at many normals, in parallel.
     pub fn irradiance_many(&self, normals: &[DVec3]) -> Vec<DVec3> {
+        let _t = crate::timings::phase("pyramid irradiance");
         parallel_map(normals, |&n| self.irradiance(n))
+    }
+
+    /// `E(n)/π` as [`Pyramid::cut`]`(WALK_RESOLUTION)` gives it, and that cut's bound
+    /// ([`Cut::bound_at`]), without building the cut: the exact walk, except that a cell the
+    /// horizon cuts is taken as its node term (`max(0, n·M)`, error ≤ `e_g/π`) once it is at or
+    /// below the cut's start level and the cut would keep it whole. Cells on one side of the
+    /// horizon add what the cut's nodes inside them add (exactly, both ways), so the value is
+    /// the cut's up to rounding: the same bound, ≤ [`CUT_TOLERANCE`] of the mean radiance.
+    /// Returns `(value, bound)`.
+    pub fn irradiance_bounded(&self, n: DVec3) -> (DVec3, DVec3) {
+        let start_size = cut_level(WALK_RESOLUTION).min(self.finest());
+        let start_level = start_size.trailing_zeros() as usize;
+        let tau = self.cut_threshold(start_size);
+        let (mut acc, mut bound) = (DVec3::ZERO, DVec3::ZERO);
+        let mut stack: Vec<(usize, usize)> = (0..6).map(|c| (0, c)).collect();
+        let last = self.levels.len() - 1;
+        while let Some((level, idx)) = stack.pop() {
+            let l = &self.levels[level];
+            let cell = &l.cells[idx];
+            let m = &cell.moments;
+            if m.is_empty() {
+                continue;
+            }
+            let d = n.dot(cell.axis);
+            if d <= -cell.sin_r {
+                continue;
+            }
+            if d >= cell.sin_r {
+                let f = &m.first;
+                acc += DVec3::new(n.dot(f[0]), n.dot(f[1]), n.dot(f[2]));
+                continue;
+            }
+            if level >= start_level {
+                let e = m.error_weight(cell.sin_r);
+                let signs = m.signs();
+                if (0..3).all(|c| e[c] <= tau[c]) && signs.iter().all(|&s| s != 0.0) {
+                    acc += DVec3::from_array(std::array::from_fn(|c| {
+                        signs[c] * (signs[c] * n.dot(m.first[c])).max(0.0)
+                    }));
+                    bound += e;
+                    continue;
+                }
+            }
+            if level == last {
+                for &k in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
+                    let s = self.env.sample(k as usize);
+                    let c = n.dot(s.dir);
+                    if c > 0.0 {
+                        acc += s.radiance * s.solid_angle * c;
+                    }
+                }
+            } else {
+                let s = l.size as usize;
+                let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
+                let cs = 2 * s;
+                for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    stack.push((level + 1, face * cs * cs + (2 * j + b) * cs + 2 * i + a));
+                }
+            }
+        }
+        (acc / std::f64::consts::PI, bound / std::f64::consts::PI)
+    }
+
+    /// `E/π` at many normals for fitting and reports: [`Pyramid::irradiance_many`] (exact) up
+    /// to [`EXACT_WALK_LIMIT`] samples, the bounded walk above.
+    pub fn irradiance_fit_many(&self, normals: &[DVec3]) -> Vec<DVec3> {
+        if self.len() <= EXACT_WALK_LIMIT {
+            return self.irradiance_many(normals);
+        }
+        let _t = crate::timings::phase("pyramid bounded walk");
+        parallel_map(normals, |&n| self.irradiance_bounded(n).0)
+    }
+
+    /// The cut's split threshold per channel for a cut starting at face size `start_size`.
+    fn cut_threshold(&self, start_size: u32) -> DVec3 {
+        // A great circle meets at most about 8·R cells of a face-size-R cube (measured ≤ 6.2 R
+        // for R = 32..256); splitting adds at most the children of the split cells, so a
+        // threshold of ε·π·mean / (16·R) keeps the bound within ε·mean.
+        self.mean_abs_radiance()
+            * (CUT_TOLERANCE * std::f64::consts::PI / (16.0 * start_size as f64))
     }
 
     /// The cut for an output cube of face size `resolution` (module docs): starts at
     /// [`cut_level`] (capped at the finest level) and splits nodes whose error weight exceeds
     /// the per-channel threshold, or whose radiance has both signs.
     pub fn cut(&self, resolution: u32) -> Cut {
+        let _t = crate::timings::phase("pyramid cut");
         let start_size = cut_level(resolution).min(self.finest());
         let start_level = start_size.trailing_zeros() as usize;
-        // A great circle meets at most about 8·R cells of a face-size-R cube (measured ≤ 6.2 R
-        // for R = 32..256); splitting adds at most the children of the split cells, so a
-        // threshold of ε·π·mean / (16·R) keeps the bound within ε·mean.
-        let tau = self.mean_abs_radiance()
-            * (CUT_TOLERANCE * std::f64::consts::PI / (16.0 * start_size as f64));
+        let tau = self.cut_threshold(start_size);
         let mut nodes = Vec::new();
         let last = self.levels.len() - 1;
         let n0 = self.levels[start_level].cells.len();
@@ -398,12 +483,13 @@ impl Pyramid {
                     error: e,
                 });
             } else if level == last {
-                for leaf in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
+                for &k in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
+                    let s = self.env.sample(k as usize);
                     let mut lm = Moments::default();
-                    lm.add_leaf(leaf);
+                    lm.add_leaf(s.dir, s.radiance * s.solid_angle);
                     nodes.push(Node {
                         moments: lm,
-                        axis: leaf.dir,
+                        axis: s.dir,
                         sin_r: 0.0,
                         error: DVec3::ZERO,
                     });

@@ -109,12 +109,11 @@ impl Window {
 
 /// Projects an environment's radiance: `L_lm = Σ L(ω) Y_lm(ω) dΩ` over its samples, in f64.
 pub fn project(env: &Environment) -> ShCoeffs {
+    let _t = crate::timings::phase("sh project");
     // Partial sums over chunks of samples (in parallel for large environments), added in order.
-    let chunks: Vec<&[crate::lighting::environment::Sample]> =
-        env.samples.chunks(1 << 16).collect();
-    let partial = crate::lighting::irradiance::parallel_map(&chunks, |part| {
+    let partial = env.par_map_parts(|part| {
         let mut c = [DVec3::ZERO; 9];
-        for s in *part {
+        for s in env.range(part) {
             let y = basis(s.dir);
             let w = s.radiance * s.solid_angle;
             for k in 0..9 {

@@ -342,7 +342,7 @@ fn ambient_model(scene: &Scene) -> Result<std::borrow::Cow<'_, AmbientModel>, Re
             environment,
             resolution,
         } => {
-            if environment.samples.is_empty() {
+            if environment.is_empty() {
                 return Err(ReferenceError::EmptyEnvironment);
             }
             let map = irradiance_cubemap(environment, *resolution);

@@ -32,7 +32,7 @@ fn mesh_hash(m: &Mesh) -> u64 {
 
 fn environment_hash(e: &Environment) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    for s in &e.samples {
+    for s in e.iter() {
         s.dir.to_array().map(f64::to_bits).hash(&mut h);
         s.solid_angle.to_bits().hash(&mut h);
         s.radiance.to_array().map(f64::to_bits).hash(&mut h);

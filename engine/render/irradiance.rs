@@ -136,7 +136,7 @@ impl IrradianceFilter {
         resolution: u32,
         mode: FilterMode,
     ) -> Result<Image, VkError> {
-        if env.samples.is_empty() {
+        if env.is_empty() {
             return Err(VkError::Zero {
                 what: "environment sample count",
             });
@@ -145,20 +145,23 @@ impl IrradianceFilter {
         let exact = match mode {
             FilterMode::Exact => true,
             FilterMode::Pyramid => false,
-            FilterMode::Auto => env.samples.len() as u64 * texels <= EXACT_WORK_LIMIT,
+            FilterMode::Auto => env.len() as u64 * texels <= EXACT_WORK_LIMIT,
         };
+        let t = crate::timings::phase("filter nodes");
         let nodes: Vec<EnvNode> = if exact {
-            env.samples.iter().map(EnvNode::sample).collect()
+            env.iter().map(|s| EnvNode::sample(&s)).collect()
         } else {
             let cut = Pyramid::new(env).cut(resolution);
             log::info!(
                 "irradiance filter: {} samples -> {} pyramid nodes (from face size {})",
-                env.samples.len(),
+                env.len(),
                 cut.nodes.len(),
                 cut.level
             );
             cut.nodes.iter().map(EnvNode::of).collect()
         };
+        t.end();
+        let _t = crate::timings::phase("filter on GPU");
         self.run_nodes(gpu, &nodes, resolution, CHUNK)
     }
 

@@ -211,6 +211,17 @@ pub fn upload_cubemap(gpu: &Gpu, name: &str, map: &Cubemap) -> Result<Image, VkE
     Ok(image)
 }
 
+/// Whether the renderer filters an environment's irradiance cube on the CPU rather than with
+/// the compute pass: on a CPU device (lavapipe) when the pass would sum a pyramid cut
+/// ([`crate::render::irradiance::EXACT_WORK_LIMIT`]), where the CPU walk
+/// ([`crate::lighting::irradiance::irradiance_cubemap`], same error bound) is faster than the
+/// shader's loop over every node at every texel (README, "Real-size environments").
+fn filters_on_the_cpu(gpu: &Gpu, env: &Environment, resolution: u32) -> bool {
+    let texels = 6 * resolution as u64 * resolution as u64;
+    gpu.info().device_type == "CPU"
+        && env.len() as u64 * texels > crate::render::irradiance::EXACT_WORK_LIMIT
+}
+
 impl Renderer {
     /// A renderer on `gpu` using specialised shaders.
     pub fn new(gpu: &Gpu) -> Result<Renderer, RenderError> {
@@ -441,6 +452,13 @@ impl Renderer {
         if !self.cubes.contains_key(&key) {
             let image = match (&source, key) {
                 (CubeSource::Map(map), _) => upload_cubemap(&self.gpu, "irradiance", map)?,
+                (CubeSource::Environment(env), CubeKey::Filtered(_, resolution))
+                    if filters_on_the_cpu(&self.gpu, env, resolution) =>
+                {
+                    let _t = crate::timings::phase("filter on the CPU");
+                    let map = crate::lighting::irradiance::irradiance_cubemap(env, resolution);
+                    upload_cubemap(&self.gpu, "irradiance", &map)?
+                }
                 (CubeSource::Environment(env), CubeKey::Filtered(_, resolution)) => {
                     if self.filter.is_none() {
                         self.filter = Some(IrradianceFilter::new(&self.gpu)?);

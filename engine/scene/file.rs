@@ -1037,7 +1037,7 @@ fn ambient_auto(ctx: &Ctx, spec: &AmbientSpec) -> Result<(Ambient, auto::AutoCho
     let path = ctx.base_dir.join(file);
     let env = crate::lighting::environment::load(&path)
         .map_err(|e| ctx.err("ambient.environment", e.to_string()))?
-        .environment();
+        .into_environment();
     let choice = auto::choose(&env, max_error, &costs)
         .map_err(|e| ctx.err("ambient.max_error", format!("{}: {e}", path.display())))?;
     let ambient = match choice.setting {
@@ -1084,7 +1084,7 @@ fn ambient_from_environment(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, Sc
     let path = ctx.base_dir.join(file);
     let env = crate::lighting::environment::load(&path)
         .map_err(|e| ctx.err("ambient.environment", e.to_string()))?
-        .environment();
+        .into_environment();
     if kind == AmbientKind::Cubemap {
         let resolution = spec.resolution.unwrap_or(16);
         if !(1..=256).contains(&resolution) {

@@ -92,7 +92,7 @@ pub fn probes(data_dir: &Path) -> Result<Vec<StudyEnvironment>, EnvironmentError
 
 /// An environment file (equirect `.hdr`/`.exr`, KTX cube), named by its file stem.
 pub fn from_file(path: &Path) -> Result<StudyEnvironment, EnvironmentError> {
-    let env = environment::load(path)?.environment();
+    let env = environment::load(path)?.into_environment();
     Ok(StudyEnvironment {
         name: path
             .file_stem()

@@ -265,7 +265,7 @@ pub fn run(
         env_results.push(EnvironmentResult {
             name: study_env.name.clone(),
             source: study_env.source.clone(),
-            samples: env.samples.len(),
+            samples: env.len(),
             reference_ms,
             reference_error,
             settings,

@@ -1,0 +1,44 @@
+//! Phase timings for profiling whole processes: with `AMBIT_TIMINGS=1` every [`phase`] prints
+//! its name and wall time to stderr when it ends (and `ambit` prints the whole process's time
+//! at exit). Off, a phase costs one relaxed atomic load.
+#![forbid(unsafe_code)]
+
+use std::sync::OnceLock;
+use std::time::Instant;
+
+fn enabled() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("AMBIT_TIMINGS").is_some_and(|v| v != "0" && v != ""))
+}
+
+/// A running phase; prints `ambit: NAME  T ms` to stderr when dropped (if enabled).
+#[must_use = "a phase is timed until it is dropped"]
+pub struct Phase {
+    name: &'static str,
+    start: Option<Instant>,
+}
+
+/// Starts timing phase `name`.
+pub fn phase(name: &'static str) -> Phase {
+    Phase {
+        name,
+        start: enabled().then(Instant::now),
+    }
+}
+
+impl Phase {
+    /// Ends the phase now (same as dropping it).
+    pub fn end(self) {}
+}
+
+impl Drop for Phase {
+    fn drop(&mut self) {
+        if let Some(start) = self.start {
+            eprintln!(
+                "ambit: {:<28} {:8.1} ms",
+                self.name,
+                start.elapsed().as_secs_f64() * 1e3
+            );
+        }
+    }
+}
