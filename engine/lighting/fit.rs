@@ -236,7 +236,17 @@ pub fn fit_model_using(
     if env.is_empty() {
         return Err(FitError::EmptyEnvironment);
     }
-    let radiance_sh = sh::project(env);
+    // The SH projection only for the models built from it.
+    let needs_sh = match kind {
+        AmbientKind::Sh4 | AmbientKind::Sh9 | AmbientKind::Hemispheric => true,
+        AmbientKind::Cubemap => options.cubemap_method == CubemapMethod::FromSh9,
+        AmbientKind::None | AmbientKind::Constant | AmbientKind::SixDirection => false,
+    };
+    let radiance_sh = if needs_sh {
+        sh::project(env)
+    } else {
+        [DVec3::ZERO; 9]
+    };
     let windowed = options.window.apply(&radiance_sh);
     Ok(match kind {
         AmbientKind::None => return Err(FitError::NoneModel),

@@ -41,6 +41,8 @@
 //! the brute force in `tests/environment_scale.rs`).
 #![forbid(unsafe_code)]
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use glam::DVec3;
 
 use crate::lighting::cubemap;
@@ -203,32 +205,75 @@ impl<'e> Pyramid<'e> {
         let finest = finest_size(env.len());
         let cells_of = |size: u32| 6 * size as usize * size as usize;
         let n_cells = cells_of(finest);
-        // Counting sort of the sample indices by finest cell.
-        let t = crate::timings::phase("  pyramid: cell of each sample");
-        let owner: Vec<u32> = env
-            .par_map_parts(|part| {
-                env.range(part)
-                    .map(|s| cell_of(s.dir, finest) as u32)
-                    .collect::<Vec<u32>>()
-            })
-            .concat();
+        // One pass over the samples in contiguous ranges, one per thread: each sample's finest
+        // cell, and per thread each cell's sample count and moments.
+        let t = crate::timings::phase("  pyramid: cells and moments");
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(env.len().div_ceil(crate::lighting::environment::PART))
+            .max(1);
+        let per = env.len().div_ceil(threads).max(1);
+        let mut owner = vec![0u32; env.len()];
+        let partial: Vec<(Vec<u32>, Vec<Moments>)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = owner
+                .chunks_mut(per)
+                .enumerate()
+                .map(|(t, out)| {
+                    scope.spawn(move || {
+                        let mut count = vec![0u32; n_cells];
+                        let mut moments = vec![Moments::default(); n_cells];
+                        let samples = env.range(t * per..t * per + out.len());
+                        for (o, s) in out.iter_mut().zip(samples) {
+                            let c = cell_of(s.dir, finest);
+                            *o = c as u32;
+                            count[c] += 1;
+                            moments[c].add_leaf(s.dir, s.radiance * s.solid_angle);
+                        }
+                        (count, moments)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        });
         t.end();
+        // Counting sort of the sample indices by finest cell: each thread scatters its range
+        // from its own offsets, so each cell lists its samples in index order.
         let t = crate::timings::phase("  pyramid: counting sort");
         let mut start = vec![0u32; n_cells + 1];
-        for &c in &owner {
-            start[c as usize + 1] += 1;
-        }
+        let mut offsets: Vec<Vec<u32>> = vec![Vec::with_capacity(n_cells); partial.len()];
         for c in 0..n_cells {
-            start[c + 1] += start[c];
+            let mut at = start[c];
+            for (o, (count, _)) in offsets.iter_mut().zip(&partial) {
+                o.push(at);
+                at += count[c];
+            }
+            start[c + 1] = at;
         }
-        let mut next = start.clone();
-        let mut leaves = vec![0u32; env.len()];
-        for (k, &c) in owner.iter().enumerate() {
-            let slot = &mut next[c as usize];
-            leaves[*slot as usize] = k as u32;
-            *slot += 1;
-        }
+        let slots: Vec<AtomicU32> = (0..env.len()).map(|_| AtomicU32::new(0)).collect();
+        std::thread::scope(|scope| {
+            for (t, (part, mut next)) in owner.chunks(per).zip(offsets).enumerate() {
+                let slots = &slots;
+                scope.spawn(move || {
+                    for (k, &c) in part.iter().enumerate() {
+                        let slot = &mut next[c as usize];
+                        slots[*slot as usize].store((t * per + k) as u32, Ordering::Relaxed);
+                        *slot += 1;
+                    }
+                });
+            }
+        });
         drop(owner);
+        let leaves: Vec<u32> = slots.into_iter().map(AtomicU32::into_inner).collect();
+        let mut finest_moments = vec![Moments::default(); n_cells];
+        for (_, m) in &partial {
+            for (total, part) in finest_moments.iter_mut().zip(m) {
+                total.add(part);
+            }
+        }
+        drop(partial);
         t.end();
         let t = crate::timings::phase("  pyramid: finest cells");
         // Finest level from the samples, coarser levels from their children.
@@ -251,16 +296,7 @@ impl<'e> Pyramid<'e> {
             .concat()
         };
         let mut fine = geometry(finest);
-        let ranges: Vec<usize> = (0..n_cells).collect();
-        let moments = parallel_map(&ranges, |&c| {
-            let mut m = Moments::default();
-            for &k in &leaves[start[c] as usize..start[c + 1] as usize] {
-                let s = env.sample(k as usize);
-                m.add_leaf(s.dir, s.radiance * s.solid_angle);
-            }
-            m
-        });
-        for (cell, m) in fine.iter_mut().zip(moments) {
+        for (cell, m) in fine.iter_mut().zip(finest_moments) {
             cell.moments = m;
         }
         t.end();
