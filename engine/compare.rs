@@ -412,6 +412,7 @@ pub fn compare(
 ///   changes by its whole size within a few pixels. Measured on lavapipe over every scene the
 ///   8-bit policy judges: ≤ 2·10⁻⁴ absolute at values ≤ 0.12, i.e. ≤ 3.3·10⁻³ of
 ///   `max(|expected|, 0.1)` (the spot_and_point sample), typically ≤ 2·10⁻³.
+///
 /// Relative error grows without bound where the value goes to zero (a light's terminator,
 /// a spot's cone edge, the tail of a specular lobe), so the bound is relative to
 /// `max(|expected|, floor)`: below the floor it is absolute, `relative · floor`.

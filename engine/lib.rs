@@ -11,7 +11,8 @@
 //! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
 //! - [`bench`], [`stats`]: interleaved frame benchmarks and their statistics.
 //! - [`regress`]: regression suites, their goldens, policy and reports (no GPU code).
-//! - [`testdata`]: where tests find the shared data.
+//! - [`testdata`]: where tests find the shared data; [`timings`]: phase timings
+//!   (`AMBIT_TIMINGS=1`).
 //!
 //! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
 #![deny(unsafe_op_in_unsafe_fn)]

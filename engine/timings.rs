@@ -1,6 +1,6 @@
 //! Phase timings for profiling whole processes: with `AMBIT_TIMINGS=1` every [`phase`] prints
 //! its name and wall time to stderr when it ends (and `ambit` prints the whole process's time
-//! at exit). Off, a phase costs one relaxed atomic load.
+//! at exit). Off, a phase costs one check of a cached flag.
 #![forbid(unsafe_code)]
 
 use std::sync::OnceLock;
@@ -8,7 +8,7 @@ use std::time::Instant;
 
 fn enabled() -> bool {
     static ON: OnceLock<bool> = OnceLock::new();
-    *ON.get_or_init(|| std::env::var_os("AMBIT_TIMINGS").is_some_and(|v| v != "0" && v != ""))
+    *ON.get_or_init(|| std::env::var_os("AMBIT_TIMINGS").is_some_and(|v| !v.is_empty() && v != "0"))
 }
 
 /// A running phase; prints `ambit: NAME  T ms` to stderr when dropped (if enabled).

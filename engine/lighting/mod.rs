@@ -3,8 +3,9 @@
 //!
 //! - [`ambient`]: the lecture's models `l_A(n)` and their evaluation.
 //! - [`cubemap`], [`equirect`]: environment images, their mappings and sampling.
-//! - [`ktx`]: KTX 1/2 cubemap readers; [`rgbe`]: a fast Radiance `.hdr` decoder; [`environment`]: loading, procedural environments and
-//!   the sample-set form every projection works on.
+//! - [`ktx`]: KTX 1/2 cubemap readers; [`rgbe`]: a fast Radiance `.hdr` decoder;
+//!   [`environment`]: loading, procedural environments and the sample-set form every
+//!   projection works on.
 //! - [`sh`]: real SH l ≤ 2, projection, windows, the lecture's coefficients.
 //! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference);
 //!   [`pyramid`]: the environment's energy-preserving downsampling pyramid behind both, and
