@@ -21,7 +21,7 @@ use ambit::lighting::fit::{fit, FitOptions};
 use ambit::lighting::{AmbientKind, AmbientModel};
 use ambit::render::irradiance::{read_cube, FilterMode, IrradianceFilter};
 use ambit::render::probe::AmbientProbe;
-use ambit::render::Renderer;
+use ambit::render::{FrameOptions, Renderer, ShaderSelection, TargetFormat};
 use ambit::scene::file::parse_scene;
 use ambit::scene::{Ambient, Scene};
 use glam::{DVec3, Vec3};
@@ -974,6 +974,49 @@ color = [1.0, 1.0, 1.0]
         for (name, _, scene, f, floor, tol) in &cases {
             let (g, c) = check_render(&mut renderer, name, scene, f, *floor);
             assert!(g <= *tol && c <= *tol, "{name}: GPU {g:e}, CPU {c:e}");
+        }
+    });
+}
+
+/// An RGBA16F target (what `render` picks when only a PNG is wanted) holds at most 65504:
+/// lavapipe saturates there on write, and readback maps any Inf a driver writes to ±65504
+/// (`half_table`, unit-tested), so the frame never holds Inf (README, "Stress suite"). A light of 1e6 (pixel 1.06e6) gives 65504 and a white PNG; a
+/// light of 1e4 (pixel 1.06e4) stays within half precision (2⁻¹¹) of its closed form.
+#[test]
+fn values_past_the_half_float_range_saturate_in_an_rgba16f_target() {
+    let d = [0.3, 1.0, 0.2];
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let options = FrameOptions {
+            selection: ShaderSelection::Specialized,
+            format: TargetFormat::Rgba16F,
+        };
+        for (l, expected) in [
+            (1e6, 65504.0),
+            (
+                1e4,
+                directional_closed_form(1e4, DVec3::from_array(d), 0.8, 0.5, 8.0, 0.0),
+            ),
+        ] {
+            let s = scene(&top_down(MAT, &directional(d, l)));
+            renderer.render_with(&s, &options).unwrap();
+            let frame = renderer.frame().unwrap();
+            assert_finite("rgba16f", &format!("light {l:e}"), &frame);
+            let mut worst = 0.0f64;
+            for j in 0..s.height {
+                for i in 0..s.width {
+                    let p = frame.at(i, j).truncate().as_dvec3();
+                    worst =
+                        worst.max(((p - DVec3::splat(expected)).abs() / expected).max_element());
+                }
+            }
+            eprintln!("rgba16f, light {l:e}: expected {expected:.6e}, max deviation {worst:.1e}");
+            assert!(worst <= 2f64.powi(-11) + 1e-6, "light {l:e}: {worst:e}");
+            let png = renderer.display_image().unwrap();
+            assert!(
+                png.rgb.iter().all(|&c| c == 255),
+                "light {l:e}: PNG not white"
+            );
         }
     });
 }

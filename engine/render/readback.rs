@@ -121,11 +121,27 @@ pub fn half_to_f32(h: u16) -> f32 {
     }
 }
 
+/// The largest finite half float: what an RGBA16F frame holds at most.
+pub const HALF_MAX: f32 = 65504.0;
+
 /// [`half_to_f32`] of every bit pattern, built once (256 KiB): readback converts 8 M halves
-/// per 1080p frame.
+/// per 1080p frame. ±Inf saturate at ±[`HALF_MAX`]: a driver may turn a value past the
+/// format's range into Inf on write (lavapipe saturates it itself), and no Inf leaves a
+/// half-float frame.
 pub fn half_table() -> &'static [f32] {
     static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| (0..=u16::MAX).map(half_to_f32).collect())
+    TABLE.get_or_init(|| {
+        (0..=u16::MAX)
+            .map(|h| {
+                let v = half_to_f32(h);
+                if v.is_infinite() {
+                    v.signum() * HALF_MAX
+                } else {
+                    v
+                }
+            })
+            .collect()
+    })
 }
 
 /// The display code (`encode_srgb8`: clamp, sRGB, 8-bit) of every half-float bit pattern,
@@ -154,6 +170,21 @@ mod tests {
         assert_eq!(half_to_f32(0x7c00), f32::INFINITY);
         assert!(half_to_f32(0x7e00).is_nan());
         assert_eq!(half_to_f32(0x8000), 0.0);
+    }
+
+    #[test]
+    fn the_frame_table_saturates_infinities_and_keeps_every_other_value() {
+        let t = half_table();
+        assert_eq!(t[0x7c00], HALF_MAX);
+        assert_eq!(t[0xfc00], -HALF_MAX);
+        assert!(t[0x7e00].is_nan());
+        for h in (0..=u16::MAX).filter(|&h| h & 0x7fff != 0x7c00 && h & 0x7c00 != 0x7c00) {
+            assert_eq!(
+                t[h as usize].to_bits(),
+                half_to_f32(h).to_bits(),
+                "{h:#06x}"
+            );
+        }
     }
 
     #[test]
