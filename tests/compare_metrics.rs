@@ -178,6 +178,27 @@ fn heatmap_colours_known_errors() {
 }
 
 #[test]
+fn heatmap_puts_each_error_at_its_own_pixel_and_marks_missing_ones() {
+    let expected = grey_frame();
+    let mut actual = expected.clone();
+    let (x, y) = (W - 2, H - 1);
+    actual.pixels[(y * W + x) as usize].x = code(104); // 4 codes → green, last row only
+    let img = diff_heatmap(&actual, &expected);
+    for j in 0..H {
+        for i in 0..W {
+            let want = if (i, j) == (x, y) { [0, 255, 0] } else { [0, 0, 0] };
+            assert_eq!(img.get_pixel(i, j).0, want, "pixel ({i}, {j})");
+        }
+    }
+    // A frame one column narrower: the missing column is magenta, the rest compares.
+    let narrow = Frame::filled(W - 1, H, expected.pixels[0]);
+    let img = diff_heatmap(&narrow, &expected);
+    assert_eq!((img.width(), img.height()), (W, H));
+    assert_eq!(img.get_pixel(W - 1, H - 1).0, [255, 0, 255]);
+    assert_eq!(img.get_pixel(W - 2, H - 1).0, [0, 0, 0]);
+}
+
+#[test]
 fn failure_images_are_written_side_by_side() {
     let dir = std::env::temp_dir().join(format!("ambit-compare-{}", std::process::id()));
     let expected = grey_frame();
