@@ -58,11 +58,13 @@ files_of() {
 }
 tests_of() {
     if [[ -n "$tests_override" ]]; then echo "$tests_override"; return; fi
+    # --lib: the modules' own unit tests are the closest checks (without it, cargo-mutants
+    # measured 5 of 19 lighting mutants missed that unit tests catch).
     case "$1" in
-        lighting) echo "--test lighting_closed_form --test independent_checks --test ambient_gpu --test cli_ambient" ;;
-        reference) echo "--test reference_closed_form --test gpu_vs_reference" ;;
-        compare) echo "--test compare_metrics --test gpu_vs_reference" ;;
-        scene) echo "--test scene_file --test gltf_import --test gltf_accessors" ;;
+        lighting) echo "--lib --test lighting_closed_form --test lighting_external --test independent_checks --test ambient_gpu --test cli_ambient --test stress --test bad_input --test properties" ;;
+        reference) echo "--lib --test reference_closed_form --test gpu_vs_reference --test stress" ;;
+        compare) echo "--lib --test compare_metrics --test gpu_vs_reference" ;;
+        scene) echo "--lib --test scene_file --test gltf_import --test gltf_accessors --test bad_input --test properties --test cli_errors" ;;
     esac
 }
 

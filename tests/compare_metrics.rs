@@ -186,7 +186,11 @@ fn heatmap_puts_each_error_at_its_own_pixel_and_marks_missing_ones() {
     let img = diff_heatmap(&actual, &expected);
     for j in 0..H {
         for i in 0..W {
-            let want = if (i, j) == (x, y) { [0, 255, 0] } else { [0, 0, 0] };
+            let want = if (i, j) == (x, y) {
+                [0, 255, 0]
+            } else {
+                [0, 0, 0]
+            };
             assert_eq!(img.get_pixel(i, j).0, want, "pixel ({i}, {j})");
         }
     }

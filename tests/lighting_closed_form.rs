@@ -590,3 +590,29 @@ fn six_face_images_load_in_vulkan_order() {
     assert!(msg.contains("small.exr") && msg.contains("2x2"), "{msg}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A procedural sun (a disc of radius α on a constant sky) has the closed-form irradiance of
+/// a uniform disc wholly above the horizon: `E/π = sky + (sun − sky) sin²α cos θ_c`, θ_c the
+/// angle between the normal and the disc's centre. The ring quadrature is exact in `cos θ`;
+/// the sky is black so that the sky cube's own quadrature error (~1e-5 at face size 8) stays out.
+#[test]
+fn procedural_sun_irradiance_matches_the_disc_closed_form() {
+    let (sky, sun, alpha) = (Vec3::ZERO, Vec3::new(5000.0, 4000.0, 3000.0), 0.05f64);
+    let direction = Vec3::new(0.3, 1.0, -0.2);
+    let env = Procedural::Sun {
+        sky,
+        sun,
+        direction,
+        angular_radius: alpha,
+    }
+    .environment(8);
+    let axis = direction.as_dvec3().normalize();
+    let (t1, _) = axis.any_orthonormal_pair();
+    for theta_c in [0.0f64, 0.5, 1.2] {
+        let n = axis * theta_c.cos() + t1 * theta_c.sin();
+        let got = exact_irradiance(&env, n);
+        let want = sky.as_dvec3() + (sun - sky).as_dvec3() * alpha.sin().powi(2) * theta_c.cos();
+        let err = ((got - want).abs() / want).max_element();
+        assert!(err < 1e-9, "θ_c = {theta_c}: {got} vs {want} ({err:e})");
+    }
+}
