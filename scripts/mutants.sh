@@ -61,7 +61,7 @@ tests_of() {
     # --lib: the modules' own unit tests are the closest checks (without it, cargo-mutants
     # measured 5 of 19 lighting mutants missed that unit tests catch).
     case "$1" in
-        lighting) echo "--lib --test lighting_closed_form --test lighting_external --test independent_checks --test ambient_gpu --test cli_ambient --test stress --test bad_input --test properties --test environment_scale" ;;
+        lighting) echo "--lib --test lighting_closed_form --test lighting_external --test independent_checks --test ambient_gpu --test cli_ambient --test stress --test bad_input --test properties --test environment_scale --test study" ;;
         reference) echo "--lib --test reference_closed_form --test gpu_vs_reference --test stress" ;;
         compare) echo "--lib --test compare_metrics --test gpu_vs_reference" ;;
         scene) echo "--lib --test scene_file --test gltf_import --test gltf_accessors --test bad_input --test properties --test cli_errors" ;;
