@@ -253,6 +253,23 @@ fn check_sizes(actual: &Frame, expected: &Frame) -> Result<(), CompareError> {
     check_frame("expected", expected)
 }
 
+/// [`check_sizes`], and an `ignore` mask (if any) of one entry per pixel.
+fn check_inputs(
+    actual: &Frame,
+    expected: &Frame,
+    ignore: Option<&[bool]>,
+) -> Result<(), CompareError> {
+    check_sizes(actual, expected)?;
+    let pixels = actual.pixels.len();
+    match ignore {
+        Some(mask) if mask.len() != pixels => Err(CompareError::MaskSize {
+            len: mask.len(),
+            pixels,
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Running sums over the interior pixels.
 #[derive(Default)]
 struct Accumulator {
@@ -335,14 +352,7 @@ pub fn compare(
     policy: &Tolerance,
     ignore: Option<&[bool]>,
 ) -> Result<Report, CompareError> {
-    check_sizes(actual, expected)?;
-    let pixels = actual.pixels.len();
-    if let Some(mask) = ignore.filter(|m| m.len() != pixels) {
-        return Err(CompareError::MaskSize {
-            len: mask.len(),
-            pixels,
-        });
-    }
+    check_inputs(actual, expected, ignore)?;
     let limit = policy.max_channel_error as f64 * 255.0 + CODE_SLACK;
     let mut acc = Accumulator::default();
     let (mut nonfinite_actual, mut nonfinite_expected) = (0u64, 0u64);
@@ -482,14 +492,7 @@ pub fn compare_linear(
     policy: &LinearTolerance,
     ignore: Option<&[bool]>,
 ) -> Result<LinearReport, CompareError> {
-    check_sizes(actual, expected)?;
-    let pixels = actual.pixels.len();
-    if let Some(mask) = ignore.filter(|m| m.len() != pixels) {
-        return Err(CompareError::MaskSize {
-            len: mask.len(),
-            pixels,
-        });
-    }
+    check_inputs(actual, expected, ignore)?;
     let floor = policy.floor as f64;
     let limit = policy.relative as f64;
     let (mut max_rel, mut interior, mut over) = (0.0f64, 0u64, 0u64);

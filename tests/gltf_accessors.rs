@@ -3,31 +3,12 @@
 //! u32 indices, sparse accessors (with and without a base buffer view), and a mirrored node
 //! (negative determinant), whose front faces glTF defines as clockwise.
 
+mod common;
+
 use std::path::PathBuf;
 
 use ambit::scene::gltf_import::{load_gltf, GltfScene};
 use glam::Vec3;
-
-fn base64(bytes: &[u8]) -> String {
-    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            *chunk.get(1).unwrap_or(&0),
-            *chunk.get(2).unwrap_or(&0),
-        ];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(T[((n >> (18 - 6 * k)) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
 
 /// A glTF of one mesh node (`node` is extra node JSON, e.g. a scale) whose primitive has the
 /// given attribute and index accessors, over one data-URI buffer.
@@ -44,7 +25,7 @@ fn gltf(buffer: &[u8], views: &str, accessors: &str, attributes: &str, node: &st
   "accessors": [{accessors}]
 }}"#,
         len = buffer.len(),
-        data = base64(buffer),
+        data = common::base64(buffer),
     )
 }
 

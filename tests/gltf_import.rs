@@ -3,6 +3,8 @@
 //! cameras, bad data), and the broken-input corpora (never a panic, every error names the
 //! file).
 
+mod common;
+
 use std::f32::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -26,27 +28,6 @@ fn load_text(name: &str, json: &str) -> (PathBuf, Result<GltfScene, SceneError>)
     std::fs::write(&path, json).expect("write glTF");
     let r = load_gltf(&path);
     (path, r)
-}
-
-fn base64(bytes: &[u8]) -> String {
-    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            *chunk.get(1).unwrap_or(&0),
-            *chunk.get(2).unwrap_or(&0),
-        ];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(T[((n >> (18 - 6 * k)) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
 }
 
 /// A one-mesh glTF with the given positions, u16 indices and optional normals, all in one
@@ -105,7 +86,7 @@ fn mesh_gltf(
   ]
 }}"#,
         len = buf.len(),
-        data = base64(&buf),
+        data = common::base64(&buf),
         idx_len = indices.len() * 2,
         pcount = position_count.unwrap_or(positions.len()),
         icount = indices.len(),

@@ -858,7 +858,7 @@ fn degenerate_gltf_triangles_and_broken_normals() {
     for i in indices {
         buf.extend(i.to_le_bytes());
     }
-    let b64 = base64(&buf);
+    let b64 = common::base64(&buf);
     let json = format!(
         r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],
   "nodes":[{{"mesh":0}}],
@@ -900,27 +900,6 @@ fn degenerate_gltf_triangles_and_broken_normals() {
         cpu: c,
     });
     assert!(g < 1e-5 && c < 1e-5, "{g} {c}");
-}
-
-fn base64(bytes: &[u8]) -> String {
-    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            *chunk.get(1).unwrap_or(&0),
-            *chunk.get(2).unwrap_or(&0),
-        ];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(T[((n >> (18 - 6 * k)) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
 }
 
 /// Back faces: a plane mirrored by a non-uniform negative scale (its front now faces down, the
