@@ -46,7 +46,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use glam::DVec3;
 
 use crate::lighting::cubemap;
-use crate::lighting::environment::Environment;
+use crate::lighting::environment::{Environment, Sample};
 use crate::lighting::irradiance::parallel_map;
 
 /// Largest finest face size: 6·256² = 393 k cells.
@@ -175,6 +175,15 @@ fn cell_of(d: DVec3, size: u32) -> usize {
     face * s * s + idx(tc) * s + idx(sc)
 }
 
+/// The four cells of the next finer level inside cell `idx` of a level of face size `size`
+/// (index `face·size² + j·size + i`), in the order (0, 0), (1, 0), (0, 1), (1, 1).
+fn children(size: u32, idx: usize) -> [usize; 4] {
+    let s = size as usize;
+    let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
+    let cs = 2 * s;
+    [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(a, b)| face * cs * cs + (2 * j + b) * cs + 2 * i + a)
+}
+
 /// Cone of cell `(i, j)` of a face of size `size` on `face`: centre direction and the sine of
 /// the largest angle to a corner (slightly enlarged for rounding).
 fn cone(size: u32, face: usize, i: u32, j: u32) -> (DVec3, f64) {
@@ -195,6 +204,14 @@ fn cone(size: u32, face: usize, i: u32, j: u32) -> (DVec3, f64) {
 }
 
 impl<'e> Pyramid<'e> {
+    /// The environment's samples in finest-level cell `idx`.
+    fn samples_of(&self, idx: usize) -> impl Iterator<Item = Sample> + '_ {
+        let range = self.start[idx] as usize..self.start[idx + 1] as usize;
+        self.leaves[range]
+            .iter()
+            .map(|&k| self.env.sample(k as usize))
+    }
+
     /// Builds the pyramid of `env` (cost linear in its samples).
     pub fn new(env: &'e Environment) -> Pyramid<'e> {
         let _t = crate::timings::phase("pyramid build");
@@ -309,16 +326,9 @@ impl<'e> Pyramid<'e> {
             let child = &levels[0];
             let size = child.size / 2;
             let mut cells = geometry(size);
-            let (cs, s) = (child.size as usize, size as usize);
-            for face in 0..6 {
-                for j in 0..s {
-                    for i in 0..s {
-                        let m = &mut cells[face * s * s + j * s + i].moments;
-                        for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                            let k = face * cs * cs + (2 * j + b) * cs + 2 * i + a;
-                            m.add(&child.cells[k].moments);
-                        }
-                    }
+            for (idx, cell) in cells.iter_mut().enumerate() {
+                for k in children(size, idx) {
+                    cell.moments.add(&child.cells[k].moments);
                 }
             }
             levels.insert(0, Level { size, cells });
@@ -385,19 +395,15 @@ impl<'e> Pyramid<'e> {
                 let f = &cell.moments.first;
                 acc += DVec3::new(n.dot(f[0]), n.dot(f[1]), n.dot(f[2]));
             } else if level == last {
-                for &k in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
-                    let s = self.env.sample(k as usize);
+                for s in self.samples_of(idx) {
                     let c = n.dot(s.dir);
                     if c > 0.0 {
                         acc += s.radiance * s.solid_angle * c;
                     }
                 }
             } else {
-                let s = l.size as usize;
-                let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
-                let cs = 2 * s;
-                for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    stack.push((level + 1, face * cs * cs + (2 * j + b) * cs + 2 * i + a));
+                for child in children(l.size, idx) {
+                    stack.push((level + 1, child));
                 }
             }
         }
@@ -452,19 +458,15 @@ impl<'e> Pyramid<'e> {
                 }
             }
             if level == last {
-                for &k in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
-                    let s = self.env.sample(k as usize);
+                for s in self.samples_of(idx) {
                     let c = n.dot(s.dir);
                     if c > 0.0 {
                         acc += s.radiance * s.solid_angle * c;
                     }
                 }
             } else {
-                let s = l.size as usize;
-                let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
-                let cs = 2 * s;
-                for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    stack.push((level + 1, face * cs * cs + (2 * j + b) * cs + 2 * i + a));
+                for child in children(l.size, idx) {
+                    stack.push((level + 1, child));
                 }
             }
         }
@@ -519,8 +521,7 @@ impl<'e> Pyramid<'e> {
                     error: e,
                 });
             } else if level == last {
-                for &k in &self.leaves[self.start[idx] as usize..self.start[idx + 1] as usize] {
-                    let s = self.env.sample(k as usize);
+                for s in self.samples_of(idx) {
                     let mut lm = Moments::default();
                     lm.add_leaf(s.dir, s.radiance * s.solid_angle);
                     nodes.push(Node {
@@ -531,11 +532,8 @@ impl<'e> Pyramid<'e> {
                     });
                 }
             } else {
-                let s = l.size as usize;
-                let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
-                let cs = 2 * s;
-                for (a, b) in [(1, 1), (0, 1), (1, 0), (0, 0)] {
-                    stack.push((level + 1, face * cs * cs + (2 * j + b) * cs + 2 * i + a));
+                for child in children(l.size, idx).into_iter().rev() {
+                    stack.push((level + 1, child));
                 }
             }
         }
