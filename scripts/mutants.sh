@@ -4,6 +4,7 @@
 # missed / unviable / timeout per module.
 #
 #   scripts/mutants.sh [--shard K/N] [--module lighting|reference|compare|scene]... [--iterate]
+#                      [--in-place] [--tests ARGS] [--timeout SECS]
 #
 # --shard K/N   test the K-th of N round-robin slices of each module's mutants (deterministic:
 #               cargo-mutants numbers mutants in source order); default: all of them.
@@ -12,7 +13,12 @@
 # --in-place    mutate and build this tree itself (no scratch copy; use on a throw-away copy).
 # --tests ARGS  cargo test target arguments to use instead of each module's own list
 #               (e.g. "--test lighting_closed_form" to measure the suite without a file).
-# Results: mutants.out/<module>/mutants.out/{outcomes.json,missed.txt,caught.txt,...}.
+# --timeout S   seconds one mutant's tests may run before it counts as a timeout (default 300).
+# Two passes per module: every mutant runs the module's fast test binaries; only the mutants
+# they miss are re-tested with the slow ones as well (tests/environment_scale.rs and
+# tests/study.rs take ~30 s each and would triple the run), so the result equals running all.
+# Results: mutants.out/<module>/mutants.out/{outcomes.json,missed.txt,caught.txt,...}, the
+# second pass in mutants.out/<module>-slow/.
 # Mutants found equivalent are to be excluded in .cargo/mutants.toml (exclude_re), each with a one-line reason.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,6 +26,7 @@ cd "$(dirname "$0")/.."
 shard=""
 where=(--copy-target=true)
 tests_override=""
+timeout=300
 modules=()
 extra=()
 while [[ $# -gt 0 ]]; do
@@ -29,7 +36,8 @@ while [[ $# -gt 0 ]]; do
         --iterate) extra+=(--iterate); shift ;;
         --tests) tests_override="$2"; shift 2 ;;
         --in-place) where=(--in-place); shift ;;
-        -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+        --timeout) timeout="$2"; shift 2 ;;
+        -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
         *) echo "mutants.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -61,48 +69,83 @@ tests_of() {
     # --lib: the modules' own unit tests are the closest checks (without it, cargo-mutants
     # measured 5 of 19 lighting mutants missed that unit tests catch).
     case "$1" in
-        lighting) echo "--lib --test lighting_closed_form --test lighting_external --test independent_checks --test ambient_gpu --test cli_ambient --test stress --test bad_input --test properties --test environment_scale --test study" ;;
+        lighting) echo "--lib --test lighting_closed_form --test lighting_external --test independent_checks --test ambient_gpu --test cli_ambient --test stress --test bad_input --test properties" ;;
         reference) echo "--lib --test reference_closed_form --test gpu_vs_reference --test stress" ;;
         compare) echo "--lib --test compare_metrics --test gpu_vs_reference" ;;
         scene) echo "--lib --test scene_file --test gltf_import --test gltf_accessors --test bad_input --test properties --test cli_errors" ;;
     esac
 }
 
-export AMBIT_VALIDATION=require
-for m in "${modules[@]}"; do
-    files=$(files_of "$m")
-    args=(--file "$files" "${where[@]}" --baseline=skip --timeout 300
-          --build-timeout 1800 --output "mutants.out/$m" "${extra[@]}")
-    [[ -n "$shard" ]] && args+=(--shard "$shard" --sharding round-robin)
-    mkdir -p "mutants.out/$m"
-    echo "== $m: $files, tests: $(tests_of "$m")" >&2
-    for t in $(tests_of "$m"); do args+=(--cargo-arg="$t"); done
+# The slow test binaries, run only on what the fast ones miss (see above).
+slow_tests_of() {
+    if [[ -n "$tests_override" ]]; then return; fi
+    case "$1" in
+        lighting) echo "--test environment_scale --test study" ;;
+    esac
+}
+
+# One cargo-mutants pass over module $1 into output $2 with tests $3 and timeout $4.
+run_pass() {
+    local m="$1" out="$2" tests="$3" secs="$4"; shift 4
+    local args=(--file "$(files_of "$m")" "${where[@]}" --baseline=skip --timeout "$secs"
+                --build-timeout 1800 --output "$out" "$@")
+    for t in $tests; do args+=(--cargo-arg="$t"); done
     # Every listed binary runs even after one fails (the log says which tests caught what);
     # no debug info for this crate: the rebuild per mutant is the cost.
     args+=(--cargo-arg=--no-fail-fast --cargo-arg=--config=profile.dev.package.ambit.debug=0)
+    mkdir -p "$out"
     nice -n 19 cargo mutants "${args[@]}" || true
+}
+
+export AMBIT_VALIDATION=require
+for m in "${modules[@]}"; do
+    files_of "$m" >/dev/null
+    sharding=()
+    [[ -n "$shard" ]] && sharding=(--shard "$shard" --sharding round-robin)
+    echo "== $m: $(files_of "$m"), tests: $(tests_of "$m")" >&2
+    run_pass "$m" "mutants.out/$m" "$(tests_of "$m")" "$timeout" "${sharding[@]}" "${extra[@]}"
+    slow=$(slow_tests_of "$m")
+    missed="mutants.out/$m/mutants.out/missed.txt"
+    rm -rf "mutants.out/$m-slow"
+    if [[ -n "$slow" && -s "$missed" ]]; then
+        # One exact-name pattern per missed mutant (regex-escaped).
+        mapfile -t res < <(python3 -c 'import re,sys
+for l in open(sys.argv[1]):
+    l = l.rstrip("\n")
+    if l: print("--re=^" + re.escape(l) + "$")' "$missed")
+        echo "== $m: $(wc -l < "$missed") missed, re-tested with $slow as well" >&2
+        # The slow binaries run ~60 s more on 2 cores.
+        run_pass "$m" "mutants.out/$m-slow" "$(tests_of "$m") $slow" "$((timeout + 120))" "${res[@]}"
+    fi
 done
 
 python3 - "${modules[@]}" <<'EOF'
 import json, os, sys
 print(f"{'module':10} {'mutants':>7} {'caught':>6} {'missed':>6} {'unviable':>8} {'timeout':>7} {'caught/viable':>13}")
+def outcomes(path):
+    """Mutant name -> summary of one pass's outcomes.json ({} when the pass did not run)."""
+    if not os.path.exists(path):
+        return {}
+    return {o["scenario"]["Mutant"]["name"]: o["summary"]
+            for o in json.load(open(path))["outcomes"] if o.get("scenario") != "Baseline"}
+
 for m in sys.argv[1:]:
     path = os.path.join("mutants.out", m, "mutants.out", "outcomes.json")
     if not os.path.exists(path):
         print(f"{m:10} (no outcomes: {path})")
         continue
+    result = outcomes(path)
+    # The slow pass re-tested what the fast one missed: its verdict replaces the first.
+    slow = outcomes(os.path.join("mutants.out", m + "-slow", "mutants.out", "outcomes.json"))
+    result.update(slow)
     counts = {"CaughtMutant": 0, "MissedMutant": 0, "Unviable": 0, "Timeout": 0}
-    for o in json.load(open(path))["outcomes"]:
-        if o.get("scenario") == "Baseline":
-            continue
-        s = o.get("summary")
+    for s in result.values():
         counts[s] = counts.get(s, 0) + 1
     c, mi, u, t = (counts[k] for k in ("CaughtMutant", "MissedMutant", "Unviable", "Timeout"))
     viable = c + mi + t
     frac = f"{100.0 * c / viable:.1f} %" if viable else "-"
     print(f"{m:10} {c + mi + u + t:7} {c:6} {mi:6} {u:8} {t:7} {frac:>13}")
-    missed = os.path.join("mutants.out", m, "mutants.out", "missed.txt")
-    if os.path.exists(missed):
-        for line in open(missed):
-            print(f"    missed: {line.rstrip()}")
+    for name, s in sorted(result.items()):
+        if s in ("MissedMutant", "Timeout"):
+            print(f"    {'missed' if s == 'MissedMutant' else 'timeout'}: {name}")
 EOF

@@ -593,3 +593,68 @@ impl Cut {
             / std::f64::consts::PI
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fixed set of samples with radiance of both signs (as a procedural disc's `sun − sky`).
+    fn signed_samples() -> Environment {
+        let mut state = 0x2545_f491_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let samples = (0..500)
+            .map(|_| {
+                let dir = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+                Sample {
+                    dir,
+                    solid_angle: 0.01 + 0.04 * next(),
+                    radiance: DVec3::new(next() - 0.3, 2.0 * next() - 1.0, next() - 0.1),
+                }
+            })
+            .collect();
+        Environment::from_samples(samples)
+    }
+
+    #[test]
+    fn total_moments_equal_the_sums_over_the_samples() {
+        let env = signed_samples();
+        let got = Pyramid::new(&env).total_moments();
+        let mut first = [DVec3::ZERO; 3];
+        let (mut positive, mut negative) = (DVec3::ZERO, DVec3::ZERO);
+        for s in env.iter() {
+            let w = s.radiance * s.solid_angle;
+            for (c, f) in first.iter_mut().enumerate() {
+                *f += s.dir * w[c];
+            }
+            positive += w.max(DVec3::ZERO);
+            negative += (-w).max(DVec3::ZERO);
+        }
+        let close = |a: DVec3, b: DVec3| (a - b).abs().max_element() <= 1e-12 * (1.0 + b.length());
+        for c in 0..3 {
+            assert!(
+                close(got.first[c], first[c]),
+                "first[{c}] {} vs {}",
+                got.first[c],
+                first[c]
+            );
+        }
+        assert!(
+            close(got.positive, positive),
+            "{} vs {positive}",
+            got.positive
+        );
+        assert!(
+            close(got.negative, negative),
+            "{} vs {negative}",
+            got.negative
+        );
+        assert!(negative.min_element() > 0.0 && positive.min_element() > 0.0);
+        let mean_abs = (positive + negative) / (4.0 * std::f64::consts::PI);
+        assert!(close(Pyramid::new(&env).mean_abs_radiance(), mean_abs));
+    }
+}
