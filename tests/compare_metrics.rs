@@ -81,6 +81,11 @@ fn a_nan_pixel_is_counted_and_fails() {
     actual.pixels[9].y = f32::NAN;
     let r = compare(&actual, &expected, &Tolerance::default(), None).unwrap();
     assert_eq!((r.nonfinite_actual, r.nonfinite_expected), (1, 0));
+    assert!(
+        r.to_string()
+            .contains("non-finite pixels:         1 actual, 0 expected"),
+        "{r}"
+    );
     assert_eq!(r.pixels_over, 1);
     assert!(!r.passed);
     let worst = r.worst.unwrap();
@@ -194,12 +199,15 @@ fn heatmap_puts_each_error_at_its_own_pixel_and_marks_missing_ones() {
             assert_eq!(img.get_pixel(i, j).0, want, "pixel ({i}, {j})");
         }
     }
-    // A frame one column narrower: the missing column is magenta, the rest compares.
+    // A frame one column narrower: the missing column is magenta in every row (not the next
+    // row's first pixel), the rest compares.
     let narrow = Frame::filled(W - 1, H, expected.pixels[0]);
     let img = diff_heatmap(&narrow, &expected);
     assert_eq!((img.width(), img.height()), (W, H));
-    assert_eq!(img.get_pixel(W - 1, H - 1).0, [255, 0, 255]);
-    assert_eq!(img.get_pixel(W - 2, H - 1).0, [0, 0, 0]);
+    for j in 0..H {
+        assert_eq!(img.get_pixel(W - 1, j).0, [255, 0, 255], "row {j}");
+        assert_eq!(img.get_pixel(W - 2, j).0, [0, 0, 0], "row {j}");
+    }
 }
 
 #[test]
