@@ -146,5 +146,34 @@ mod tests {
             DVec4::new(0.0, 1.0, -1.0, -0.5),
         ];
         assert!(Clipper::default().clip(tri, 4.0).is_empty());
+        // Also when every vertex is outside every plane (`w < z < 0`, small x and y): no
+        // distance is ≥ 0, so it must not pass for "all inside" either.
+        let mirrored = [
+            DVec4::new(0.0, 0.0, -0.5, -1.0),
+            DVec4::new(0.5, 0.0, -0.5, -1.0),
+            DVec4::new(0.0, 0.5, -0.5, -1.0),
+        ];
+        for v in mirrored {
+            assert!(plane_distances(v, 4.0).iter().all(|&d| d < 0.0));
+        }
+        assert!(Clipper::default().clip(mirrored, 4.0).is_empty());
+    }
+
+    #[test]
+    fn a_vertex_exactly_on_a_plane_is_kept_once() {
+        // v0 on the near plane (z = 0), v1 behind it, v2 in front: the polygon is v0, the
+        // crossing of v1 → v2, and v2 — no second copy of v0 from the edge v2 → v0.
+        let tri = [
+            DVec4::new(0.0, 0.0, 0.0, 1.0),
+            DVec4::new(0.5, 0.0, -1.0, 1.0),
+            DVec4::new(0.0, 0.5, 1.0, 1.0),
+        ];
+        let out = Clipper::default().clip(tri, 4.0).to_vec();
+        let crossing = DVec4::new(0.25, 0.25, 0.0, 1.0);
+        assert_eq!(out.len(), 3, "{out:?}");
+        assert_eq!(out[0].pos, tri[0]);
+        assert!((out[1].pos - crossing).length() < 1e-15, "{:?}", out[1]);
+        assert!((out[1].bary - DVec3::new(0.0, 0.5, 0.5)).length() < 1e-15);
+        assert_eq!(out[2].pos, tri[2]);
     }
 }

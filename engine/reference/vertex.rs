@@ -81,6 +81,14 @@ mod tests {
     }
 
     #[test]
+    fn a_singular_model_matrix_gives_the_zero_normal_matrix() {
+        // sign(det) = 0 as in GLSL: a flattened object has no normals (zero, then NaN).
+        let flat = DMat4::from_scale(DVec3::new(2.0, 0.0, 1.0));
+        assert_eq!(DMat3::from_mat4(flat).determinant(), 0.0);
+        assert_eq!(normal_matrix(&flat), DMat3::ZERO);
+    }
+
+    #[test]
     fn mirroring_keeps_normals_pointing_outward() {
         // A mirror in x maps the +x face normal to −x: the outward normal of the mirrored face.
         let model = DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
