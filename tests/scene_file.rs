@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use ambit::lighting::AmbientModel;
 use ambit::scene::file::{default_scene, load_scene, parse_scene};
-use ambit::scene::{Ambient, Light, Projection, Scene, SceneError};
+use ambit::scene::{Ambient, Light, Projection, Scene, SceneError, MAX_LIGHTS};
 use glam::Vec3;
 
 const FILE: &str = "scenes/a.toml";
@@ -487,4 +487,19 @@ fn gltf_camera_is_used_when_the_scene_has_none() {
     // An explicit [camera] wins.
     let s = parse_scene(&format!("{CAMERA}{text}"), Path::new(FILE), &data).expect("explicit");
     assert_eq!(s.camera.position, Vec3::new(0.0, 1.0, 5.0));
+}
+
+#[test]
+fn a_scene_holds_exactly_max_lights_and_no_more() {
+    let light = "[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [0.0, 1.0, 0.0]\n";
+    let scene = |n: usize| format!("{CAMERA}\n{}", light.repeat(n));
+    assert_eq!(parse(&scene(MAX_LIGHTS)).unwrap().lights.len(), MAX_LIGHTS);
+    let e = parse_err(&scene(MAX_LIGHTS + 1));
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "scenes/a.toml: lights: at most {MAX_LIGHTS} lights are supported (got {}, glTF lights included)",
+            MAX_LIGHTS + 1
+        )
+    );
 }
