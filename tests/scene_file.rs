@@ -484,6 +484,22 @@ fn gltf_camera_is_used_when_the_scene_has_none() {
     assert_eq!(s.camera.position, Vec3::new(0.5, 1.5, 3.0));
     assert!(close(s.camera.forward(), Vec3::NEG_Z));
     assert_eq!(s.camera.projection, Projection::Perspective { fov_y: 0.7 });
+    assert!(close(s.camera.up, Vec3::Y), "{}", s.camera.up);
+    // The object's rotation (90° about z, then its translation) turns the camera's position
+    // (0.5, 0.5, 3) → (−0.5, 0.5, 3) + (0, 1, 0), its view and its up vector.
+    let turned = format!("{text}rotation_degrees = [0.0, 0.0, 90.0]\n");
+    let s = parse_scene(&turned, Path::new(FILE), &data).expect("turned camera from glTF");
+    assert!(
+        close(s.camera.position, Vec3::new(-0.5, 1.5, 3.0)),
+        "{}",
+        s.camera.position
+    );
+    assert!(
+        close(s.camera.forward(), Vec3::NEG_Z),
+        "{}",
+        s.camera.forward()
+    );
+    assert!(close(s.camera.up, Vec3::NEG_X), "{}", s.camera.up);
     // An explicit [camera] wins.
     let s = parse_scene(&format!("{CAMERA}{text}"), Path::new(FILE), &data).expect("explicit");
     assert_eq!(s.camera.position, Vec3::new(0.0, 1.0, 5.0));
