@@ -1,7 +1,8 @@
 //! glTF accessor forms, each written by hand here and checked value by value: interleaved
 //! vertex data (`byteStride`) with u8 indices, normalized integer positions and normals with
 //! u32 indices, sparse accessors (with and without a base buffer view), and a mirrored node
-//! (negative determinant), whose front faces glTF defines as clockwise.
+//! (negative determinant), whose front faces glTF defines as clockwise; the roots of a file
+//! without scenes, and the message of a sparse index past the end.
 
 mod common;
 
@@ -272,4 +273,89 @@ fn a_mirrored_node_keeps_its_front_faces() {
             assert!(n.normalize().abs_diff_eq(Vec3::Z, 1e-6), "normal {n}");
         }
     }
+}
+
+/// One triangle (positions, +z normals, u16 indices): buffer, views and accessors.
+fn triangle() -> (Vec<u8>, String, String) {
+    let mut buf = f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    buf.extend(f32s(&[0.0, 0.0, 1.0].repeat(3)));
+    let idx_off = buf.len();
+    buf.extend([0u16, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
+    pad4(&mut buf);
+    let views = format!(
+        r#"{{"buffer": 0, "byteOffset": 0, "byteLength": 36}},
+           {{"buffer": 0, "byteOffset": 36, "byteLength": 36}},
+           {{"buffer": 0, "byteOffset": {idx_off}, "byteLength": 6}}"#
+    );
+    let acc = accessors(
+        &[
+            r#"{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}"#.into(),
+            r#"{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"}"#.into(),
+        ],
+        r#"{"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}"#,
+    );
+    (buf, views, acc)
+}
+
+#[test]
+fn without_scenes_the_nodes_that_are_nobody_s_child_are_the_roots() {
+    // No `scene`/`scenes`: node 0 (translation z = 5) is the root, node 1 (the mesh, x = 1)
+    // its child, drawn once at the composed translation (1, 0, 5).
+    let (buf, views, acc) = triangle();
+    let json = gltf(&buf, &views, &acc, r#""POSITION": 0, "NORMAL": 1"#, "").replace(
+        r#""scene": 0,
+  "scenes": [{"nodes": [0]}],
+  "nodes": [{"mesh": 0}],"#,
+        r#""nodes": [{"children": [1], "translation": [0, 0, 5]}, {"mesh": 0, "translation": [1, 0, 0]}],"#,
+    );
+    assert!(!json.contains("scenes"), "{json}");
+    let s = load("no_scenes", &json);
+    assert_eq!(s.objects.len(), 1);
+    let t = s.objects[0].transform;
+    assert!(
+        t.abs_diff_eq(glam::Mat4::from_translation(Vec3::new(1.0, 0.0, 5.0)), 0.0),
+        "{t}"
+    );
+}
+
+#[test]
+fn a_sparse_index_past_the_end_names_the_accessor_and_its_element_count() {
+    // Three base positions; the one sparse element claims index 7.
+    let (mut buf, views, _) = triangle();
+    let sparse_off = buf.len();
+    buf.extend([7u8, 0, 0, 0]);
+    buf.extend(f32s(&[5.0, 5.0, 5.0]));
+    let views = format!(
+        r#"{views},
+           {{"buffer": 0, "byteOffset": {sparse_off}, "byteLength": 1}},
+           {{"buffer": 0, "byteOffset": {}, "byteLength": 12}}"#,
+        sparse_off + 4
+    );
+    let acc = accessors(
+        &[
+            r#"{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [5, 5, 5],
+                "sparse": {"count": 1, "indices": {"bufferView": 3, "componentType": 5121},
+                           "values": {"bufferView": 4}}}"#.into(),
+            r#"{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"}"#.into(),
+        ],
+        r#"{"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}"#,
+    );
+    let dir = std::env::temp_dir().join(format!("ambit_gltf_acc_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("sparse_past_end.gltf");
+    std::fs::write(
+        &path,
+        gltf(&buf, &views, &acc, r#""POSITION": 0, "NORMAL": 1"#, ""),
+    )
+    .unwrap();
+    let e = load_gltf(&path)
+        .err()
+        .expect("a sparse index past the end must fail")
+        .to_string();
+    std::fs::remove_file(&path).unwrap();
+    assert!(e.contains("sparse_past_end.gltf"), "{e}");
+    assert!(
+        e.contains("attributes.POSITION (accessors[0]).sparse: index 7 out of range (3 elements)"),
+        "{e}"
+    );
 }
