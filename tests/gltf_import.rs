@@ -382,6 +382,69 @@ fn inline_cameras_map_yfov_ymag_and_default_zfar() {
 }
 
 #[test]
+fn spot_cones_and_camera_planes_out_of_range_are_errors_naming_the_field() {
+    // outerConeAngle must be ≤ π/2 (and above innerConeAngle ≥ 0): 1.6 and 3.0 are refused,
+    // π/2 itself loads.
+    for (spot, ok) in [
+        (
+            r#"{"innerConeAngle": 0.2, "outerConeAngle": 1.5707963}"#,
+            true,
+        ),
+        (r#"{"innerConeAngle": 0.2, "outerConeAngle": 1.6}"#, false),
+        (r#"{"innerConeAngle": 0.2, "outerConeAngle": 3.0}"#, false),
+        (r#"{"innerConeAngle": 0.7, "outerConeAngle": 0.6}"#, false),
+    ] {
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["KHR_lights_punctual"],
+              "extensions": {{"KHR_lights_punctual": {{"lights": [{{"type": "spot", "spot": {spot}}}]}}}},
+              "scenes": [{{"nodes": [0]}}],
+              "nodes": [{{"extensions": {{"KHR_lights_punctual": {{"light": 0}}}}}}]}}"#
+        );
+        let (path, r) = load_text("spot_cone", &json);
+        match (r, ok) {
+            (Ok(s), true) => assert_eq!(s.lights.len(), 1),
+            (Err(e), false) => {
+                let text = e.to_string();
+                assert!(text.starts_with(&path.display().to_string()), "{text}");
+                assert!(
+                    text.contains(".spot: need 0 <= innerConeAngle < outerConeAngle <= pi/2"),
+                    "{text}"
+                );
+            }
+            (r, _) => panic!(
+                "spot {spot}: expected ok = {ok}, got {:?}",
+                r.map(|s| s.lights)
+            ),
+        }
+    }
+    // A perspective camera needs 0 < znear < zfar: znear = −1, 0 and zfar ≤ znear are refused.
+    for (persp, ok) in [
+        (r#"{"yfov": 0.5, "znear": 0.1, "zfar": 10}"#, true),
+        (r#"{"yfov": 0.5, "znear": -1, "zfar": 10}"#, false),
+        (r#"{"yfov": 0.5, "znear": 0, "zfar": 10}"#, false),
+        (r#"{"yfov": 0.5, "znear": 2, "zfar": 1}"#, false),
+    ] {
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"camera": 0}}],
+              "cameras": [{{"type": "perspective", "perspective": {persp}}}]}}"#
+        );
+        let (_, r) = load_text("cam_planes", &json);
+        match (r, ok) {
+            (Ok(s), true) => assert!(s.camera.is_some()),
+            (Err(e), false) => {
+                let text = e.to_string();
+                assert!(text.contains("cameras[0]"), "{text}");
+                assert!(text.contains("need 0 < znear < zfar, finite"), "{text}");
+            }
+            (r, _) => panic!(
+                "camera {persp}: expected ok = {ok}, got {:?}",
+                r.map(|s| s.camera)
+            ),
+        }
+    }
+}
+
+#[test]
 fn recursive_nodes_are_an_error_not_a_stack_overflow() {
     let json = r#"{"asset": {"version": "2.0"}, "nodes": [{"children": [1]}, {"children": [2]}, {"children": [1]}],
                    "scenes": [{"nodes": [0]}]}"#;
