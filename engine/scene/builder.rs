@@ -575,4 +575,60 @@ mod tests {
         assert_eq!(no_camera.file, Path::new("my scene"));
         assert_eq!(no_camera.field, "camera");
     }
+
+    /// Each `AmbientSpec` constructor gives the ambient of its `[ambient]` table.
+    #[test]
+    fn ambient_constructors_equal_their_toml_tables() {
+        let camera = "[camera]\nprojection = \"perspective\"\nposition = [0.0, 1.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 50.0\n";
+        let sh4 = [
+            [0.5, 0.4, 0.3],
+            [0.1, 0.0, -0.1],
+            [0.2, 0.1, 0.0],
+            [-0.05, 0.0, 0.05],
+        ];
+        let mut sh9 = sh4.to_vec();
+        sh9.extend([[0.01, 0.02, 0.03]; 5]);
+        let six = [
+            [0.1, 0.0, 0.0],
+            [0.2, 0.0, 0.0],
+            [0.0, 0.3, 0.0],
+            [0.0, 0.4, 0.0],
+            [0.0, 0.0, 0.5],
+            [0.0, 0.0, 0.6],
+        ];
+        let cases = [
+            (AmbientSpec::none(), "model = \"none\"".to_string()),
+            (
+                AmbientSpec::hemispheric([0.6, 0.7, 0.8], [0.2, 0.1, 0.0])
+                    .with_direction([0.0, 0.0, 1.0]),
+                "model = \"hemispheric\"\nsky = [0.6, 0.7, 0.8]\nground = [0.2, 0.1, 0.0]\ndirection = [0.0, 0.0, 1.0]".into(),
+            ),
+            (
+                AmbientSpec::sh(&sh4),
+                format!("model = \"sh4\"\ncoefficients = {sh4:?}"),
+            ),
+            (
+                AmbientSpec::sh(&sh9),
+                format!("model = \"sh9\"\ncoefficients = {sh9:?}"),
+            ),
+            (
+                AmbientSpec::six_direction(six),
+                format!(
+                    "model = \"six_direction\"\npositive_x = {:?}\nnegative_x = {:?}\npositive_y = {:?}\nnegative_y = {:?}\npositive_z = {:?}\nnegative_z = {:?}",
+                    six[0], six[1], six[2], six[3], six[4], six[5]
+                ),
+            ),
+        ];
+        for (spec, table) in cases {
+            let text = format!("{camera}[ambient]\n{table}\n");
+            let file = parse_scene(&text, Path::new("<code>"), Path::new(""))
+                .unwrap_or_else(|e| panic!("{text}: {e}"));
+            let built = SceneBuilder::new()
+                .camera(CameraDesc::perspective([0.0, 1.0, 5.0], [0.0; 3], 50.0))
+                .ambient(spec)
+                .build()
+                .unwrap_or_else(|e| panic!("{table}: {e}"));
+            assert_eq!(built.ambient, file.ambient, "{table}");
+        }
+    }
 }
