@@ -619,16 +619,32 @@ mod tests {
                 ),
             ),
         ];
+        // A 4×2 equirect for the cubemap model, beside the "scene file".
+        let dir = std::env::temp_dir().join(format!("ambit_builder_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let pixels: Vec<image::Rgb<f32>> = (0..8)
+            .map(|k| image::Rgb([0.25 * k as f32, 1.0, 0.5]))
+            .collect();
+        let file = std::fs::File::create(dir.join("sky.hdr")).unwrap();
+        image::codecs::hdr::HdrEncoder::new(file)
+            .encode(&pixels, 4, 2)
+            .unwrap();
+        let cases = cases.into_iter().chain([(
+            AmbientSpec::cubemap("sky.hdr", 8),
+            "model = \"cubemap\"\nenvironment = \"sky.hdr\"\nresolution = 8".to_string(),
+        )]);
         for (spec, table) in cases {
             let text = format!("{camera}[ambient]\n{table}\n");
-            let file = parse_scene(&text, Path::new("<code>"), Path::new(""))
+            let file = parse_scene(&text, Path::new("<code>"), &dir)
                 .unwrap_or_else(|e| panic!("{text}: {e}"));
             let built = SceneBuilder::new()
+                .base_dir(&dir)
                 .camera(CameraDesc::perspective([0.0, 1.0, 5.0], [0.0; 3], 50.0))
                 .ambient(spec)
                 .build()
                 .unwrap_or_else(|e| panic!("{table}: {e}"));
             assert_eq!(built.ambient, file.ambient, "{table}");
         }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
