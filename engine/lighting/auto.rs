@@ -466,6 +466,101 @@ mod tests {
         assert_eq!(Setting::from_name("cubemap_0"), None);
         assert_eq!(Setting::Cubemap(16).bytes(), 6 * 256 * 16);
         assert_eq!(Setting::Sh9Cmgen.bytes(), 144);
+        // One std140 vec4 per colour or direction (hemispheric: sky, ground, direction).
+        let bytes: Vec<(String, u64)> = Setting::study()
+            .into_iter()
+            .map(|s| (s.to_string(), s.bytes()))
+            .collect();
+        let want = [
+            ("none", 0),
+            ("constant", 16),
+            ("hemispheric", 48),
+            ("sh4", 64),
+            ("sh9", 144),
+            ("sh9_cmgen", 144),
+            ("six_direction", 96),
+            ("cubemap_4", 6 * 16 * 16),
+            ("cubemap_8", 6 * 64 * 16),
+            ("cubemap_16", 6 * 256 * 16),
+            ("cubemap_32", 6 * 1024 * 16),
+            ("cubemap_64", 6 * 4096 * 16),
+            ("cubemap_16_from_sh9", 6 * 256 * 16),
+        ];
+        assert_eq!(bytes, want.map(|(n, b)| (n.to_string(), b)).to_vec());
+    }
+
+    #[test]
+    fn auto_candidates_are_the_study_settings_but_none() {
+        let study = Setting::study();
+        assert_eq!(study[0], Setting::None);
+        assert_eq!(Setting::candidates(), study[1..].to_vec());
+    }
+
+    #[test]
+    fn cost_sources_describe_themselves() {
+        assert_eq!(
+            CostTable::Static.describe(),
+            "static (weighted SPIR-V instructions of the model's term)"
+        );
+        let measured = CostTable::Measured {
+            file: PathBuf::from("out/study.json"),
+            device: "llvmpipe".into(),
+            ms: BTreeMap::new(),
+        };
+        assert_eq!(
+            measured.describe(),
+            "measured (forward pass at 1920x1080, out/study.json on llvmpipe)"
+        );
+    }
+
+    fn candidate(setting: Setting, rel_rmse: f64, cost: f64, within_budget: bool) -> Candidate {
+        Candidate {
+            setting,
+            model: setting.kind().name(),
+            rel_rmse,
+            max_error: rel_rmse,
+            min_value: 0.0,
+            cost,
+            bytes: setting.bytes(),
+            within_budget,
+            fitted: AmbientModel::None,
+        }
+    }
+
+    #[test]
+    fn explain_names_the_winner_the_others_within_budget_and_ties() {
+        let mut choice = AutoChoice {
+            chosen: "sh4",
+            setting: Setting::Sh4,
+            max_error_budget: 0.3,
+            cost_source: "static".into(),
+            cheapest: vec![Setting::Sh4],
+            candidates: vec![
+                candidate(Setting::Constant, 0.6, 26.0, false),
+                candidate(Setting::Sh4, 0.28, 59.0, true),
+                candidate(Setting::Sh9, 0.05, 134.0, true),
+            ],
+        };
+        assert_eq!(
+            choice.explain(),
+            "auto chose sh4 (relative RMSE 0.2800 <= 0.3 at cost 59.0000, of 2 within budget; \
+             costs: static); also within budget: sh9 (0.0500, cost 134.0000)"
+        );
+        choice.cheapest = vec![Setting::Sh4, Setting::Sh9];
+        assert!(
+            choice.explain().contains(
+                "of 2 within budget; sh4, sh9 cannot be told apart in cost, and it needs the fewest bytes; costs: static)"
+            ),
+            "{}",
+            choice.explain()
+        );
+        // Alone within budget: no "also" list.
+        choice.cheapest = vec![Setting::Sh4];
+        choice.candidates.pop();
+        assert_eq!(
+            choice.explain(),
+            "auto chose sh4 (relative RMSE 0.2800 <= 0.3 at cost 59.0000, of 1 within budget; costs: static)"
+        );
     }
 
     #[test]
