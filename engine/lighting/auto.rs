@@ -371,6 +371,40 @@ pub enum AutoError {
     Fit(#[from] FitError),
 }
 
+/// The cheapest candidate within budget and every other candidate within budget whose cost
+/// cannot be told apart from its (intervals overlap; for static costs: equal), in candidate
+/// order; empty when none is within budget.
+fn cheapest_within_budget<'c>(
+    candidates: &'c [Candidate],
+    costs: &CostTable,
+) -> Vec<&'c Candidate> {
+    let cheapest = candidates
+        .iter()
+        .filter(|c| c.within_budget)
+        .min_by(|a, b| a.cost.total_cmp(&b.cost));
+    let Some(cheapest) = cheapest else {
+        return Vec::new();
+    };
+    let (_, (lo, hi)) = costs.interval(cheapest.setting);
+    candidates
+        .iter()
+        .filter(|c| {
+            let (_, (clo, chi)) = costs.interval(c.setting);
+            c.within_budget && clo <= hi && lo <= chi
+        })
+        .collect()
+}
+
+/// Of candidates that tie in cost: the fewest bytes, then the lowest error, then the lowest cost.
+fn fewest_bytes<'c>(tied: &[&'c Candidate]) -> Option<&'c Candidate> {
+    tied.iter().copied().min_by(|a, b| {
+        a.bytes
+            .cmp(&b.bytes)
+            .then(a.rel_rmse.total_cmp(&b.rel_rmse))
+            .then(a.cost.total_cmp(&b.cost))
+    })
+}
+
 /// Fits every candidate to `env`, reports each against the exact `E/π` (the same
 /// [`Reference`] as `ambient fit`), and picks the cheapest within `max_error` (module docs).
 pub fn choose(
@@ -407,33 +441,8 @@ pub fn choose(
             fitted,
         });
     }
-    // The cheapest within budget, and every candidate whose cost cannot be told apart from
-    // its (intervals overlap; for static costs: equal): of those, the fewest bytes, then the
-    // lowest error.
-    let cheapest = candidates
-        .iter()
-        .filter(|c| c.within_budget)
-        .min_by(|a, b| a.cost.total_cmp(&b.cost));
-    let tied: Vec<&Candidate> = match cheapest {
-        None => Vec::new(),
-        Some(cheapest) => {
-            let (_, (lo, hi)) = costs.interval(cheapest.setting);
-            candidates
-                .iter()
-                .filter(|c| {
-                    let (_, (clo, chi)) = costs.interval(c.setting);
-                    c.within_budget && clo <= hi && lo <= chi
-                })
-                .collect()
-        }
-    };
-    let best = tied.iter().copied().min_by(|a, b| {
-        a.bytes
-            .cmp(&b.bytes)
-            .then(a.rel_rmse.total_cmp(&b.rel_rmse))
-            .then(a.cost.total_cmp(&b.cost))
-    });
-    let Some(best) = best else {
+    let tied = cheapest_within_budget(&candidates, costs);
+    let Some(best) = fewest_bytes(&tied) else {
         let closest = candidates
             .iter()
             .min_by(|a, b| a.rel_rmse.total_cmp(&b.rel_rmse))
@@ -525,6 +534,68 @@ mod tests {
             within_budget,
             fitted: AmbientModel::None,
         }
+    }
+
+    fn names(list: &[&Candidate]) -> Vec<String> {
+        list.iter().map(|c| c.setting.name()).collect()
+    }
+
+    #[test]
+    fn ties_are_the_candidates_within_budget_whose_cost_intervals_overlap_the_cheapest() {
+        let candidates = vec![
+            candidate(Setting::Constant, 0.6, 26.0, false), // cheaper, but over budget
+            candidate(Setting::Cubemap(4), 0.04, 78.0, true),
+            candidate(Setting::Sh9, 0.06, 134.0, false), // over budget: never a tie
+            candidate(Setting::SixDirection, 0.02, 124.0, true),
+            candidate(Setting::Cubemap(8), 0.01, 78.0, true),
+        ];
+        // Static costs: equal costs tie; of those the fewest bytes win.
+        let tied = cheapest_within_budget(&candidates, &CostTable::Static);
+        assert_eq!(names(&tied), ["cubemap_4", "cubemap_8"]);
+        assert_eq!(fewest_bytes(&tied).unwrap().setting, Setting::Cubemap(4));
+        // Measured: sh9's interval overlaps the cheapest's but it is over budget; six_direction's
+        // overlaps and wins on bytes (96 < 1536).
+        let ms = |m: f64, lo: f64, hi: f64| (m, (lo, hi));
+        let costs = CostTable::Measured {
+            file: PathBuf::from("study.json"),
+            device: "test".into(),
+            ms: BTreeMap::from([
+                ("constant".to_string(), ms(20.0, 19.0, 21.0)),
+                ("cubemap_4".to_string(), ms(78.0, 70.0, 90.0)),
+                ("sh9".to_string(), ms(85.0, 80.0, 95.0)),
+                ("six_direction".to_string(), ms(88.0, 85.0, 95.0)),
+                ("cubemap_8".to_string(), ms(100.0, 95.0, 105.0)),
+            ]),
+        };
+        let candidates: Vec<Candidate> = candidates
+            .into_iter()
+            .map(|c| Candidate {
+                cost: costs.cost(c.setting),
+                ..c
+            })
+            .collect();
+        let tied = cheapest_within_budget(&candidates, &costs);
+        assert_eq!(names(&tied), ["cubemap_4", "six_direction"]);
+        assert_eq!(fewest_bytes(&tied).unwrap().setting, Setting::SixDirection);
+        // Nothing within budget: no ties, no winner.
+        let over: Vec<Candidate> = candidates
+            .into_iter()
+            .map(|c| Candidate {
+                within_budget: false,
+                ..c
+            })
+            .collect();
+        assert!(cheapest_within_budget(&over, &costs).is_empty());
+        assert!(fewest_bytes(&[]).is_none());
+    }
+
+    #[test]
+    fn ties_of_equal_bytes_go_to_the_lower_error_then_the_lower_cost() {
+        let a = candidate(Setting::Sh9, 0.05, 130.0, true);
+        let b = candidate(Setting::Sh9Cmgen, 0.04, 140.0, true);
+        let c = candidate(Setting::Sh9Cmgen, 0.04, 135.0, true);
+        assert_eq!(fewest_bytes(&[&a, &b]).unwrap().setting, Setting::Sh9Cmgen);
+        assert_eq!(fewest_bytes(&[&b, &c]).unwrap().cost, 135.0);
     }
 
     #[test]
