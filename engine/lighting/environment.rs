@@ -773,3 +773,46 @@ impl Procedural {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_size_accepts_up_to_max_samples_and_refuses_none_and_more() {
+        let path = Path::new("env.hdr");
+        assert!(check_size(path, "a".into(), 1).is_ok());
+        assert!(check_size(path, "a".into(), MAX_SAMPLES).is_ok());
+        match check_size(path, "a".into(), MAX_SAMPLES + 1) {
+            Err(EnvironmentError::TooLarge { samples, limit, .. }) => {
+                assert_eq!((samples, limit), (MAX_SAMPLES + 1, MAX_SAMPLES));
+            }
+            other => panic!("{other:?}"),
+        }
+        let none = check_size(path, "a 0x0 image".into(), 0).unwrap_err();
+        assert!(
+            none.to_string().contains("a 0x0 image has no pixels"),
+            "{none}"
+        );
+    }
+
+    #[test]
+    fn sample_iterators_know_their_exact_length() {
+        let img = Equirect {
+            width: 4,
+            height: 2,
+            pixels: (0..8).map(|k| Vec3::splat(k as f32)).collect(),
+        };
+        for env in [
+            Environment::from_equirect(&img),
+            Environment::from_samples(Environment::from_equirect(&img).to_samples()),
+        ] {
+            let mut it = env.range(2..7);
+            assert_eq!(it.size_hint(), (5, Some(5)));
+            it.next();
+            assert_eq!((it.len(), it.size_hint()), (4, (4, Some(4))));
+            assert_eq!(it.count(), 4);
+            assert_eq!(env.iter().len(), 8);
+        }
+    }
+}
