@@ -797,6 +797,47 @@ mod tests {
     }
 
     #[test]
+    fn a_cubemap_of_another_size_is_resampled_to_it() {
+        let four = EnvironmentImage::Cubemap(Cubemap::filled(4, Vec3::new(0.5, 1.0, 2.0)));
+        let two = four.to_cubemap(2);
+        assert_eq!(two.size, 2);
+        for t in two.texels() {
+            assert!((t.value - Vec3::new(0.5, 1.0, 2.0)).abs().max_element() < 1e-6);
+        }
+        assert_eq!(four.to_cubemap(4).size, 4);
+    }
+
+    #[test]
+    fn an_unsupersampled_box_filter_samples_each_texel_centre() {
+        let cube = box_filtered_cubemap(3, 1, |d| d);
+        for t in cube.texels() {
+            let err = (t.value.as_dvec3() - t.dir).abs().max_element();
+            assert!(
+                err < 1e-6,
+                "face {} ({}, {}): {} vs {}",
+                t.face,
+                t.i,
+                t.j,
+                t.value,
+                t.dir
+            );
+        }
+    }
+
+    #[test]
+    fn the_horizon_itself_is_ground() {
+        // `sky` where dir·up > 0 strictly.
+        let env = Procedural::SkyGround {
+            sky: Vec3::ONE,
+            ground: Vec3::ZERO,
+            up: Vec3::Y,
+        };
+        assert_eq!(env.radiance(DVec3::X), DVec3::ZERO);
+        assert_eq!(env.radiance(DVec3::new(0.0, 1e-9, 1.0)), DVec3::ONE);
+        assert_eq!(env.radiance(DVec3::new(0.0, -1e-9, 1.0)), DVec3::ZERO);
+    }
+
+    #[test]
     fn sample_iterators_know_their_exact_length() {
         let img = Equirect {
             width: 4,
