@@ -113,3 +113,35 @@ impl Equirect {
             .map(|k| (k as u32 % self.width, k as u32 / self.width))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bilinear_sampling_at_pixel_centres_gives_the_pixels() {
+        let (w, h) = (8, 4);
+        let img = Equirect {
+            width: w,
+            height: h,
+            pixels: (0..w * h)
+                .map(|k| Vec3::new(k as f32, (k % w) as f32, (k / w) as f32))
+                .collect(),
+        };
+        for j in 0..h {
+            for i in 0..w {
+                let got = img.sample(img.pixel_dir(i, j));
+                let want = img.pixel(i, j).as_dvec3();
+                assert!(
+                    (got - want).abs().max_element() < 1e-9,
+                    "({i}, {j}): {got} vs {want}"
+                );
+            }
+        }
+        // Pixel 3 of a twice as wide image lies at x = 1.25 pixels of this one (u = 3.5/16):
+        // 3/4 of pixel 1 and 1/4 of pixel 2.
+        let mid = img.sample(Equirect::pixel_dir_of(2 * w, h, 3, 1));
+        let want = (0.75 * img.pixel(1, 1) + 0.25 * img.pixel(2, 1)).as_dvec3();
+        assert!((mid - want).abs().max_element() < 1e-9, "{mid} vs {want}");
+    }
+}

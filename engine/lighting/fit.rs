@@ -488,6 +488,27 @@ mod tests {
     use super::*;
 
     #[test]
+    fn fibonacci_points_are_unit_evenly_spaced_in_z_and_uniform_on_the_sphere() {
+        let n = 500;
+        let p = fibonacci_sphere(n);
+        assert_eq!(p.len(), n);
+        for (k, d) in p.iter().enumerate() {
+            assert!((d.length() - 1.0).abs() < 1e-12);
+            // Equal-area bands: z_k = 1 − (2k + 1)/n.
+            let z = 1.0 - (2 * k + 1) as f64 / n as f64;
+            assert!((d.z - z).abs() < 1e-12, "point {k}: z {} vs {z}", d.z);
+        }
+        // Uniform on the sphere: mean direction ≈ 0, mean z² = 1/3 (here 1/3 − 1/(3n²)).
+        let mean = p.iter().sum::<DVec3>() / n as f64;
+        assert!(mean.length() < 5.0 / n as f64, "{mean}");
+        let z2 = p.iter().map(|d| d.z * d.z).sum::<f64>() / n as f64;
+        assert!(
+            (z2 - (1.0 / 3.0 - 1.0 / (3.0 * (n * n) as f64))).abs() < 1e-12,
+            "{z2}"
+        );
+    }
+
+    #[test]
     fn jacobi_finds_eigenvectors() {
         let m = [[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 1.0]];
         let (vals, vecs) = symmetric_eigen3(m);
