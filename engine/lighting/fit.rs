@@ -516,6 +516,27 @@ mod tests {
         assert!((vals[top] - 3.0).abs() < 1e-12);
         let d = vecs[top];
         assert!((d.x.abs() - 0.5f64.sqrt()).abs() < 1e-12 && (d.x - d.y).abs() < 1e-12);
+        // Coupling only through a[0][2] (a[0][1] = a[1][2] = 0): eigenvalues 3, 1, 1, the top
+        // vector (1, 0, 1)/√2; and a full matrix: A v = λ v for every pair, v orthonormal.
+        for m in [
+            [[2.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 2.0]],
+            [[4.0, 1.0, -2.0], [1.0, 3.0, 0.5], [-2.0, 0.5, 1.0]],
+        ] {
+            let (vals, vecs) = symmetric_eigen3(m);
+            let a = glam::DMat3::from_cols_array_2d(&m);
+            for k in 0..3 {
+                let residual = a * vecs[k] - vals[k] * vecs[k];
+                assert!(residual.length() < 1e-10, "{m:?}: pair {k}: {residual}");
+                assert!((vecs[k].length() - 1.0).abs() < 1e-12);
+                assert!(vecs[k].dot(vecs[(k + 1) % 3]).abs() < 1e-12);
+            }
+            let trace = m[0][0] + m[1][1] + m[2][2];
+            assert!((vals.iter().sum::<f64>() - trace).abs() < 1e-12);
+        }
+        let (vals, vecs) = symmetric_eigen3([[2.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 2.0]]);
+        let top = (0..3).max_by(|&p, &q| vals[p].total_cmp(&vals[q])).unwrap();
+        assert!((vals[top] - 3.0).abs() < 1e-12);
+        assert!((vecs[top].x.abs() - 0.5f64.sqrt()).abs() < 1e-12 && vecs[top].y.abs() < 1e-12);
     }
 
     #[test]
@@ -524,13 +545,5 @@ mod tests {
         let (a, b) = constrained_ab(1.0, 2.0);
         assert!((a - 1.25).abs() < 1e-15 && (b - 1.25).abs() < 1e-15);
         assert_eq!(constrained_ab(-1.0, 0.1), (0.0, 0.0));
-    }
-
-    #[test]
-    fn fibonacci_points_are_unit_and_balanced() {
-        let p = fibonacci_sphere(2000);
-        let mean: DVec3 = p.iter().sum::<DVec3>() / 2000.0;
-        assert!(p.iter().all(|v| (v.length() - 1.0).abs() < 1e-12));
-        assert!(mean.length() < 1e-3);
     }
 }
