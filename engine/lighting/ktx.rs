@@ -324,4 +324,40 @@ mod tests {
         let p = one11 | (one11 << 11) | ((one10 + 16) << 22);
         assert_eq!(r11g11b10_to_rgb(p), Vec3::new(1.0, 1.0, 1.5));
     }
+
+    /// Values from the IEEE 754 binary16 table and the Vulkan packed-float definitions.
+    #[test]
+    fn half_floats_decode_to_their_published_values() {
+        let cases: [(u16, f32); 8] = [
+            (0x3555, 0.333_251_95),   // 1 + 341/1024, times 2⁻²
+            (0x3BFF, 0.999_511_7),    // 1 − 2⁻¹¹
+            (0x7BFF, 65504.0),        // largest normal
+            (0x0400, 6.103_515_6e-5), // smallest normal 2⁻¹⁴
+            (0x03FF, 6.097_555_2e-5), // largest subnormal 1023·2⁻²⁴
+            (0x7C00, f32::INFINITY),
+            (0xFC00, f32::NEG_INFINITY),
+            (0x8000, -0.0),
+        ];
+        for (h, want) in cases {
+            let got = f16_to_f32(h);
+            assert!(
+                got == want && got.is_sign_negative() == want.is_sign_negative(),
+                "{h:#06x}: {got} vs {want}"
+            );
+        }
+        assert!(f16_to_f32(0x7E00).is_nan() && f16_to_f32(0x7C01).is_nan());
+    }
+
+    #[test]
+    fn packed_11_and_10_bit_floats_decode_to_their_definitions() {
+        // 11-bit: 5 exponent, 6 mantissa bits; 10-bit: 5 and 5. No sign.
+        assert_eq!(ufloat(1, 6), 2f32.powi(-20)); // smallest subnormal: 1/64 · 2⁻¹⁴
+        assert_eq!(ufloat(0x3F, 6), 63.0 / 64.0 * 2f32.powi(-14));
+        assert_eq!(ufloat(1, 5), 2f32.powi(-19)); // 1/32 · 2⁻¹⁴
+        assert_eq!(ufloat((30 << 6) | 0x3F, 6), 65024.0); // largest finite
+        assert_eq!(ufloat((30 << 5) | 0x1F, 5), 64512.0);
+        assert_eq!(ufloat((16 << 6) | 0x20, 6), 3.0); // (1 + 32/64) · 2
+        assert_eq!(ufloat(31 << 6, 6), f32::INFINITY);
+        assert!(ufloat((31 << 6) | 1, 6).is_nan());
+    }
 }
