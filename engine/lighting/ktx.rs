@@ -325,6 +325,109 @@ mod tests {
         assert_eq!(r11g11b10_to_rgb(p), Vec3::new(1.0, 1.0, 1.5));
     }
 
+    /// A KTX 1.1 `GL_R11F_G11F_B10F` cube of face size `n` (every texel `texel`), with
+    /// `layers` array elements and mip 0's `imageSize` field set to `image_size`.
+    fn ktx1(n: u32, layers: u32, image_size: u32, texel: u32) -> Vec<u8> {
+        let mut b = vec![
+            0xAB, b'K', b'T', b'X', b' ', b'1', b'1', 0xBB, b'\r', b'\n', 0x1A, b'\n',
+        ];
+        for v in [
+            0x0403_0201u32,
+            0x8C3B,
+            1,
+            0x1907,
+            GL_R11F_G11F_B10F,
+            0x1907,
+            n,
+            n,
+            0,
+            layers,
+            6,
+            1,
+            0,
+        ] {
+            b.extend(v.to_le_bytes());
+        }
+        b.extend(image_size.to_le_bytes());
+        for _ in 0..6 * n * n {
+            b.extend(texel.to_le_bytes());
+        }
+        b
+    }
+
+    #[test]
+    fn ktx1_headers_at_their_limits() {
+        let one = (15u32 << 6) | (15 << 17) | (15 << 27); // (1, 1, 1)
+        let face = 3 * 3 * 4;
+        // imageSize may be one face's size or all six faces'; 0 or 1 array elements.
+        for (layers, image_size) in [(0, face), (0, 6 * face), (1, face)] {
+            let cube = read_ktx1(&ktx1(3, layers, image_size, one))
+                .unwrap_or_else(|e| panic!("layers {layers}, imageSize {image_size}: {e}"));
+            assert_eq!(cube, Cubemap::filled(3, Vec3::ONE));
+        }
+        let e = read_ktx1(&ktx1(3, 2, face, one)).unwrap_err();
+        assert!(
+            e.contains("not a square cubemap") && e.contains("2 layers"),
+            "{e}"
+        );
+        let e = read_ktx1(&ktx1(3, 0, 5 * face, one)).unwrap_err();
+        assert!(e.contains("imageSize 180"), "{e}");
+        // MAX_FACE_SIZE itself passes the size check (then fails on the missing data).
+        let mut header = ktx1(1, 0, 4, one);
+        header[16 + 4 * 5..16 + 4 * 7].copy_from_slice(&[MAX_FACE_SIZE.to_le_bytes(); 2].concat());
+        header[64..68].copy_from_slice(&(MAX_FACE_SIZE * MAX_FACE_SIZE * 4).to_le_bytes());
+        let e = read_ktx1(&header).unwrap_err();
+        assert!(e.contains("truncated") && !e.contains("larger than"), "{e}");
+        header[16 + 4 * 5..16 + 4 * 7]
+            .copy_from_slice(&[(MAX_FACE_SIZE + 1).to_le_bytes(); 2].concat());
+        let e = read_ktx1(&header).unwrap_err();
+        assert!(
+            e.contains("face size 16385 is larger than the 16384 texels supported"),
+            "{e}"
+        );
+    }
+
+    /// Binary16 of a normal f32 that half floats represent exactly.
+    fn half(v: f32) -> u16 {
+        let bits = v.to_bits();
+        let exp = ((bits >> 23) & 0xFF) as i32 - 127 + 15;
+        assert!(
+            (1..31).contains(&exp) && bits & 0x1FFF == 0,
+            "{v} is not an exact half"
+        );
+        (((bits >> 16) & 0x8000) | ((exp as u32) << 10) | ((bits >> 13) & 0x3FF)) as u16
+    }
+
+    #[test]
+    fn ktx2_half_float_cubes_and_short_levels() {
+        // R16G16B16A16_SFLOAT (97): the RGBA32F encoding with its level rewritten as halves.
+        let cube = Cubemap::from_fn(2, |d| {
+            let f = crate::lighting::cubemap::face_coords(d).0 as f32;
+            Vec3::new(0.5 + f, -0.25 * (f + 1.0), 1024.0 / (f + 1.0).exp2())
+        });
+        let mut bytes = encode_ktx2_rgba32f(&cube);
+        bytes.truncate(104);
+        bytes[12..16].copy_from_slice(&97u32.to_le_bytes());
+        let len = 6u64 * 4 * 8;
+        bytes[88..96].copy_from_slice(&len.to_le_bytes());
+        bytes[96..104].copy_from_slice(&len.to_le_bytes());
+        for f in &cube.faces {
+            for t in f {
+                for c in [t.x, t.y, t.z, 1.0] {
+                    bytes.extend(half(c).to_le_bytes());
+                }
+            }
+        }
+        assert_eq!(read_ktx2(&bytes).unwrap(), cube);
+        // A level shorter than six faces is refused even when the bytes follow.
+        bytes[88..96].copy_from_slice(&(len - 1).to_le_bytes());
+        let e = read_ktx2(&bytes).unwrap_err();
+        assert!(
+            e.contains("level 0 holds 191 bytes, a 2x2 cube needs 192"),
+            "{e}"
+        );
+    }
+
     /// Values from the IEEE 754 binary16 table and the Vulkan packed-float definitions.
     #[test]
     fn half_floats_decode_to_their_published_values() {
