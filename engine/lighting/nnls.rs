@@ -133,3 +133,106 @@ fn solve_passive(g: &[Vec<f64>], h: &[f64], passive: &[bool]) -> Result<Vec<f64>
     }
     Ok(z)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `xᵀG x − 2hᵀx`.
+    fn objective(g: &[Vec<f64>], h: &[f64], x: &[f64]) -> f64 {
+        let n = h.len();
+        (0..n)
+            .map(|i| x[i] * ((0..n).map(|j| g[i][j] * x[j]).sum::<f64>() - 2.0 * h[i]))
+            .sum()
+    }
+
+    /// Brute force, independent of the active-set method: the optimum's support S has
+    /// `G_SS x_S = h_S`, so try every support, keep the feasible ones, take the best.
+    fn brute_force(g: &[Vec<f64>], h: &[f64]) -> Vec<f64> {
+        let n = h.len();
+        let mut best = (0.0, vec![0.0; n]);
+        for mask in 1u32..(1 << n) {
+            let s: Vec<usize> = (0..n).filter(|&i| mask >> i & 1 == 1).collect();
+            // Gauss–Jordan on the augmented [G_SS | h_S].
+            let mut m: Vec<Vec<f64>> = s
+                .iter()
+                .map(|&r| s.iter().map(|&c| g[r][c]).chain([h[r]]).collect())
+                .collect();
+            let k = s.len();
+            for c in 0..k {
+                let p = (c..k)
+                    .max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))
+                    .unwrap();
+                m.swap(c, p);
+                let pivot = m[c][c];
+                for v in m[c].iter_mut() {
+                    *v /= pivot;
+                }
+                for r in 0..k {
+                    if r != c {
+                        let f = m[r][c];
+                        let row = m[c].clone();
+                        for (v, w) in m[r].iter_mut().zip(row) {
+                            *v -= f * w;
+                        }
+                    }
+                }
+            }
+            let mut x = vec![0.0; n];
+            for (r, &i) in s.iter().enumerate() {
+                x[i] = m[r][k];
+            }
+            if x.iter().all(|&v| v >= 0.0) {
+                let f = objective(g, h, &x);
+                if f < best.0 {
+                    best = (f, x);
+                }
+            }
+        }
+        best.1
+    }
+
+    #[test]
+    fn random_problems_match_brute_force_over_all_supports() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut backtracked = 0;
+        for _ in 0..200 {
+            let n = 5;
+            let a: Vec<Vec<f64>> = (0..12).map(|_| (0..n).map(|_| next()).collect()).collect();
+            let b: Vec<f64> = (0..12).map(|_| next()).collect();
+            let x = nnls(&a, &b).unwrap();
+            let (mut g, mut h) = (vec![vec![0.0; n]; n], vec![0.0; n]);
+            for (row, bi) in a.iter().zip(&b) {
+                for p in 0..n {
+                    h[p] += row[p] * bi;
+                    for q in 0..n {
+                        g[p][q] += row[p] * row[q];
+                    }
+                }
+            }
+            let want = brute_force(&g, &h);
+            for (xi, wi) in x.iter().zip(&want) {
+                assert!((xi - wi).abs() < 1e-9, "{x:?} vs {want:?}");
+            }
+            // Problems whose unconstrained solution has a negative component but whose
+            // optimum keeps a variable that the unconstrained one drops: the backtracking
+            // step (alpha) is what finds those.
+            let free = brute_force_free(&g, &h);
+            if free.iter().any(|&v| v < 0.0) && want.iter().filter(|&&v| v > 0.0).count() > 1 {
+                backtracked += 1;
+            }
+        }
+        assert!(backtracked > 20, "only {backtracked} constrained problems");
+    }
+
+    /// The unconstrained minimiser `G⁻¹h` (by the active-set solver with every index passive).
+    fn brute_force_free(g: &[Vec<f64>], h: &[f64]) -> Vec<f64> {
+        solve_passive(g, h, &vec![true; h.len()]).unwrap()
+    }
+}
