@@ -621,6 +621,71 @@ mod tests {
     }
 
     #[test]
+    fn signs_and_error_weights_follow_their_definitions() {
+        let m = Moments {
+            first: [
+                DVec3::new(1.5, 0.0, 0.0),
+                DVec3::ZERO,
+                DVec3::new(0.0, 0.0, 0.2),
+            ],
+            positive: DVec3::new(2.0, 0.0, 0.0),
+            negative: DVec3::new(1.0, 3.0, 0.0),
+        };
+        assert_eq!(m.signs(), [0.0, -1.0, 1.0]);
+        // e = ½ p min(√(1 − μ²), sin r), p = P⁺ + P⁻, μ = |M| / p: channel 0 has p = 3,
+        // μ = 0.5; channel 1 p = 3, μ = 0; channel 2 p = 0.
+        let spread0 = 0.75f64.sqrt();
+        for sin_r in [0.25, 0.5, 1.0] {
+            let e = m.error_weight(sin_r);
+            let want = DVec3::new(1.5 * spread0.min(sin_r), 1.5 * sin_r, 0.0);
+            assert!(
+                (e - want).abs().max_element() < 1e-15,
+                "sin r {sin_r}: {e} vs {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn level_sizes_follow_their_rules() {
+        // The finest face size: the largest power of two r with 6 r² cells of ≥ 4 samples.
+        for (samples, r) in [(1, 1), (95, 1), (96, 2), (383, 2), (384, 4), (1536, 8)] {
+            assert_eq!(finest_size(samples), r, "{samples} samples");
+        }
+        assert_eq!(finest_size(usize::MAX / 64), MAX_FINEST);
+        // The cut's level: 4·resolution rounded up to a power of two, at least 32.
+        for (res, level) in [(1, 32), (8, 32), (9, 64), (16, 64), (20, 128), (64, 256)] {
+            assert_eq!(cut_level(res), level, "resolution {res}");
+        }
+    }
+
+    #[test]
+    fn cells_of_edge_and_corner_directions_lie_on_their_face_next_to_them() {
+        for s in [1u32, 2, 4, 8] {
+            for x in -1..=1 {
+                for y in -1..=1 {
+                    for z in -1..=1 {
+                        let d = DVec3::new(x as f64, y as f64, z as f64);
+                        if d == DVec3::ZERO {
+                            continue;
+                        }
+                        let (face, sc, tc) = cubemap::face_coords(d);
+                        let c = cell_of(d, s);
+                        let n = (s * s) as usize;
+                        let (i, j) = ((c % n) % s as usize, (c % n) / s as usize);
+                        assert_eq!(c / n, face, "{d} at size {s}");
+                        let centre = |k: usize| (k as f64 + 0.5) / s as f64 * 2.0 - 1.0;
+                        let h = 1.0 / s as f64 + 1e-12;
+                        assert!(
+                            (centre(i) - sc).abs() <= h && (centre(j) - tc).abs() <= h,
+                            "{d} at size {s}: cell ({i}, {j})"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn total_moments_equal_the_sums_over_the_samples() {
         let env = signed_samples();
         let got = Pyramid::new(&env).total_moments();
