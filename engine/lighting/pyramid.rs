@@ -646,6 +646,35 @@ mod tests {
     }
 
     #[test]
+    fn cell_cones_are_the_tight_bounds_of_their_cells() {
+        // sin of the largest angle from the axis over a 21 × 21 grid of the cell's points
+        // (boundary included): the cone must contain them all, and a corner attains it.
+        for (size, face) in [(1u32, 0usize), (2, 3), (4, 4), (8, 1)] {
+            for j in 0..size {
+                for i in 0..size {
+                    let (axis, sin_r) = cone(size, face, i, j);
+                    let mut worst = 1.0f64;
+                    for b in 0..=20 {
+                        for a in 0..=20 {
+                            let sc = 2.0 * (i as f64 + a as f64 / 20.0) / size as f64 - 1.0;
+                            let tc = 2.0 * (j as f64 + b as f64 / 20.0) / size as f64 - 1.0;
+                            worst =
+                                worst.min(axis.dot(cubemap::face_dir(face, sc, tc).normalize()));
+                        }
+                    }
+                    let want = (1.0 - worst * worst).sqrt();
+                    assert!(
+                        sin_r >= want && sin_r <= want + 1e-9,
+                        "size {size} face {face} ({i}, {j}): {sin_r} vs {want}"
+                    );
+                }
+            }
+        }
+        // A whole face: the corner is at acos(1/√3) from the face centre.
+        assert!((cone(1, 2, 0, 0).1 - (2.0f64 / 3.0).sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
     fn level_sizes_follow_their_rules() {
         // The finest face size: the largest power of two r with 6 r² cells of ≥ 4 samples.
         for (samples, r) in [(1, 1), (95, 1), (96, 2), (383, 2), (384, 4), (1536, 8)] {
