@@ -675,6 +675,33 @@ mod tests {
     }
 
     #[test]
+    fn the_bounded_walk_stays_within_its_bound_of_the_exact_value() {
+        use crate::lighting::environment::Procedural;
+        let env = Procedural::Sun {
+            sky: glam::Vec3::new(0.2, 0.3, 0.5),
+            sun: glam::Vec3::splat(500.0),
+            direction: glam::Vec3::new(0.3, 1.0, 0.2),
+            angular_radius: 0.05,
+        }
+        .environment(64);
+        let pyramid = Pyramid::new(&env);
+        let mean = pyramid.mean_abs_radiance();
+        for n in crate::lighting::fit::fibonacci_sphere(60) {
+            let exact = pyramid.irradiance(n);
+            let (value, bound) = pyramid.irradiance_bounded(n);
+            assert!(exact.min_element() > 0.0);
+            assert!(
+                ((value - exact).abs() - bound).max_element() <= 1e-12 * mean.max_element(),
+                "{n}: {value} vs {exact} ± {bound}"
+            );
+            assert!(
+                (bound - CUT_TOLERANCE * mean).max_element() <= 1e-12,
+                "{bound} vs {mean}"
+            );
+        }
+    }
+
+    #[test]
     fn level_sizes_follow_their_rules() {
         // The finest face size: the largest power of two r with 6 r² cells of ≥ 4 samples.
         for (samples, r) in [(1, 1), (95, 1), (96, 2), (383, 2), (384, 4), (1536, 8)] {
