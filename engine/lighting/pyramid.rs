@@ -699,6 +699,28 @@ mod tests {
                 "{bound} vs {mean}"
             );
         }
+        // The cut the GPU filter sums: within its own bound of the exact value at every
+        // normal, the bound within the tolerance and positive somewhere (the horizon cuts
+        // some nodes), with fewer nodes than samples.
+        for resolution in [4, 16] {
+            let cut = pyramid.cut(resolution);
+            assert!(cut.nodes.len() < env.len(), "{} nodes", cut.nodes.len());
+            let mut largest = 0.0f64;
+            for n in crate::lighting::fit::fibonacci_sphere(60) {
+                let exact = pyramid.irradiance(n);
+                let (value, bound) = (cut.irradiance(n), cut.bound_at(n));
+                assert!(
+                    ((value - exact).abs() - bound).max_element() <= 1e-12 * mean.max_element(),
+                    "{n}: {value} vs {exact} ± {bound}"
+                );
+                assert!(
+                    (bound - CUT_TOLERANCE * mean).max_element() <= 1e-12,
+                    "{bound} vs {mean}"
+                );
+                largest = largest.max(bound.max_element());
+            }
+            assert!(largest > 0.0);
+        }
     }
 
     #[test]
