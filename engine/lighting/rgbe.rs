@@ -182,6 +182,18 @@ fn to_float(c: [u8; 3], e: u8) -> Vec3 {
 mod tests {
     use super::*;
 
+    #[test]
+    fn every_exponent_decodes_to_c_over_256_times_two_to_the_e_minus_128() {
+        // Exact in f32 for every 8-bit mantissa c and exponent e ≥ 1 (down to 2⁻¹³⁵).
+        for e in 1..=255u8 {
+            for c in [1u8, 7, 128, 255] {
+                let want = (c as f64 / 256.0 * 2f64.powi(e as i32 - 128)) as f32;
+                assert_eq!(to_float([c, c, c], e), Vec3::splat(want), "c {c}, e {e}");
+            }
+        }
+        assert_eq!(to_float([255, 255, 255], 0), Vec3::ZERO);
+    }
+
     fn encode(width: u32, height: u32, pixels: &[Vec3]) -> Vec<u8> {
         let rgb: Vec<image::Rgb<f32>> = pixels.iter().map(|p| image::Rgb(p.to_array())).collect();
         let mut bytes = Vec::new();

@@ -225,6 +225,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn windows_follow_their_formulas_and_vanish_from_band_w_on() {
+        let hanning = Window::Hanning { w: 2.0 };
+        let sinc4 = Window::Sinc4 { w: 2.0 };
+        assert_eq!((hanning.factor(0), sinc4.factor(0)), (1.0, 1.0));
+        assert!((hanning.factor(1) - 0.5).abs() < 1e-15); // (1 + cos(π/2))/2
+        assert!((sinc4.factor(1) - (2.0 / PI).powi(4)).abs() < 1e-15); // (sin(π/2)/(π/2))⁴
+        for l in [2, 3] {
+            assert_eq!((hanning.factor(l), sinc4.factor(l)), (0.0, 0.0), "band {l}");
+        }
+        assert_eq!(
+            Window::Hanning { w: 2.5 }.factor(2),
+            0.5 * (1.0 + (PI * 0.8).cos())
+        );
+    }
+
+    #[test]
     fn exact_constants_match_conventions() {
         let (c1, c2, c4, c5) = (0.429043, 0.511664, 0.886227, 0.247708);
         let k = basis_constants();
