@@ -348,10 +348,10 @@ fn a_sparse_index_past_the_end_names_the_accessor_and_its_element_count() {
         gltf(&buf, &views, &acc, r#""POSITION": 0, "NORMAL": 1"#, ""),
     )
     .unwrap();
-    let e = load_gltf(&path)
-        .err()
-        .expect("a sparse index past the end must fail")
-        .to_string();
+    let e = match load_gltf(&path) {
+        Ok(_) => panic!("a sparse index past the end must fail"),
+        Err(e) => e.to_string(),
+    };
     std::fs::remove_file(&path).unwrap();
     assert!(e.contains("sparse_past_end.gltf"), "{e}");
     assert!(

@@ -432,11 +432,11 @@ mod tests {
     #[test]
     fn half_floats_decode_to_their_published_values() {
         let cases: [(u16, f32); 8] = [
-            (0x3555, 0.333_251_95),   // 1 + 341/1024, times 2⁻²
-            (0x3BFF, 0.999_511_7),    // 1 − 2⁻¹¹
-            (0x7BFF, 65504.0),        // largest normal
-            (0x0400, 6.103_515_6e-5), // smallest normal 2⁻¹⁴
-            (0x03FF, 6.097_555_2e-5), // largest subnormal 1023·2⁻²⁴
+            (0x3555, 0.333_251_95),            // 1 + 341/1024, times 2⁻²
+            (0x3BFF, 0.999_511_7),             // 1 − 2⁻¹¹
+            (0x7BFF, 65504.0),                 // largest normal
+            (0x0400, 6.103_515_6e-5),          // smallest normal 2⁻¹⁴
+            (0x03FF, 1023.0 * 2f32.powi(-24)), // largest subnormal
             (0x7C00, f32::INFINITY),
             (0xFC00, f32::NEG_INFINITY),
             (0x8000, -0.0),

@@ -778,13 +778,8 @@ mod tests {
             negative += (-w).max(DVec3::ZERO);
         }
         let close = |a: DVec3, b: DVec3| (a - b).abs().max_element() <= 1e-12 * (1.0 + b.length());
-        for c in 0..3 {
-            assert!(
-                close(got.first[c], first[c]),
-                "first[{c}] {} vs {}",
-                got.first[c],
-                first[c]
-            );
+        for (c, (g, f)) in got.first.iter().zip(&first).enumerate() {
+            assert!(close(*g, *f), "first[{c}] {g} vs {f}");
         }
         assert!(
             close(got.positive, positive),
