@@ -224,23 +224,7 @@ fn a_mirrored_node_keeps_its_front_faces() {
     // A single-sided triangle facing +z (counter-clockwise seen from +z) under scale
     // (−1, 1, 1): glTF makes the winding clockwise when the determinant is negative, so the
     // face seen from +z is still the front one, its normal still +z.
-    let mut buf = f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
-    buf.extend(f32s(&[0.0, 0.0, 1.0].repeat(3)));
-    let idx_off = buf.len();
-    buf.extend([0u16, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
-    pad4(&mut buf);
-    let views = format!(
-        r#"{{"buffer": 0, "byteOffset": 0, "byteLength": 36}},
-           {{"buffer": 0, "byteOffset": 36, "byteLength": 36}},
-           {{"buffer": 0, "byteOffset": {idx_off}, "byteLength": 6}}"#
-    );
-    let acc = accessors(
-        &[
-            r#"{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}"#.into(),
-            r#"{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"}"#.into(),
-        ],
-        r#"{"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}"#,
-    );
+    let (buf, views, acc) = triangle();
     let s = load(
         "mirrored",
         &gltf(
