@@ -619,7 +619,7 @@ mod tests {
                 ),
             ),
         ];
-        // A 4×2 equirect for the cubemap model, beside the "scene file".
+        // A 4×2 equirect for the cubemap and fitted models, beside the "scene file".
         let dir = std::env::temp_dir().join(format!("ambit_builder_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let pixels: Vec<image::Rgb<f32>> = (0..8)
@@ -629,10 +629,16 @@ mod tests {
         image::codecs::hdr::HdrEncoder::new(file)
             .encode(&pixels, 4, 2)
             .unwrap();
-        let cases = cases.into_iter().chain([(
-            AmbientSpec::cubemap("sky.hdr", 8),
-            "model = \"cubemap\"\nenvironment = \"sky.hdr\"\nresolution = 8".to_string(),
-        )]);
+        let cases = cases.into_iter().chain([
+            (
+                AmbientSpec::cubemap("sky.hdr", 8),
+                "model = \"cubemap\"\nenvironment = \"sky.hdr\"\nresolution = 8".to_string(),
+            ),
+            (
+                AmbientSpec::fitted("sh9", "sky.hdr"),
+                "model = \"sh9\"\nenvironment = \"sky.hdr\"".to_string(),
+            ),
+        ]);
         for (spec, table) in cases {
             let text = format!("{camera}[ambient]\n{table}\n");
             let file = parse_scene(&text, Path::new("<code>"), &dir)
