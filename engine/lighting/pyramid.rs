@@ -686,9 +686,9 @@ mod tests {
         .environment(64);
         let pyramid = Pyramid::new(&env);
         let mean = pyramid.mean_abs_radiance();
-        for n in crate::lighting::fit::fibonacci_sphere(60) {
+        // |value − exact| ≤ bound ≤ CUT_TOLERANCE · mean, up to rounding.
+        let within_bound = |n: DVec3, value: DVec3, bound: DVec3| {
             let exact = pyramid.irradiance(n);
-            let (value, bound) = pyramid.irradiance_bounded(n);
             assert!(exact.min_element() > 0.0);
             assert!(
                 ((value - exact).abs() - bound).max_element() <= 1e-12 * mean.max_element(),
@@ -698,6 +698,10 @@ mod tests {
                 (bound - CUT_TOLERANCE * mean).max_element() <= 1e-12,
                 "{bound} vs {mean}"
             );
+        };
+        for n in crate::lighting::fit::fibonacci_sphere(60) {
+            let (value, bound) = pyramid.irradiance_bounded(n);
+            within_bound(n, value, bound);
         }
         // The cut the GPU filter sums: within its own bound of the exact value at every
         // normal, the bound within the tolerance and positive somewhere (the horizon cuts
@@ -707,16 +711,8 @@ mod tests {
             assert!(cut.nodes.len() < env.len(), "{} nodes", cut.nodes.len());
             let mut largest = 0.0f64;
             for n in crate::lighting::fit::fibonacci_sphere(60) {
-                let exact = pyramid.irradiance(n);
-                let (value, bound) = (cut.irradiance(n), cut.bound_at(n));
-                assert!(
-                    ((value - exact).abs() - bound).max_element() <= 1e-12 * mean.max_element(),
-                    "{n}: {value} vs {exact} ± {bound}"
-                );
-                assert!(
-                    (bound - CUT_TOLERANCE * mean).max_element() <= 1e-12,
-                    "{bound} vs {mean}"
-                );
+                let bound = cut.bound_at(n);
+                within_bound(n, cut.irradiance(n), bound);
                 largest = largest.max(bound.max_element());
             }
             assert!(largest > 0.0);
