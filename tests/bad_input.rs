@@ -295,11 +295,12 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
         &write("huge.hdr", &hdr_bytes(8, 4, 1 << 20, 1 << 20)),
         "environment too large",
     );
-    // Also within the own decoder's width range (8..=32767): 30000 × 10000 = 3·10⁸ samples.
-    rejects(
-        &write("wide.hdr", &hdr_bytes(8, 4, 30_000, 10_000)),
-        "environment too large",
-    );
+    // Also within the own decoder's width range (8..=32767): 30000 × 10000 = 3·10⁸ samples,
+    // starting like a run-length scanline of that width so that the own decoder (not only the
+    // `image` fallback) must refuse the size before it reads the truncated data.
+    let mut wide = hdr_bytes(0, 0, 30_000, 10_000);
+    wide.extend([2, 2, (30_000u32 >> 8) as u8, 30_000u32 as u8]);
+    rejects(&write("wide.hdr", &wide), "environment too large");
     rejects(&write("zero.hdr", &hdr_bytes(0, 0, 0, 0)), "");
     rejects(
         &write("huge.ktx", &ktx1_bytes(16384, 1 << 30, 16)),

@@ -825,6 +825,34 @@ mod tests {
     }
 
     #[test]
+    fn a_supersampled_box_filter_is_the_solid_angle_weighted_mean_of_the_finer_cube() {
+        // Independently: the texels of a (size·k)² cube, each weighted by its own solid angle,
+        // summed into the size² texel that holds them.
+        let (size, k) = (2u32, 3u32);
+        let radiance = |d: DVec3| DVec3::new((3.0 * d.x).exp(), d.y * d.y, 1.0 + d.z);
+        let cube = box_filtered_cubemap(size, k, radiance);
+        let mut acc = vec![(DVec3::ZERO, 0.0); 6 * (size * size) as usize];
+        for t in Cubemap::filled(size * k, Vec3::ZERO).texels() {
+            let slot =
+                &mut acc[t.face * (size * size) as usize + ((t.j / k) * size + t.i / k) as usize];
+            slot.0 += radiance(t.dir) * t.solid_angle;
+            slot.1 += t.solid_angle;
+        }
+        for (t, (sum, w)) in cube.texels().zip(acc) {
+            let expected = sum / w;
+            let err = (t.value.as_dvec3() - expected).abs() / expected.abs().max(DVec3::ONE);
+            assert!(
+                err.max_element() < 1e-6,
+                "face {} ({}, {}): {} vs {expected}",
+                t.face,
+                t.i,
+                t.j,
+                t.value
+            );
+        }
+    }
+
+    #[test]
     fn the_horizon_itself_is_ground() {
         // `sky` where dir·up > 0 strictly.
         let env = Procedural::SkyGround {
