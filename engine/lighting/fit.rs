@@ -497,6 +497,13 @@ mod tests {
             // Equal-area bands: z_k = 1 − (2k + 1)/n.
             let z = 1.0 - (2 * k + 1) as f64 / n as f64;
             assert!((d.z - z).abs() < 1e-12, "point {k}: z {} vs {z}", d.z);
+            // Successive azimuths step by the golden angle, 137.50776405003785° (published).
+            let step = (137.507_764_050_037_85f64).to_radians() * k as f64;
+            let turn = (d.y.atan2(d.x) - step).rem_euclid(std::f64::consts::TAU);
+            assert!(
+                turn.min(std::f64::consts::TAU - turn) < 1e-9,
+                "point {k}: azimuth off by {turn}"
+            );
         }
         // Uniform on the sphere: mean direction ≈ 0, mean z² = 1/3 (here 1/3 − 1/(3n²)).
         let mean = p.iter().sum::<DVec3>() / n as f64;
