@@ -529,16 +529,23 @@ mod tests {
             [[2.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 2.0]],
             [[4.0, 1.0, -2.0], [1.0, 3.0, 0.5], [-2.0, 0.5, 1.0]],
         ] {
-            let (vals, vecs) = symmetric_eigen3(m);
-            let a = glam::DMat3::from_cols_array_2d(&m);
-            for k in 0..3 {
-                let residual = a * vecs[k] - vals[k] * vecs[k];
-                assert!(residual.length() < 1e-10, "{m:?}: pair {k}: {residual}");
-                assert!((vecs[k].length() - 1.0).abs() < 1e-12);
-                assert!(vecs[k].dot(vecs[(k + 1) % 3]).abs() < 1e-12);
+            // As exact at any scale (the stopping test is relative to the matrix's size).
+            for scale in [1e-20, 1.0, 1e20] {
+                let m = m.map(|row| row.map(|x| x * scale));
+                let (vals, vecs) = symmetric_eigen3(m);
+                let a = glam::DMat3::from_cols_array_2d(&m);
+                for k in 0..3 {
+                    let residual = a * vecs[k] - vals[k] * vecs[k];
+                    assert!(
+                        residual.length() < 1e-10 * scale,
+                        "{m:?}: pair {k}: {residual}"
+                    );
+                    assert!((vecs[k].length() - 1.0).abs() < 1e-12);
+                    assert!(vecs[k].dot(vecs[(k + 1) % 3]).abs() < 1e-12);
+                }
+                let trace = m[0][0] + m[1][1] + m[2][2];
+                assert!((vals.iter().sum::<f64>() - trace).abs() < 1e-12 * scale);
             }
-            let trace = m[0][0] + m[1][1] + m[2][2];
-            assert!((vals.iter().sum::<f64>() - trace).abs() < 1e-12);
         }
         let (vals, vecs) = symmetric_eigen3([[2.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 2.0]]);
         let top = (0..3).max_by(|&p, &q| vals[p].total_cmp(&vals[q])).unwrap();
