@@ -372,6 +372,9 @@ mod tests {
         );
         let e = read_ktx1(&ktx1(3, 0, 5 * face, one)).unwrap_err();
         assert!(e.contains("imageSize 180"), "{e}");
+        // Three of six faces: refused up front, naming the bytes all six need (68 + 6·36).
+        let e = read_ktx1(&ktx1(3, 0, face, one)[..68 + 3 * face as usize]).unwrap_err();
+        assert!(e.contains("truncated: needs bytes 68..284 of 176"), "{e}");
         // MAX_FACE_SIZE itself passes the size check (then fails on the missing data).
         let mut header = ktx1(1, 0, 4, one);
         header[16 + 4 * 5..16 + 4 * 7].copy_from_slice(&[MAX_FACE_SIZE.to_le_bytes(); 2].concat());
