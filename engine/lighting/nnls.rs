@@ -202,11 +202,14 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         let mut backtracked = 0;
-        for _ in 0..200 {
-            let n = 5;
-            let a: Vec<Vec<f64>> = (0..12).map(|_| (0..n).map(|_| next()).collect()).collect();
-            let b: Vec<f64> = (0..12).map(|_| next()).collect();
-            let x = nnls(&a, &b).unwrap();
+        // 1 to 9 unknowns (the fits have up to 9), n to n + 9 rows; b leans positive so that
+        // many optima keep several variables.
+        for t in 0..2000 {
+            let n = 2 + t % 8;
+            let m = n + (t / 8) % 10;
+            let a: Vec<Vec<f64>> = (0..m).map(|_| (0..n).map(|_| next()).collect()).collect();
+            let b: Vec<f64> = (0..m).map(|_| next() + 0.5).collect();
+            let x = nnls(&a, &b).unwrap_or_else(|e| panic!("problem {t} ({m}×{n}): {e:?}"));
             let (mut g, mut h) = (vec![vec![0.0; n]; n], vec![0.0; n]);
             for (row, bi) in a.iter().zip(&b) {
                 for p in 0..n {
@@ -218,7 +221,10 @@ mod tests {
             }
             let want = brute_force(&g, &h);
             for (xi, wi) in x.iter().zip(&want) {
-                assert!((xi - wi).abs() < 1e-9, "{x:?} vs {want:?}");
+                assert!(
+                    (xi - wi).abs() < 1e-9 * wi.abs().max(1.0),
+                    "problem {t}: {x:?} vs {want:?}"
+                );
             }
             // Problems whose unconstrained solution has a negative component but whose
             // optimum keeps a variable that the unconstrained one drops: the backtracking
@@ -228,7 +234,10 @@ mod tests {
                 backtracked += 1;
             }
         }
-        assert!(backtracked > 20, "only {backtracked} constrained problems");
+        assert!(
+            backtracked > 1000,
+            "only {backtracked} constrained problems"
+        );
     }
 
     /// The unconstrained minimiser `G⁻¹h` (by the active-set solver with every index passive).
