@@ -202,7 +202,7 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         let mut backtracked = 0;
-        // 1 to 9 unknowns (the fits have up to 9), n to n + 9 rows; b leans positive so that
+        // 2 to 9 unknowns (the fits have up to 9), n to n + 9 rows; b leans positive so that
         // many optima keep several variables.
         for t in 0..2000 {
             let n = 2 + t % 8;
