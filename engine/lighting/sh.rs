@@ -225,6 +225,35 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_minimum_over_the_sphere_of_a_linear_irradiance_is_its_closed_form() {
+        // Bands 0 and 1 only: E/π = c + b·n, whose minimum over unit n is c − |b| (at −b/|b|).
+        // c and b come from evaluations (c = (f(n) + f(−n))/2, b_i = (f(e_i) − f(−e_i))/2), so
+        // this checks the search, not the SH formulas; the minimum's direction is between the
+        // 2000 starting normals, so only the refinement reaches 1e-10.
+        let mut l: ShCoeffs = [DVec3::ZERO; 9];
+        l[0] = DVec3::new(2.0, 1.0, 3.0);
+        l[1] = DVec3::new(0.7, -0.2, 1.1);
+        l[2] = DVec3::new(-0.4, 0.9, 0.3);
+        l[3] = DVec3::new(0.25, 0.5, -1.3);
+        for channel in 0..3 {
+            let f = |n: DVec3| irradiance_over_pi(&l, n)[channel];
+            let c = 0.5 * (f(DVec3::X) + f(-DVec3::X));
+            let b = DVec3::new(
+                0.5 * (f(DVec3::X) - f(-DVec3::X)),
+                0.5 * (f(DVec3::Y) - f(-DVec3::Y)),
+                0.5 * (f(DVec3::Z) - f(-DVec3::Z)),
+            );
+            assert!((f(-b.normalize()) - (c - b.length())).abs() < 1e-12);
+            let min = min_irradiance_over_pi(&l, channel);
+            assert!(
+                (min - (c - b.length())).abs() < 1e-10,
+                "channel {channel}: {min} vs {}",
+                c - b.length()
+            );
+        }
+    }
+
+    #[test]
     fn windows_follow_their_formulas_and_vanish_from_band_w_on() {
         let hanning = Window::Hanning { w: 2.0 };
         let sinc4 = Window::Sinc4 { w: 2.0 };
