@@ -458,7 +458,8 @@ pub struct LinearReport {
     pub interior_pixels: u64,
     /// Interior pixels with a channel over the tolerance, or non-finite in either image.
     pub pixels_over: u64,
-    /// The interior pixel with the largest relative error (non-finite ranks first).
+    /// The interior pixel with the largest relative error (non-finite ranks first; the first
+    /// in row-major order among equals).
     pub worst: Option<Worst>,
     /// No interior pixel over and no non-finite channel anywhere.
     pub passed: bool,

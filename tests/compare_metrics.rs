@@ -306,6 +306,29 @@ fn linear_policy_ignores_masked_pixels_but_never_a_non_finite_one() {
 }
 
 #[test]
+fn the_worst_pixel_is_the_first_of_equals_in_row_major_order() {
+    let expected = grey_frame();
+    let linear = LinearTolerance::default();
+    // No error anywhere: every pixel ties at 0, so the worst is (0, 0).
+    let r = compare(&expected, &expected, &Tolerance::default(), None).unwrap();
+    assert_eq!((r.worst.unwrap().x, r.worst.unwrap().y), (0, 0));
+    let r = compare_linear(&expected, &expected, &linear, None).unwrap();
+    assert_eq!((r.worst.unwrap().x, r.worst.unwrap().y), (0, 0));
+    // The same three-code error at (9, 2) and (4, 5): the first in row-major order, (9, 2);
+    // likewise for two NaN pixels.
+    for value in [code(103), f32::NAN] {
+        let mut actual = expected.clone();
+        for (x, y) in [(9, 2), (4, 5)] {
+            actual.pixels[(y * W + x) as usize].y = value;
+        }
+        let r = compare(&actual, &expected, &Tolerance::default(), None).unwrap();
+        assert_eq!((r.worst.unwrap().x, r.worst.unwrap().y), (9, 2), "{value}");
+        let r = compare_linear(&actual, &expected, &linear, None).unwrap();
+        assert_eq!((r.worst.unwrap().x, r.worst.unwrap().y), (9, 2), "{value}");
+    }
+}
+
+#[test]
 fn the_text_report_gives_errors_in_codes() {
     let expected = grey_frame();
     let mut actual = expected.clone();
