@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use ambit::lighting::AmbientModel;
-use ambit::reference::{render, ReferenceFrame, ReferenceOptions, BACKGROUND};
+use ambit::reference::{render, ReferenceFrame, ReferenceOptions, BACKGROUND, MAX_SUBPIXEL_BITS};
 use ambit::scene::{Ambient, Camera, Light, Material, Mesh, Object, Projection, Scene};
 use glam::{DVec3, Mat4, Vec3};
 
@@ -585,6 +585,20 @@ fn vertices_snap_to_the_subpixel_grid_before_the_edge_test() {
     };
     assert_eq!(columns(8), (3..9).collect::<Vec<u32>>());
     assert_eq!(columns(1), (2..9).collect::<Vec<u32>>());
+    // The finest supported grid keeps 2.55 right of the centre too; one bit more is refused.
+    assert_eq!(columns(MAX_SUBPIXEL_BITS), (3..9).collect::<Vec<u32>>());
+    let options = ReferenceOptions {
+        subpixel_bits: MAX_SUBPIXEL_BITS + 1,
+        ..Default::default()
+    };
+    let err = render(&s, &options).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "subpixel_bits = {} is out of range (at most {MAX_SUBPIXEL_BITS})",
+            MAX_SUBPIXEL_BITS + 1
+        )
+    );
 }
 
 #[test]
