@@ -1281,6 +1281,44 @@ impl<'a> Importer<'a> {
 mod tests {
     use super::*;
 
+    /// A GLB of `chunks` (kind, 4-byte-aligned data), lengths filled in.
+    fn glb(chunks: &[(u32, &[u8])]) -> Vec<u8> {
+        let mut b = GLB_MAGIC.to_vec();
+        b.extend(2u32.to_le_bytes());
+        b.extend(0u32.to_le_bytes());
+        for (kind, data) in chunks {
+            b.extend((data.len() as u32).to_le_bytes());
+            b.extend(kind.to_le_bytes());
+            b.extend(*data);
+        }
+        let length = b.len() as u32;
+        b[8..12].copy_from_slice(&length.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn a_glb_keeps_its_first_json_chunk_and_the_bin_chunk_after_it() {
+        let file = Path::new("x.glb");
+        let two_json = glb(&[
+            (CHUNK_JSON, b"{}  "),
+            (CHUNK_JSON, b"[]  "),
+            (CHUNK_BIN, b"abcd"),
+        ]);
+        let (json, bin) = split_container(file, &two_json).unwrap();
+        assert_eq!((json, bin), (&b"{}  "[..], Some(&b"abcd"[..])));
+        // A BIN chunk before the JSON one is not the GLB's buffer; only the first BIN counts.
+        let bin_first = glb(&[
+            (CHUNK_BIN, b"abcd"),
+            (CHUNK_JSON, b"{}  "),
+            (CHUNK_BIN, b"efgh"),
+            (CHUNK_BIN, b"ijkl"),
+        ]);
+        let (json, bin) = split_container(file, &bin_first).unwrap();
+        assert_eq!((json, bin), (&b"{}  "[..], Some(&b"efgh"[..])));
+        let err = split_container(file, &glb(&[(CHUNK_BIN, b"abcd")])).unwrap_err();
+        assert!(err.to_string().contains("no JSON chunk first"), "{err}");
+    }
+
     #[test]
     fn strips_and_fans_become_counter_clockwise_lists() {
         assert_eq!(
