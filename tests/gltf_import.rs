@@ -445,6 +445,59 @@ fn spot_cones_and_camera_planes_out_of_range_are_errors_naming_the_field() {
 }
 
 #[test]
+fn a_perspective_yfov_must_lie_in_the_open_interval_to_pi() {
+    // π itself (3.1415927 as f32) and 0 are refused; just below π is accepted.
+    for (yfov, ok) in [
+        ("3.14159", true),
+        ("3.141592653589793", false),
+        ("0", false),
+    ] {
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"camera": 0}}],
+              "cameras": [{{"type": "perspective", "perspective": {{"yfov": {yfov}, "znear": 0.1}}}}]}}"#
+        );
+        let (_, r) = load_text("cam_yfov", &json);
+        match (r, ok) {
+            (Ok(s), true) => assert!(s.camera.is_some()),
+            (Err(e), false) => {
+                let text = e.to_string();
+                assert!(
+                    text.contains("cameras[0].perspective.yfov: must be in (0, pi)"),
+                    "{text}"
+                );
+            }
+            (r, _) => panic!(
+                "yfov {yfov}: expected ok = {ok}, got {:?}",
+                r.map(|s| s.camera)
+            ),
+        }
+    }
+}
+
+/// One node that scene 0 lists `times` times as a root: `times` node instances.
+fn one_node_listed(times: usize) -> String {
+    let roots = vec!["0"; times].join(",");
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "nodes": [{{}}], "scenes": [{{"nodes": [{roots}]}}]}}"#
+    )
+}
+
+#[test]
+fn node_instances_are_limited_to_two_to_the_twentieth() {
+    // Exactly 2^20 instances load; one more is refused by name.
+    let (_, r) = load_text("instances_at_limit", &one_node_listed(1 << 20));
+    r.expect("2^20 node instances load");
+    let (path, r) = load_text("instances_over_limit", &one_node_listed((1 << 20) + 1));
+    let e = r.expect_err("2^20 + 1 node instances");
+    assert_eq!(e.file, path);
+    assert!(
+        e.to_string()
+            .contains("too many node instances (over 2^20)"),
+        "{e}"
+    );
+}
+
+#[test]
 fn recursive_nodes_are_an_error_not_a_stack_overflow() {
     let json = r#"{"asset": {"version": "2.0"}, "nodes": [{"children": [1]}, {"children": [2]}, {"children": [1]}],
                    "scenes": [{"nodes": [0]}]}"#;
