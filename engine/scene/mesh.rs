@@ -141,6 +141,34 @@ mod tests {
     }
 
     #[test]
+    fn sphere_and_cube_are_closed_and_enclose_their_volume() {
+        // Closed and consistently wound: every directed edge, by position (the sphere's seam
+        // repeats vertices), is used once and its reverse once. The divergence theorem then
+        // gives the volume: exactly 8 for the cube, under 4π/3 (inscribed) for the sphere.
+        for (m, volume) in [(Mesh::sphere(12, 6), None), (Mesh::cube(), Some(8.0))] {
+            let key = |p: Vec3| (p * 1e4).round().as_ivec3().to_array();
+            let mut edges = std::collections::HashMap::new();
+            let mut enclosed = 0.0f64;
+            for t in m.indices.chunks_exact(3) {
+                let [a, b, c] = [0, 1, 2].map(|k| m.positions[t[k] as usize]);
+                enclosed += a.as_dvec3().dot(b.as_dvec3().cross(c.as_dvec3())) / 6.0;
+                for (p, q) in [(a, b), (b, c), (c, a)] {
+                    assert_ne!(key(p), key(q), "triangle {t:?} is degenerate");
+                    *edges.entry((key(p), key(q))).or_insert(0) += 1;
+                }
+            }
+            for (&(p, q), &n) in &edges {
+                assert_eq!(n, 1, "edge {p:?}→{q:?} used {n} times");
+                assert_eq!(edges.get(&(q, p)), Some(&1), "edge {p:?}→{q:?} has no twin");
+            }
+            match volume {
+                Some(v) => assert!((enclosed - v).abs() < 1e-9, "{enclosed}"),
+                None => assert!(enclosed > 3.0 && enclosed < 4.0 * std::f64::consts::PI / 3.0),
+            }
+        }
+    }
+
+    #[test]
     fn triangles_wind_counter_clockwise_seen_from_outside() {
         for m in [Mesh::sphere(12, 6), Mesh::cube(), Mesh::plane()] {
             for t in m.indices.chunks_exact(3) {
