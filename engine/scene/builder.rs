@@ -512,7 +512,10 @@ mod tests {
             translation = [0.5, 0.0, 0.0]
             [objects.material]
             diffuse = [0.5, 0.4, 0.3]
+            specular = [0.2, 0.25, 0.3]
             shininess = 3.0
+            emission = [0.05, 0.0, 0.1]
+            ambient = [0.3, 0.2, 0.1]
             [[lights]]
             type = "spot"
             color = [1.0, 1.0, 1.0]
@@ -533,7 +536,14 @@ mod tests {
                     .segments(12)
                     .rings(6)
                     .translation([0.5, 0.0, 0.0])
-                    .material(MaterialDesc::new().diffuse([0.5, 0.4, 0.3]).shininess(3.0)),
+                    .material(
+                        MaterialDesc::new()
+                            .diffuse([0.5, 0.4, 0.3])
+                            .specular([0.2, 0.25, 0.3])
+                            .shininess(3.0)
+                            .emission([0.05, 0.0, 0.1])
+                            .ambient([0.3, 0.2, 0.1]),
+                    ),
             )
             .light(LightDesc::spot(
                 [1.0; 3],
