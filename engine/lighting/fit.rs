@@ -10,7 +10,8 @@
 //!   the band-1 vector `(c11, c1-1, c10)` of channel `c`, the band-1 error is
 //!   `(4π/3) Σ_c |g_c − b_c d|²`: a rank-one fit of the 3×3 matrix `G` (rows `g_c`, channels
 //!   equally weighted), so `d` is the dominant eigenvector of `GᵀG` and `b_c = g_c·d`; the sign
-//!   of `d` makes `Σ b_c ≥ 0` (sky is the brighter side). Non-negativity: with `d` fixed, each
+//!   of `d` makes `Σ b_c ≥ 0` (sky is the brighter side); where the band-1 part vanishes
+//!   (`GᵀG`'s top eigenvalue ≤ 1e-30·(1 + |a*|²)) `d` is +Y. Non-negativity: with `d` fixed, each
 //!   channel minimises `3(a − a*)² + (b − b*)²` subject to `|b| ≤ a` (sky, ground ≥ 0), solved
 //!   exactly (interior, either edge `b = ±a`, or 0); `d` is not re-optimised under the
 //!   constraint.
@@ -513,6 +514,25 @@ mod tests {
             (z2 - (1.0 / 3.0 - 1.0 / (3.0 * (n * n) as f64))).abs() < 1e-12,
             "{z2}"
         );
+    }
+
+    #[test]
+    fn a_hemispheric_fit_without_a_gradient_points_up() {
+        // Band-1 coefficients of rounding-noise size (1e-17) carry no direction, also when the
+        // environment is black (a* = 0): the floor of the test is absolute, not only relative.
+        for l0 in [0.0, 1.0] {
+            let mut l: sh::ShCoeffs = [DVec3::ZERO; 9];
+            l[0] = DVec3::splat(l0);
+            l[1] = DVec3::new(1e-17, 0.0, 0.0);
+            l[2] = DVec3::new(0.0, 1e-17, 0.0);
+            l[3] = DVec3::new(0.0, 0.0, 1e-17);
+            match hemispheric(&l) {
+                AmbientModel::Hemispheric { direction, .. } => {
+                    assert_eq!(direction, glam::Vec3::Y, "l0 = {l0}")
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]
