@@ -193,6 +193,25 @@ mod tests {
     }
 
     #[test]
+    fn solving_is_scale_invariant_and_so_is_the_singularity_test() {
+        // At every scale s: s·I solves to h/s exactly, and a matrix whose second pivot is
+        // 1e-15 of its size (two columns equal to 15 digits) is refused as singular.
+        for s in [1e-8, 1.0, 1e6] {
+            let diag = vec![vec![s, 0.0], vec![0.0, s]];
+            let z = solve_passive(&diag, &[2.0, 3.0], &[true, true]).unwrap();
+            assert_eq!(z, vec![2.0 / s, 3.0 / s], "scale {s}");
+            let near = vec![vec![s, s], vec![s, s * (1.0 + 1e-15)]];
+            assert!(
+                matches!(
+                    solve_passive(&near, &[1.0, 1.0], &[true, true]),
+                    Err(NnlsError::Singular)
+                ),
+                "scale {s}"
+            );
+        }
+    }
+
+    #[test]
     fn random_problems_match_brute_force_over_all_supports() {
         let mut state = 0x9e37_79b9_7f4a_7c15_u64;
         let mut next = move || {
