@@ -417,57 +417,33 @@ fn spot_cones_and_camera_planes_out_of_range_are_errors_naming_the_field() {
             ),
         }
     }
-    // A perspective camera needs 0 < znear < zfar: znear = −1, 0 and zfar ≤ znear are refused.
-    for (persp, ok) in [
-        (r#"{"yfov": 0.5, "znear": 0.1, "zfar": 10}"#, true),
-        (r#"{"yfov": 0.5, "znear": -1, "zfar": 10}"#, false),
-        (r#"{"yfov": 0.5, "znear": 0, "zfar": 10}"#, false),
-        (r#"{"yfov": 0.5, "znear": 2, "zfar": 1}"#, false),
+    // A perspective camera needs 0 < znear < zfar (znear = −1, 0 and zfar ≤ znear are
+    // refused) and 0 < yfov < π (π itself, 3.1415927 as f32, and 0 are refused).
+    let planes = "need 0 < znear < zfar, finite";
+    let yfov = "cameras[0].perspective.yfov: must be in (0, pi)";
+    for (persp, refused) in [
+        (r#"{"yfov": 0.5, "znear": 0.1, "zfar": 10}"#, None),
+        (r#"{"yfov": 0.5, "znear": -1, "zfar": 10}"#, Some(planes)),
+        (r#"{"yfov": 0.5, "znear": 0, "zfar": 10}"#, Some(planes)),
+        (r#"{"yfov": 0.5, "znear": 2, "zfar": 1}"#, Some(planes)),
+        (r#"{"yfov": 3.14159, "znear": 0.1}"#, None),
+        (r#"{"yfov": 3.141592653589793, "znear": 0.1}"#, Some(yfov)),
+        (r#"{"yfov": 0, "znear": 0.1}"#, Some(yfov)),
     ] {
         let json = format!(
             r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"camera": 0}}],
               "cameras": [{{"type": "perspective", "perspective": {persp}}}]}}"#
         );
         let (_, r) = load_text("cam_planes", &json);
-        match (r, ok) {
-            (Ok(s), true) => assert!(s.camera.is_some()),
-            (Err(e), false) => {
+        match (r, refused) {
+            (Ok(s), None) => assert!(s.camera.is_some()),
+            (Err(e), Some(reason)) => {
                 let text = e.to_string();
                 assert!(text.contains("cameras[0]"), "{text}");
-                assert!(text.contains("need 0 < znear < zfar, finite"), "{text}");
+                assert!(text.contains(reason), "{text}");
             }
             (r, _) => panic!(
-                "camera {persp}: expected ok = {ok}, got {:?}",
-                r.map(|s| s.camera)
-            ),
-        }
-    }
-}
-
-#[test]
-fn a_perspective_yfov_must_lie_in_the_open_interval_to_pi() {
-    // π itself (3.1415927 as f32) and 0 are refused; just below π is accepted.
-    for (yfov, ok) in [
-        ("3.14159", true),
-        ("3.141592653589793", false),
-        ("0", false),
-    ] {
-        let json = format!(
-            r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"camera": 0}}],
-              "cameras": [{{"type": "perspective", "perspective": {{"yfov": {yfov}, "znear": 0.1}}}}]}}"#
-        );
-        let (_, r) = load_text("cam_yfov", &json);
-        match (r, ok) {
-            (Ok(s), true) => assert!(s.camera.is_some()),
-            (Err(e), false) => {
-                let text = e.to_string();
-                assert!(
-                    text.contains("cameras[0].perspective.yfov: must be in (0, pi)"),
-                    "{text}"
-                );
-            }
-            (r, _) => panic!(
-                "yfov {yfov}: expected ok = {ok}, got {:?}",
+                "camera {persp}: expected refused = {refused:?}, got {:?}",
                 r.map(|s| s.camera)
             ),
         }
