@@ -114,7 +114,7 @@ fn main() {
     write_model_costs(&out, &model_costs);
 }
 
-/// The features of the variants whose costs `lighting::cost` bakes in: one directional light,
+/// The features of the variants whose costs `lighting::auto` bakes in: one directional light,
 /// no specular, no emission, perspective. Returns the variant's ambient model id.
 fn reference_model(file: &str, defines: &[(String, String)]) -> Option<usize> {
     let get = |k: &str| {

@@ -44,7 +44,8 @@ use std::path::Path;
 use glam::Vec4;
 use serde::Serialize;
 
-use crate::frame::{linear_to_srgb, quantize_u8, write_atomically, Frame, FrameError};
+use crate::color::{linear_to_srgb, quantize_u8};
+use crate::frame::{write_atomically, Frame, FrameError};
 
 /// Slack, in codes, when comparing an error in whole codes against a float tolerance.
 const CODE_SLACK: f64 = 1e-3;

@@ -8,7 +8,7 @@
 //! - [`scene`], [`lighting`]: pure data and math (no `ash`, no `unsafe`).
 //! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
-//! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
+//! - [`compare`], [`frame`], [`color`]: metrics, difference images, PNG/EXR output, sRGB.
 //! - [`mod@bench`], [`stats`]: interleaved frame benchmarks and their statistics.
 //! - [`regress`]: regression suites, their goldens, policy and reports (no GPU code).
 //! - [`testdata`]: where tests find the shared data; [`timings`]: phase timings
@@ -18,6 +18,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod bench;
+pub mod color;
 pub mod compare;
 pub mod frame;
 pub mod lighting;

@@ -20,10 +20,11 @@ use std::path::PathBuf;
 
 use ambit::compare::{compare, Tolerance};
 use ambit::frame::Frame;
-use ambit::lighting::environment::{self, Environment, Procedural};
 use ambit::lighting::fit::{fit_model, FitOptions};
+use ambit::lighting::io;
 use ambit::lighting::irradiance::irradiance_cubemap;
 use ambit::lighting::{AmbientKind, AmbientModel};
+use ambit::lighting::{Environment, Procedural};
 use ambit::reference::{render as reference_render, ReferenceOptions};
 use ambit::render::gpu_layout::pack_ambient;
 use ambit::render::irradiance::IrradianceFilter;
@@ -88,7 +89,7 @@ pub fn environment() -> anyhow::Result<(String, Environment)> {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
     let grace = data.join("probulator/probes/grace.hdr");
     if grace.is_file() {
-        let image = environment::load(&grace)?;
+        let image = io::load(&grace)?;
         return Ok((grace.display().to_string(), image.environment()));
     }
     if std::env::var("CI").is_ok_and(|v| v == "true") {

@@ -12,8 +12,9 @@
 
 use std::path::{Path, PathBuf};
 
+use ambit::color::srgb8_to_linear;
 use ambit::compare::{compare, Report, Tolerance};
-use ambit::frame::{srgb8_to_linear, DisplayImage, Frame, PngCompression};
+use ambit::frame::{DisplayImage, Frame, PngCompression};
 use ambit::reference::{render as reference_render, ReferenceOptions};
 use ambit::render::Renderer;
 use ambit::scene::builder::{CameraDesc, LightDesc, MaterialDesc, ObjectDesc, SceneBuilder};

@@ -7,10 +7,10 @@ mod common;
 
 use std::sync::Arc;
 
-use ambit::lighting::environment::{Environment, Procedural};
 use ambit::lighting::fit::{fit, FitOptions};
 use ambit::lighting::irradiance::irradiance_cubemap;
 use ambit::lighting::{AmbientKind, AmbientModel};
+use ambit::lighting::{Environment, Procedural};
 use ambit::render::irradiance::{read_cube, IrradianceFilter};
 use ambit::render::probe::AmbientProbe;
 use glam::{Vec3, Vec4Swizzles};
@@ -28,7 +28,7 @@ fn sunny_sky() -> Environment {
 
 /// Unit normal of equirect pixel (i, j) of a `w × h` probe (conventions.md mapping).
 fn probe_dir(i: u32, j: u32, w: u32, h: u32) -> Vec3 {
-    ambit::lighting::equirect::Equirect::pixel_dir_of(w, h, i, j).as_vec3()
+    ambit::lighting::image::equirect::Equirect::pixel_dir_of(w, h, i, j).as_vec3()
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use ambit::lighting::environment;
+use ambit::lighting::io;
 use ambit::scene::gltf_import::load_gltf;
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -213,7 +213,7 @@ fn rejects(path: &Path, needle: &str) {
     let r = within(
         &path.display().to_string(),
         Duration::from_secs(20),
-        move || environment::load(&p).map(|_| ()),
+        move || io::load(&p).map(|_| ()),
     );
     let e = r.expect_err(&format!("{} loaded", path.display()));
     let text = e.to_string();
@@ -236,18 +236,18 @@ fn malformed_environments_are_rejected_naming_file_and_reason() {
     };
     // The well-formed versions load, so the rejections below are about the damage.
     let good_hdr = hdr_bytes(8, 4, 8, 4);
-    environment::load(&write("good.hdr", &good_hdr)).expect("good HDR");
+    io::load(&write("good.hdr", &good_hdr)).expect("good HDR");
     let one_face = 4 * 4;
     let good_ktx1 = ktx1_bytes(4, 4 * one_face as u32, 6 * one_face);
-    environment::load(&write("good.ktx", &good_ktx1)).expect("good KTX1");
+    io::load(&write("good.ktx", &good_ktx1)).expect("good KTX1");
     let texels = vec![[0.5f32, 0.25, 1.0, 1.0]; 6 * 9];
     let good_ktx2 = ktx2_bytes(3, &texels, 6 * 9 * 16);
-    environment::load(&write("good.ktx2", &good_ktx2)).expect("good KTX2");
+    io::load(&write("good.ktx2", &good_ktx2)).expect("good KTX2");
     let good_exr = dir.join("good.exr");
     ambit::frame::Frame::filled(8, 4, glam::Vec4::splat(0.5))
         .save_exr(&good_exr)
         .unwrap();
-    environment::load(&good_exr).expect("good EXR");
+    io::load(&good_exr).expect("good EXR");
     let exr = std::fs::read(&good_exr).unwrap();
 
     // Truncations at many points of every format.

@@ -258,7 +258,7 @@ fn a_folder_of_six_faces_is_an_environment() {
     let faces = dir.join("cube");
     std::fs::create_dir_all(&faces).unwrap();
     // +Y (py) bright, every other face dim: the constant fit is the solid-angle mean.
-    for stem in ambit::lighting::environment::FACE_STEMS {
+    for stem in ambit::lighting::io::FACE_STEMS {
         let v = if stem == "py" { 0.9 } else { 0.3 };
         Frame::filled(8, 8, Vec4::new(v, v, v, 1.0))
             .save_exr(&faces.join(format!("{stem}.exr")))

@@ -200,8 +200,8 @@ fn gpu_and_reference_renders_compare_clean_and_a_changed_image_fails() {
     // Brighten one pixel by 10 codes: exit status 1, one pixel over, the diff image written.
     let mut f = ambit::frame::Frame::load(&gpu).unwrap();
     let p = &mut f.pixels[96 * 27 + 48];
-    let code = ambit::frame::quantize_u8(ambit::frame::linear_to_srgb(p.x)).min(240);
-    p.x = ambit::frame::srgb_to_linear((code as f32 + 10.0) / 255.0);
+    let code = ambit::color::quantize_u8(ambit::color::linear_to_srgb(p.x)).min(240);
+    p.x = ambit::color::srgb_to_linear((code as f32 + 10.0) / 255.0);
     let changed = dir.join("changed.png");
     f.save_png(&changed).unwrap();
     let diff = dir.join("diff.png");

@@ -1,10 +1,11 @@
 //! Image metrics against hand-computed values.
 
+use ambit::color::srgb_to_linear;
 use ambit::compare::{
     compare, compare_linear, diff_heatmap, heatmap_color, write_failure_images, CompareError,
     LinearTolerance, Tolerance,
 };
-use ambit::frame::{srgb_to_linear, Frame};
+use ambit::frame::Frame;
 use glam::Vec4;
 
 const W: u32 = 16;

@@ -10,11 +10,12 @@ mod common;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use ambit::lighting::cubemap::{self, Cubemap};
-use ambit::lighting::environment::{self, Environment, Sample};
-use ambit::lighting::equirect::Equirect;
+use ambit::lighting::image::cubemap::{self, Cubemap};
+use ambit::lighting::image::equirect::Equirect;
+use ambit::lighting::io;
 use ambit::lighting::irradiance::{self, brute_force_many, cube_texel_dirs};
 use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE, WALK_RESOLUTION};
+use ambit::lighting::{Environment, Sample};
 use ambit::render::irradiance::{
     read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK, NODES_PER_BUFFER,
 };
@@ -47,7 +48,7 @@ fn max_relative(a: &[DVec3], b: &[DVec3], floor: f64) -> f64 {
 /// `n` samples on a Fibonacci sphere (each `4π/n` sr), radiance varying with direction and
 /// brightest at the end of the list, so a filter that drops the tail is far off.
 fn fibonacci_env(n: usize) -> Environment {
-    let samples = ambit::lighting::fit::fibonacci_sphere(n)
+    let samples = ambit::lighting::util::fibonacci_sphere(n)
         .into_iter()
         .enumerate()
         .map(|(k, dir)| Sample {
@@ -148,7 +149,9 @@ fn equirect_with_disc(
                         let v = (j as f64 + (b as f64 + 0.5) / 8.0) / height as f64;
                         let w = (PI * v).sin();
                         total += w;
-                        if ambit::lighting::equirect::uv_to_dir(u, v).dot(axis) >= alpha.cos() {
+                        if ambit::lighting::image::equirect::uv_to_dir(u, v).dot(axis)
+                            >= alpha.cos()
+                        {
                             inside += w;
                         }
                     }
@@ -313,8 +316,8 @@ fn ktx2_cube_of_512_faces_filters_exactly_on_the_gpu_and_matches_the_cpu_filter(
     let (alpha, sun) = (0.08, DVec3::new(50.0, 45.0, 40.0));
     let cube = cube_with_disc(512, sky, ground, axis, alpha, sun);
     let path: PathBuf = std::env::temp_dir().join(format!("ambit-512-{}.ktx2", std::process::id()));
-    std::fs::write(&path, ambit::lighting::ktx::encode_ktx2_rgba32f(&cube)).unwrap();
-    let loaded = environment::load(&path);
+    std::fs::write(&path, ambit::lighting::io::ktx::encode_ktx2_rgba32f(&cube)).unwrap();
+    let loaded = io::load(&path);
     std::fs::remove_file(&path).unwrap();
     let env = loaded.unwrap().environment();
     assert_eq!(env.len(), 6 * 512 * 512);
@@ -444,7 +447,7 @@ fn pyramid_walk_is_exact_for_signed_and_overlapping_samples() {
         angular_radius: 0.3,
     }
     .environment(48);
-    let normals = ambit::lighting::fit::fibonacci_sphere(300);
+    let normals = ambit::lighting::util::fibonacci_sphere(300);
     let walk = Pyramid::new(&env).irradiance_many(&normals);
     let brute = brute_force_many(&env, &normals);
     let err = max_relative(&walk, &brute, 1e-9);
@@ -593,7 +596,7 @@ fn absurd_sizes_are_refused_from_the_header() {
     )
     .unwrap();
     // KTX 2: a header for a cube of 100,000² faces, nothing after it.
-    let mut ktx = ambit::lighting::ktx::encode_ktx2_rgba32f(&Cubemap::filled(1, Vec3::ONE));
+    let mut ktx = ambit::lighting::io::ktx::encode_ktx2_rgba32f(&Cubemap::filled(1, Vec3::ONE));
     for k in [2usize, 3] {
         ktx[12 + 4 * k..16 + 4 * k].copy_from_slice(&100_000u32.to_le_bytes());
     }
@@ -607,7 +610,7 @@ fn absurd_sizes_are_refused_from_the_header() {
         ),
     ] {
         let start = std::time::Instant::now();
-        let e = environment::load(path).expect_err("too large").to_string();
+        let e = io::load(path).expect_err("too large").to_string();
         eprintln!("{e}");
         assert!(e.starts_with(&path.display().to_string()), "{e}");
         assert!(
@@ -615,7 +618,7 @@ fn absurd_sizes_are_refused_from_the_header() {
             "{e}"
         );
         assert!(
-            e.contains(&format!("limit is {} samples", environment::MAX_SAMPLES)),
+            e.contains(&format!("limit is {} samples", io::MAX_SAMPLES)),
             "{e}"
         );
         assert!(!e.contains('\n'));
@@ -630,11 +633,11 @@ fn absurd_sizes_are_refused_from_the_header() {
         b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100 +X 200\n",
     )
     .unwrap();
-    let e = environment::load(&hdr).expect_err("truncated").to_string();
+    let e = io::load(&hdr).expect_err("truncated").to_string();
     assert!(
         e.starts_with(&hdr.display().to_string()) && !e.contains("too large"),
         "{e}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
-    assert_eq!(environment::MAX_SAMPLES, (24u64 << 30) / 112);
+    assert_eq!(io::MAX_SAMPLES, (24u64 << 30) / 112);
 }

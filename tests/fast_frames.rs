@@ -7,8 +7,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use ambit::color::srgb8_to_linear;
 use ambit::compare::{compare, write_failure_images, Tolerance};
-use ambit::frame::{srgb8_to_linear, Frame};
+use ambit::frame::Frame;
 use ambit::reference::ReferenceOptions;
 use ambit::render::{FrameOptions, OutputNeeds, Renderer, ShaderSelection, TargetFormat};
 use ambit::scene::file::{load_scene, parse_scene};

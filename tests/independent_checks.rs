@@ -9,10 +9,12 @@ mod common;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-use ambit::lighting::environment::{self, Environment, Sample};
-use ambit::lighting::fit::{fibonacci_sphere, fit, FitOptions, LUMINANCE};
+use ambit::lighting::fit::{fit, FitOptions, LUMINANCE};
+use ambit::lighting::io;
 use ambit::lighting::irradiance::exact_irradiance;
+use ambit::lighting::util::fibonacci_sphere;
 use ambit::lighting::{AmbientKind, AmbientModel};
+use ambit::lighting::{Environment, Sample};
 use glam::{DVec3, Vec3};
 
 /// Radiance `a + b·(ω_x, ω_y, ω_z)`: red varies along x, green along y, blue along z.
@@ -155,7 +157,7 @@ fn face_dir() -> PathBuf {
 fn six_face_files_are_seen_at_their_axes() {
     assert!((own_face_weight() - 0.554_126).abs() < 1e-6);
     let dir = face_dir();
-    let cube = environment::load_face_folder(Path::new(&dir)).unwrap();
+    let cube = io::load_face_folder(Path::new(&dir)).unwrap();
     let env = Environment::from_cubemap(&cube);
     let axes = [
         DVec3::X,
@@ -187,7 +189,7 @@ fn six_face_files_are_seen_at_their_axes_on_the_gpu() {
     use ambit::render::irradiance::{read_cube, IrradianceFilter};
     use ambit::render::probe::AmbientProbe;
     let dir = face_dir();
-    let env = Environment::from_cubemap(&environment::load_face_folder(&dir).unwrap());
+    let env = Environment::from_cubemap(&io::load_face_folder(&dir).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
     let (width, height) = (130u32, 65u32);
     let (cube, probe) = common::with_gpu(|gpu| {
@@ -211,7 +213,7 @@ fn six_face_files_are_seen_at_their_axes_on_the_gpu() {
     }
     // u = 0.75 is +X, u = 0.25 is −X (conventions.md), v = 0.5 the horizon.
     for (f, i) in [(0usize, 97u32), (1, 32)] {
-        let dir = ambit::lighting::equirect::Equirect::pixel_dir_of(width, height, i, 32);
+        let dir = ambit::lighting::image::equirect::Equirect::pixel_dir_of(width, height, i, 32);
         let axis = if f == 0 { DVec3::X } else { -DVec3::X };
         assert!((dir - axis).length() < 1e-12, "{dir}");
         let got = probe.at(i, 32).truncate().as_dvec3();

@@ -4,14 +4,17 @@
 
 use std::f64::consts::PI;
 
-use ambit::lighting::cubemap::{self, Cubemap};
-use ambit::lighting::environment::{self, Environment, EnvironmentError, Procedural};
-use ambit::lighting::equirect::{self, Equirect};
-use ambit::lighting::fit::{self, fibonacci_sphere, CubemapMethod, FitOptions, Reference};
+use ambit::lighting::fit::nnls::nnls;
+use ambit::lighting::fit::{self, CubemapMethod, FitOptions, Reference};
+use ambit::lighting::image::cubemap::{self, Cubemap};
+use ambit::lighting::image::equirect::{self, Equirect};
+use ambit::lighting::image::resample;
+use ambit::lighting::io::{self, EnvironmentError};
 use ambit::lighting::irradiance::{self, exact_irradiance};
-use ambit::lighting::nnls::nnls;
 use ambit::lighting::sh;
+use ambit::lighting::util::fibonacci_sphere;
 use ambit::lighting::{AmbientKind, AmbientModel};
+use ambit::lighting::{Environment, Procedural};
 use glam::{DVec3, Vec3};
 
 const MODELS: [AmbientKind; 6] = [
@@ -424,7 +427,7 @@ fn equirect_mapping_follows_the_conventions() {
     }
     // Cube ↔ equirect resampling of a smooth function.
     let cube = Cubemap::from_fn(32, |d| Vec3::new(d.x as f32, d.y as f32, 1.0));
-    let eq = cube.to_equirect(64);
+    let eq = resample::cubemap_to_equirect(&cube, 64);
     assert_eq!((eq.width, eq.height), (64, 32));
     for j in 0..32 {
         for i in 0..64 {
@@ -432,7 +435,7 @@ fn equirect_mapping_follows_the_conventions() {
             assert!((eq.pixel(i, j).x as f64 - d.x).abs() < 0.01);
         }
     }
-    let back = eq.to_cubemap(8, 4);
+    let back = resample::equirect_to_cubemap(&eq, 8, 4);
     for t in back.texels() {
         assert!((t.value.y as f64 - t.dir.y).abs() < 0.02, "{t:?}");
     }
@@ -519,7 +522,7 @@ fn fit_result_serializes_with_the_scene_file_keys() {
         assert_eq!(h[k].as_array().unwrap().len(), 3);
     }
     let s = keys(AmbientKind::SixDirection);
-    for k in ambit::lighting::ambient::SIX_DIRECTION_KEYS {
+    for k in ambit::lighting::SIX_DIRECTION_KEYS {
         assert_eq!(s[k].as_array().unwrap().len(), 3, "{k}");
     }
     assert!(fit::fit(&env, AmbientKind::None, &opts).is_err());
@@ -536,7 +539,7 @@ fn bad_environment_files_fail_with_one_line_errors_naming_the_file() {
     image::DynamicImage::ImageRgb32F(image::Rgb32FImage::from_raw(4, 2, data).unwrap())
         .save(&path)
         .unwrap();
-    let err = environment::load(&path).unwrap_err();
+    let err = io::load(&path).unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, EnvironmentError::NonFinite { .. }), "{msg}");
     assert!(
@@ -546,17 +549,15 @@ fn bad_environment_files_fail_with_one_line_errors_naming_the_file() {
     // Garbage KTX, missing file, unknown extension.
     let ktx = dir.join("bad.ktx2");
     std::fs::write(&ktx, b"not a ktx").unwrap();
-    let msg = environment::load(&ktx).unwrap_err().to_string();
+    let msg = io::load(&ktx).unwrap_err().to_string();
     assert!(
         msg.contains("bad.ktx2") && msg.contains("identifier"),
         "{msg}"
     );
-    let msg = environment::load(&dir.join("missing.hdr"))
-        .unwrap_err()
-        .to_string();
+    let msg = io::load(&dir.join("missing.hdr")).unwrap_err().to_string();
     assert!(msg.contains("missing.hdr"), "{msg}");
     assert!(matches!(
-        environment::load(&dir.join("x.png")),
+        io::load(&dir.join("x.png")),
         Err(EnvironmentError::Extension { .. })
     ));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -577,7 +578,7 @@ fn six_face_images_load_in_vulkan_order() {
         paths.push(path);
     }
     let refs: [&std::path::Path; 6] = std::array::from_fn(|k| paths[k].as_path());
-    let loaded = environment::load_faces(refs).unwrap();
+    let loaded = io::load_faces(refs).unwrap();
     assert_eq!(loaded, cube);
     // A face of another size is an error naming that file.
     let small = dir.join("small.exr");
@@ -586,7 +587,7 @@ fn six_face_images_load_in_vulkan_order() {
         .unwrap();
     let mut bad = refs;
     bad[4] = &small;
-    let msg = environment::load_faces(bad).unwrap_err().to_string();
+    let msg = io::load_faces(bad).unwrap_err().to_string();
     assert!(msg.contains("small.exr") && msg.contains("2x2"), "{msg}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

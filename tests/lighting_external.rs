@@ -4,12 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
-use ambit::lighting::environment::{self, Environment};
-use ambit::lighting::equirect::Equirect;
 use ambit::lighting::fit::{self, CubemapMethod, FitOptions, Reference};
+use ambit::lighting::image::equirect::Equirect;
+use ambit::lighting::io;
 use ambit::lighting::irradiance;
 use ambit::lighting::sh::{self, Window};
 use ambit::lighting::AmbientKind;
+use ambit::lighting::Environment;
 use glam::DVec3;
 
 const PROBES: [(&str, &str); 5] = [
@@ -25,7 +26,7 @@ fn probulator() -> Option<PathBuf> {
 }
 
 fn load_probe(root: &Path, file: &str) -> (Equirect, Environment) {
-    let img = environment::load_equirect(&root.join(format!("probes/{file}.hdr"))).unwrap();
+    let img = io::load_equirect(&root.join(format!("probes/{file}.hdr"))).unwrap();
     assert_eq!((img.width, img.height), (256, 128));
     let env = Environment::from_equirect(&img);
     (img, env)
@@ -142,7 +143,7 @@ fn filament_cmgen_sh_of_lightroom_14b_matches_after_its_window() {
         return;
     };
     let dir = data.join("filament-cmgen-ibl/lightroom_14b");
-    let cube = environment::load_ktx(&dir.join("lightroom_14b_ibl.ktx")).unwrap();
+    let cube = io::load_ktx(&dir.join("lightroom_14b_ibl.ktx")).unwrap();
     assert_eq!(cube.size, 256);
     let theirs = read_cmgen_sh(&dir.join("sh.txt"));
     assert_eq!(theirs.len(), 9);
@@ -158,7 +159,7 @@ fn filament_cmgen_sh_of_lightroom_14b_matches_after_its_window() {
         let d = (ours[k] - theirs[m]).abs().max_element() / scale;
         eprintln!(
             "{}: ours {:.6} cmgen {:.6} (Δ {:.2e} of L00)",
-            ambit::lighting::ambient::SH_KEYS[k],
+            ambit::lighting::SH_KEYS[k],
             ours[k],
             theirs[m],
             d

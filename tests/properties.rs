@@ -205,7 +205,7 @@ proptest! {
             b.extend(v.to_le_bytes());
         }
         b.extend(tail);
-        let r = if kind == 0 { ambit::lighting::ktx::read_ktx1(&b) } else { ambit::lighting::ktx::read_ktx2(&b) };
+        let r = if kind == 0 { ambit::lighting::io::ktx::read_ktx1(&b) } else { ambit::lighting::io::ktx::read_ktx2(&b) };
         match r {
             Ok(c) => {
                 prop_assert!(c.size >= 1);
@@ -213,7 +213,10 @@ proptest! {
                     prop_assert_eq!(f.len(), (c.size * c.size) as usize);
                 }
             }
-            Err(e) => prop_assert!(!e.contains('\n') && !e.is_empty()),
+            Err(e) => {
+                let e = e.to_string();
+                prop_assert!(!e.contains('\n') && !e.is_empty())
+            }
         }
     }
 
@@ -245,7 +248,7 @@ proptest! {
             std::fs::write(&p, bytes).unwrap();
             p
         };
-        match ambit::lighting::environment::load(&path) {
+        match ambit::lighting::io::load(&path) {
             Ok(img) => {
                 let env = img.environment();
                 prop_assert!(!env.is_empty());

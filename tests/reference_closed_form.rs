@@ -498,7 +498,7 @@ fn a_triangle_crossing_the_near_plane_is_clipped_not_wrapped() {
 fn filtered_cubemap_of_no_environment_is_a_clear_error() {
     let mut s = pixel_view(Vec::new());
     s.ambient = Ambient::FilteredCubemap {
-        environment: Arc::new(ambit::lighting::environment::Environment::default()),
+        environment: Arc::new(ambit::lighting::Environment::default()),
         resolution: 8,
     };
     let err = render(&s, &ReferenceOptions::default()).unwrap_err();

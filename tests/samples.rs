@@ -110,7 +110,7 @@ fn from_raw_names_a_missing_feature() {
 #[test]
 fn a_wrong_declared_state_is_caught_by_the_recorder() {
     common::with_gpu(|gpu| {
-        let black = ambit::lighting::cubemap::Cubemap {
+        let black = ambit::lighting::image::cubemap::Cubemap {
             size: 1,
             faces: std::array::from_fn(|_| vec![glam::Vec3::ZERO]),
         };

@@ -279,7 +279,7 @@ fn sh_and_six_direction_ambients_parse_in_lecture_order() {
         (diag - Vec3::new(0.65, 0.75, 0.75)).abs().max_element() < 1e-6,
         "{diag}"
     );
-    let keys = ambit::lighting::ambient::SIX_DIRECTION_KEYS;
+    let keys = ambit::lighting::SIX_DIRECTION_KEYS;
     let six: String = keys
         .iter()
         .enumerate()

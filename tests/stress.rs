@@ -15,10 +15,10 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use ambit::frame::Frame;
-use ambit::lighting::cubemap::{self, Cubemap};
-use ambit::lighting::environment::{Environment, Procedural};
 use ambit::lighting::fit::{fit, FitOptions};
+use ambit::lighting::image::cubemap::{self, Cubemap};
 use ambit::lighting::{AmbientKind, AmbientModel};
+use ambit::lighting::{Environment, Procedural};
 use ambit::render::irradiance::{read_cube, FilterMode, IrradianceFilter};
 use ambit::render::probe::AmbientProbe;
 use ambit::render::{FrameOptions, Renderer, ShaderSelection, TargetFormat};
@@ -637,7 +637,7 @@ preset = "lecture"
 
 /// Unit normal of probe pixel (i, j) of a `w × w/2` equirect.
 fn probe_dir(i: u32, j: u32, w: u32) -> DVec3 {
-    ambit::lighting::equirect::Equirect::pixel_dir_of(w, w / 2, i, j)
+    ambit::lighting::image::equirect::Equirect::pixel_dir_of(w, w / 2, i, j)
 }
 
 /// SH ringing over the whole sphere, and the cubemap model across seams and near corners,

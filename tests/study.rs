@@ -162,7 +162,7 @@ fn cmgen_window_reproduces_filaments_factors_for_lightroom_14b() {
         return;
     };
     let path = data.join("filament-cmgen-ibl/lightroom_14b/lightroom_14b_ibl.ktx");
-    let cube = ambit::lighting::environment::load_ktx(&path).unwrap();
+    let cube = ambit::lighting::io::load_ktx(&path).unwrap();
     let l = sh::project(&Environment::from_cubemap(&cube));
     let w = sh::cmgen_window(&l);
     // cmgen scaled band 1 by 0.9604 and band 2 by 0.8498 (shared/data/README.md).
@@ -208,7 +208,7 @@ fn cmgen_window_keeps_a_ringing_sun_non_negative() {
 fn auto_in_a_scene_file_and_on_the_command_line() {
     let dir = temp_dir("auto");
     // A sky/ground equirect, written as OpenEXR.
-    let img = ambit::lighting::equirect::Equirect::from_fn(64, 32, |d| {
+    let img = ambit::lighting::image::equirect::Equirect::from_fn(64, 32, |d| {
         if d.y > 0.0 {
             Vec3::new(0.5, 0.7, 1.0)
         } else {
@@ -373,7 +373,7 @@ fn quick_study_agrees_with_ambient_fit_and_writes_its_outputs() {
         if r["setting"] == "none" {
             assert_eq!(r["rel_rmse"].as_f64().unwrap(), 1.0);
         }
-        let setting = Setting::from_name(r["setting"].as_str().unwrap()).unwrap();
+        let setting = r["setting"].as_str().unwrap().parse::<Setting>().unwrap();
         assert_eq!(r["model"], setting.kind().name());
         assert_eq!(r["bytes"].as_u64().unwrap(), setting.bytes());
     }
@@ -398,10 +398,9 @@ fn quick_study_agrees_with_ambient_fit_and_writes_its_outputs() {
     // One implementation: the study's accuracy equals `fit`'s report on the same environment.
     if let Some(data) = &data {
         let name = envs[0]["name"].as_str().unwrap();
-        let env =
-            ambit::lighting::environment::load(&data.join(format!("probulator/probes/{name}.hdr")))
-                .unwrap()
-                .environment();
+        let env = ambit::lighting::io::load(&data.join(format!("probulator/probes/{name}.hdr")))
+            .unwrap()
+            .environment();
         for (setting, kind) in [
             ("constant", AmbientKind::Constant),
             ("sh9", AmbientKind::Sh9),
@@ -513,7 +512,7 @@ fn baked_model_costs_equal_the_shaders_reachable_instructions() {
 #[test]
 fn probe_strips_are_labelled_and_stacked() {
     let dir = temp_dir("strips");
-    let img = ambit::lighting::equirect::Equirect::from_fn(32, 16, |d| {
+    let img = ambit::lighting::image::equirect::Equirect::from_fn(32, 16, |d| {
         Vec3::new(0.2, 0.25, 0.3) * (1.0 + d.y as f32)
     });
     ambit::frame::Frame {

@@ -9,11 +9,11 @@ use clap::Subcommand;
 
 use ambit::frame::Frame;
 use ambit::lighting::auto::{self, CostTable};
-use ambit::lighting::environment::Environment;
-use ambit::lighting::equirect::Equirect;
 use ambit::lighting::fit::{fit, CubemapMethod, FitOptions, FitReport, FitResult};
+use ambit::lighting::image::equirect::Equirect;
 use ambit::lighting::sh::Window;
 use ambit::lighting::AmbientKind;
+use ambit::lighting::Environment;
 use ambit::render::irradiance::IrradianceFilter;
 use ambit::render::probe::AmbientProbe;
 use ambit::scene::Ambient;
@@ -175,7 +175,7 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
 }
 
 fn parse_model(name: &str) -> Result<AmbientKind> {
-    match AmbientKind::from_name(name) {
+    match name.parse::<AmbientKind>().ok() {
         Some(AmbientKind::None) | None => bail!(
             "--model {name}: expected constant, hemispheric, sh4, sh9, cubemap or six_direction"
         ),
@@ -184,7 +184,7 @@ fn parse_model(name: &str) -> Result<AmbientKind> {
 }
 
 fn load_environment(path: &Path) -> Result<Environment> {
-    Ok(ambit::lighting::environment::load(path)?.into_environment())
+    Ok(ambit::lighting::io::load(path)?.into_environment())
 }
 
 fn check_resolution(resolution: u32) -> Result<()> {

@@ -4,22 +4,23 @@
 //!
 //! Cost is either **measured** (a `study.json` written by `ambit study` on this device: the
 //! median GPU time of the forward pass at 1920×1080) or **static**: the weighted SPIR-V
-//! instruction count of the model's term in the specialised fragment shader
+//! instruction count of the model's term in the specialized fragment shader
 //! ([`MODEL_STATIC_COST`], baked by `build.rs` with `vk::spirv_cost`). Candidates whose cost
 //! cannot be told apart from the cheapest's (measured: 95% intervals overlap; static: equal,
 //! as every cubemap face size has the same shader) are ranked by bytes, then error.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::lighting::ambient::{AmbientKind, AmbientModel};
 use crate::lighting::environment::Environment;
 use crate::lighting::fit::{self, CubemapMethod, FitError, FitOptions, FitReport, Reference};
 use crate::lighting::pyramid::Pyramid;
 use crate::lighting::sh;
+use crate::lighting::{AmbientKind, AmbientModel};
 
 mod baked {
     include!(concat!(env!("OUT_DIR"), "/ambient_costs.rs"));
@@ -29,13 +30,19 @@ pub use baked::MODEL_STATIC_COST;
 /// One way to approximate `l_A`: a model and the options it is fitted with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Setting {
+    /// No ambient term.
     None,
+    /// The mean radiance.
     Constant,
+    /// The hemispheric least-squares fit.
     Hemispheric,
+    /// SH l ≤ 1, unwindowed.
     Sh4,
+    /// SH l ≤ 2, unwindowed.
     Sh9,
     /// SH9 windowed as Filament's cmgen does by default ([`sh::cmgen_window`]).
     Sh9Cmgen,
+    /// The six-direction NNLS fit.
     SixDirection,
     /// The exact irradiance cubemap of this face size.
     Cubemap(u32),
@@ -71,7 +78,8 @@ impl Setting {
             .collect()
     }
 
-    /// The name in reports and JSON (`sh9_cmgen`, `cubemap_16`, `cubemap_16_from_sh9`).
+    /// The name in reports and JSON (`sh9_cmgen`, `cubemap_16`, `cubemap_16_from_sh9`), also
+    /// its [`Display`](std::fmt::Display); parsed back by [`FromStr`](std::str::FromStr).
     pub fn name(&self) -> String {
         match self {
             Setting::Sh9Cmgen => "sh9_cmgen".into(),
@@ -79,14 +87,6 @@ impl Setting {
             Setting::CubemapFromSh9(r) => format!("cubemap_{r}_from_sh9"),
             other => other.kind().name().into(),
         }
-    }
-
-    /// Parses [`Setting::name`].
-    pub fn from_name(name: &str) -> Option<Setting> {
-        Self::study()
-            .into_iter()
-            .chain((1..=256).flat_map(|r| [Setting::Cubemap(r), Setting::CubemapFromSh9(r)]))
-            .find(|s| s.name() == name)
     }
 
     /// The scene-file model name.
@@ -151,6 +151,24 @@ impl std::fmt::Display for Setting {
     }
 }
 
+/// A setting name that is none of [`Setting::study`]'s, nor a cubemap of face size 1..=256.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown setting `{0}` (e.g. sh9, sh9_cmgen, cubemap_16, cubemap_16_from_sh9)")]
+pub struct UnknownSetting(pub String);
+
+impl std::str::FromStr for Setting {
+    type Err = UnknownSetting;
+
+    /// Parses [`Setting::name`].
+    fn from_str(name: &str) -> Result<Setting, UnknownSetting> {
+        Self::study()
+            .into_iter()
+            .chain((1..=256).flat_map(|r| [Setting::Cubemap(r), Setting::CubemapFromSh9(r)]))
+            .find(|s| s.name() == name)
+            .ok_or_else(|| UnknownSetting(name.to_owned()))
+    }
+}
+
 /// A measured cost: the median and its 95% interval, ms.
 pub type Measured = (f64, (f64, f64));
 
@@ -161,8 +179,11 @@ pub enum CostTable {
     Static,
     /// Measured by `ambit study`: per setting name, the median and its 95% interval, ms.
     Measured {
+        /// The `study.json` read.
         file: PathBuf,
+        /// The device it was measured on.
         device: String,
+        /// Per setting name, the median and its 95% interval, ms.
         ms: BTreeMap<String, Measured>,
     },
 }
@@ -170,10 +191,22 @@ pub enum CostTable {
 /// A costs file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum CostsError {
+    /// The file cannot be read or is not a `study.json`.
     #[error("{path}: {reason}")]
-    Unreadable { path: PathBuf, reason: String },
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// An auto candidate has no measurement in it.
     #[error("{path}: no measured frame time for setting `{setting}` (run `ambit study` without --quick, or drop the costs file to rank by static cost)")]
-    Missing { path: PathBuf, setting: String },
+    Missing {
+        /// The file.
+        path: PathBuf,
+        /// The setting's name.
+        setting: String,
+    },
 }
 
 /// The JSON row fields that [`CostTable::load`] reads from a `study.json`.
@@ -273,16 +306,24 @@ impl CostTable {
 /// One candidate of an auto choice.
 #[derive(Clone, Debug, Serialize)]
 pub struct Candidate {
+    /// The setting.
     #[serde(serialize_with = "as_name")]
     pub setting: Setting,
     /// The scene-file model name.
     pub model: &'static str,
+    /// Its [`FitReport::relative_rmse`].
     pub rel_rmse: f64,
+    /// Its [`FitReport::max_error`].
     pub max_error: f64,
+    /// Its [`FitReport::min_value`].
     pub min_value: f64,
+    /// Its cost ([`CostTable::cost`]).
     pub cost: f64,
+    /// Its GPU bytes ([`Setting::bytes`]).
     pub bytes: u64,
+    /// Whether `rel_rmse` is within the budget.
     pub within_budget: bool,
+    /// The fitted model.
     #[serde(skip)]
     pub fitted: AmbientModel,
 }
@@ -299,12 +340,15 @@ pub struct AutoChoice {
     /// The winning setting's name.
     #[serde(serialize_with = "as_name")]
     pub setting: Setting,
+    /// The budget of relative RMSE.
     pub max_error_budget: f64,
+    /// Where the costs came from ([`CostTable::describe`]).
     pub cost_source: String,
     /// The cheapest candidate within budget, and those whose cost cannot be told apart from
     /// it (the winner is the one of these with the fewest bytes).
     #[serde(serialize_with = "as_names")]
     pub cheapest: Vec<Setting>,
+    /// Every candidate, fitted and reported, in [`Setting::candidates`] order.
     pub candidates: Vec<Candidate>,
 }
 
@@ -359,14 +403,20 @@ impl AutoChoice {
 /// `model = "auto"` failed.
 #[derive(Debug, thiserror::Error)]
 pub enum AutoError {
+    /// The budget is not a positive finite number.
     #[error("max_error must be a positive finite number (got {0})")]
     BadBudget(f64),
+    /// No candidate is within the budget.
     #[error("no model reaches relative RMSE {budget}: the best is {best} with {error:.6}")]
     Unreachable {
+        /// The budget.
         budget: f64,
+        /// The setting with the lowest error.
         best: String,
+        /// Its relative RMSE.
         error: f64,
     },
+    /// A candidate's fit failed.
     #[error(transparent)]
     Fit(#[from] FitError),
 }
@@ -470,9 +520,16 @@ mod tests {
     #[test]
     fn setting_names_round_trip_and_bytes_follow_the_gpu_layout() {
         for s in Setting::study() {
-            assert_eq!(Setting::from_name(&s.name()), Some(s));
+            assert_eq!(s.name().parse::<Setting>(), Ok(s));
         }
-        assert_eq!(Setting::from_name("cubemap_0"), None);
+        assert_eq!(
+            "cubemap_256_from_sh9".parse::<Setting>(),
+            Ok(Setting::CubemapFromSh9(256))
+        );
+        assert_eq!(
+            "cubemap_0".parse::<Setting>(),
+            Err(UnknownSetting("cubemap_0".into()))
+        );
         assert_eq!(Setting::Cubemap(16).bytes(), 6 * 256 * 16);
         assert_eq!(Setting::Sh9Cmgen.bytes(), 144);
         // One std140 vec4 per colour or direction (hemispheric: sky, ground, direction).

@@ -2,7 +2,7 @@
 //! reference of the GPU compute shader).
 //!
 //! The formula, shared with the GPU filter: for an output texel with centre direction `n`
-//! (unit, [`crate::lighting::cubemap::texel_dir`]),
+//! (unit, [`crate::lighting::image::cubemap::texel_dir`]),
 //!
 //! ```text
 //! l_A(n) = E(n)/π = (1/π) · Σ_samples L(ω) · max(0, n·ω) · dΩ(ω)
@@ -24,10 +24,11 @@ use std::f64::consts::PI;
 
 use glam::{DVec3, Vec3};
 
-use crate::lighting::cubemap::{self, Cubemap};
 use crate::lighting::environment::Environment;
+use crate::lighting::image::cubemap::{self, Cubemap};
 use crate::lighting::pyramid::Pyramid;
 use crate::lighting::sh;
+use crate::lighting::util::parallel_map;
 
 /// `E(n)/π` at unit normal `n`: the exact quadrature over the environment's samples (f64).
 pub fn exact_irradiance(env: &Environment, n: DVec3) -> DVec3 {
@@ -79,33 +80,6 @@ pub fn cube_texel_dirs(resolution: u32) -> Vec<DVec3> {
             })
         })
         .collect()
-}
-
-/// Maps `f` over `items` on up to `available_parallelism` scoped threads, keeping order.
-pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(items.len().max(1));
-    if threads <= 1 {
-        return items.iter().map(&f).collect();
-    }
-    let chunk = items.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| {
-                let f = &f;
-                scope.spawn(move || part.iter().map(f).collect::<Vec<R>>())
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| match h.join() {
-                Ok(v) => v,
-                Err(panic) => std::panic::resume_unwind(panic),
-            })
-            .collect()
-    })
 }
 
 /// The exact irradiance cubemap (`E/π` per texel, module formula) of face size `resolution`.

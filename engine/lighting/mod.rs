@@ -1,32 +1,62 @@
 //! Ambient lighting: the models, environments, SH projection, cubemap filtering and fitting.
 //! Pure CPU code: no `ash`, no `unsafe`.
 //!
-//! - [`ambient`]: the lecture's models `l_A(n)` and their evaluation.
-//! - [`cubemap`], [`equirect`]: environment images, their mappings and sampling.
-//! - [`ktx`]: KTX 1/2 cubemap readers; [`rgbe`]: a fast Radiance `.hdr` decoder;
-//!   [`environment`]: loading, procedural environments and the sample-set form every
-//!   projection works on.
+//! # Map
+//! At this root, the types most callers touch: [`AmbientModel`] and [`AmbientKind`] (with the
+//! scene file's names and keys, [`SIX_DIRECTION_KEYS`], [`SH_KEYS`]), [`Environment`] (with its
+//! [`Sample`]s) and [`Procedural`] environments. Function families stay in their modules:
+//! - [`util`]: the parallel map and the Fibonacci sphere everything above shares.
+//! - [`image`]: cubemaps and equirects, their mappings and sampling; conversions between them
+//!   in [`image::resample`].
+//! - [`io`]: loading environment images from files ([`io::load`]), the KTX and RGBE decoders.
 //! - [`sh`]: real SH l ≤ 2, projection, windows, the lecture's coefficients.
-//! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference);
-//!   [`pyramid`]: the environment's energy-preserving downsampling pyramid behind both, and
-//!   the bounded-error cut the GPU filter sums.
-//! - [`nnls`], [`mod@fit`]: fitting each model to an environment, and fit reports.
+//! - [`pyramid`]: the environment's energy-preserving downsampling pyramid, its exact and
+//!   bounded walks, and the bounded-error cut the GPU filter sums.
+//! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference).
+//! - [`mod@fit`]: fitting each model to an environment ([`fit::nnls`] for six-direction), and
+//!   fit reports.
 //! - [`auto`]: the study's settings, their costs, and `model = "auto"`.
+//!
+//! # Layers
+//! Dependencies run one way: a file imports only files of a lower layer (never one of its
+//! own layer or above), so there is no import circle. The list below is the rule itself:
+//! the `layers` unit test reads it and checks every `crate::lighting::…` and `super::…` path
+//! of every file against it (a `mod.rs` of a folder only declares and re-exports its files and
+//! counts as the highest of them). Lowest first:
+//!
+//! - layer 0: `util`
+//! - layer 1: `image/cubemap`, `image/equirect`, `io/rgbe`
+//! - layer 2: `image/resample`, `io/ktx`
+//! - layer 3: `environment`, `io/error`
+//! - layer 4: `io/load`, `procedural`, `sh`, `pyramid/build`
+//! - layer 5: `pyramid/cut`
+//! - layer 6: `pyramid/walk`
+//! - layer 7: `irradiance`
+//! - layer 8: `model`, `fit/nnls`
+//! - layer 9: `fit/models`
+//! - layer 10: `fit/report`
+//! - layer 11: `auto`
+//!
+//! Outside `lighting`, files here use only [`crate::color`], [`crate::timings`] and
+//! [`crate::stats`].
 #![forbid(unsafe_code)]
 
-pub mod ambient;
 pub mod auto;
-pub mod cubemap;
-pub mod environment;
-pub mod equirect;
+mod environment;
 pub mod fit;
+pub mod image;
+pub mod io;
 pub mod irradiance;
-pub mod ktx;
-pub mod nnls;
+mod model;
+mod procedural;
 pub mod pyramid;
-pub mod rgbe;
 pub mod sh;
+pub mod util;
 
-pub use ambient::{AmbientKind, AmbientModel};
-pub use environment::{Environment, EnvironmentError, Procedural};
-pub use fit::{fit, FitError, FitOptions, FitReport, FitResult};
+pub use environment::{Environment, Sample, SampleIter};
+pub use model::{AmbientKind, AmbientModel, UnknownAmbientKind, SH_KEYS, SIX_DIRECTION_KEYS};
+pub use procedural::Procedural;
+
+// Last: the layer check (and module_cycles.py) read a file only up to its first `cfg(test)`.
+#[cfg(test)]
+mod layers;

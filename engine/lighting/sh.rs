@@ -28,8 +28,8 @@ use std::f64::consts::PI;
 
 use glam::DVec3;
 
-use crate::lighting::ambient::AmbientModel;
 use crate::lighting::environment::Environment;
+use crate::lighting::util::fibonacci_sphere;
 
 /// Radiance SH coefficients `L_lm` (RGB), index `k = l(l+1) + m`.
 pub type ShCoeffs = [DVec3; 9];
@@ -140,17 +140,6 @@ pub fn lecture_coefficients(l: &ShCoeffs) -> [DVec3; 9] {
     [e(0), e(3), e(1), e(2), e(4), e(5), e(7), e(8), e(6)]
 }
 
-/// `AmbientModel::Sh9` from radiance coefficients.
-pub fn sh9_model(l: &ShCoeffs) -> AmbientModel {
-    AmbientModel::Sh9(lecture_coefficients(l).map(|c| c.as_vec3()))
-}
-
-/// `AmbientModel::Sh4` (bands 0 and 1) from radiance coefficients.
-pub fn sh4_model(l: &ShCoeffs) -> AmbientModel {
-    let c = lecture_coefficients(l);
-    AmbientModel::Sh4([c[0], c[1], c[2], c[3]].map(|c| c.as_vec3()))
-}
-
 /// `E(n)/π` of the l ≤ 2 radiance coefficients at unit normal `n` (unclamped), f64.
 pub fn irradiance_over_pi(l: &ShCoeffs, n: DVec3) -> DVec3 {
     let y = basis(n);
@@ -192,7 +181,7 @@ pub fn cmgen_window(l: &ShCoeffs) -> Window {
 /// sphere, smooth, so this finds its minimum to ~1e-12 of its scale.
 pub fn min_irradiance_over_pi(l: &ShCoeffs, channel: usize) -> f64 {
     let f = |n: DVec3| irradiance_over_pi(l, n)[channel];
-    let mut starts: Vec<(f64, DVec3)> = crate::lighting::fit::fibonacci_sphere(2000)
+    let mut starts: Vec<(f64, DVec3)> = fibonacci_sphere(2000)
         .into_iter()
         .map(|n| (f(n), n))
         .collect();
@@ -286,17 +275,6 @@ mod tests {
         // Spot values of the table.
         assert!((k[0] - 0.282095).abs() < 1e-6 && (k[1] - 0.488603).abs() < 1e-6);
         assert!((k[4] - 1.092548).abs() < 1e-6 && (k[6] - 0.315392).abs() < 1e-6);
-    }
-
-    #[test]
-    fn lecture_polynomial_equals_band_sum() {
-        let l: ShCoeffs = std::array::from_fn(|k| DVec3::new(k as f64 + 1.0, -(k as f64), 0.5));
-        let model = sh9_model(&l);
-        for n in [DVec3::X, DVec3::new(0.3, -0.5, 0.8).normalize(), -DVec3::Z] {
-            let a = irradiance_over_pi(&l, n);
-            let b = model.eval_unclamped(n.as_vec3()).as_dvec3();
-            assert!((a - b).abs().max_element() < 1e-5, "{a} {b}");
-        }
     }
 
     #[test]

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex};
 
-use crate::lighting::environment::Environment;
+use crate::lighting::Environment;
 use crate::scene::{Ambient, Mesh, Scene};
 
 /// Canonical copies of meshes and environments, by content. Safe to share between threads.

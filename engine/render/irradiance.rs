@@ -15,9 +15,9 @@ use bytemuck::{Pod, Zeroable};
 
 use super::readback::Readback;
 use super::shaders;
-use crate::lighting::cubemap::Cubemap;
-use crate::lighting::environment::{Environment, Sample};
+use crate::lighting::image::cubemap::Cubemap;
 use crate::lighting::pyramid::{Node, Pyramid};
+use crate::lighting::{Environment, Sample};
 use crate::vk::sync::ImageState;
 use crate::vk::{
     Buffer, DescriptorSet, DescriptorWrite, ExternalImage, ExternalState, Gpu, Image, ImageDesc,

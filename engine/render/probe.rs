@@ -11,7 +11,7 @@ use super::readback::Readback;
 use super::renderer::upload_cubemap;
 use super::shaders;
 use crate::frame::Frame;
-use crate::lighting::cubemap::Cubemap;
+use crate::lighting::image::cubemap::Cubemap;
 use crate::lighting::{AmbientKind, AmbientModel};
 use crate::vk::sync::ImageState;
 use crate::vk::{

@@ -151,7 +151,7 @@ pub fn half_srgb8_table() -> &'static [u8] {
     TABLE.get_or_init(|| {
         half_table()
             .iter()
-            .map(|&v| crate::frame::encode_srgb8(v))
+            .map(|&v| crate::color::encode_srgb8(v))
             .collect()
     })
 }

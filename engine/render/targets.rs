@@ -9,7 +9,8 @@ use glam::Vec4;
 
 use super::features::TargetFormat;
 use super::readback::{half_srgb8_table, half_table, Readback};
-use crate::frame::{srgb8_to_linear, DisplayImage, Frame};
+use crate::color::srgb8_to_linear;
+use crate::frame::{DisplayImage, Frame};
 use crate::vk::sync::ImageState;
 use crate::vk::{Gpu, Image, ImageDesc, Recorder, VkError};
 

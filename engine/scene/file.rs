@@ -347,10 +347,7 @@ impl AmbientSpec {
         add("ground", self.ground.is_some());
         add("direction", self.direction.is_some());
         add("coefficients", self.coefficients.is_some());
-        for (name, c) in crate::lighting::ambient::SIX_DIRECTION_KEYS
-            .iter()
-            .zip(self.six())
-        {
+        for (name, c) in crate::lighting::SIX_DIRECTION_KEYS.iter().zip(self.six()) {
             add(name, c.is_some());
         }
         add("preset", self.preset.is_some());
@@ -917,7 +914,7 @@ fn ambient_from_spec(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, SceneErro
     if spec.environment.is_some() || spec.model == "cubemap" {
         return ambient_from_environment(ctx, spec);
     }
-    let Some(kind) = AmbientKind::from_name(&spec.model) else {
+    let Some(kind) = spec.model.parse::<AmbientKind>().ok() else {
         let names: Vec<_> = AmbientKind::ALL.iter().map(|k| k.name()).collect();
         return Err(ctx.err(
             "ambient.model",
@@ -1003,7 +1000,7 @@ fn sh_coefficients<const N: usize>(ctx: &Ctx, spec: &AmbientSpec) -> Result<[Vec
 /// Six axis colours, or `preset = "lecture"` ([`AmbientModel::lecture_six_direction`]).
 fn six_direction(ctx: &Ctx, spec: &AmbientSpec) -> Result<AmbientModel, SceneError> {
     let six = spec.six();
-    let keys = crate::lighting::ambient::SIX_DIRECTION_KEYS;
+    let keys = crate::lighting::SIX_DIRECTION_KEYS;
     if let Some(preset) = &spec.preset {
         if preset != "lecture" {
             return Err(ctx.err(
@@ -1053,7 +1050,7 @@ fn ambient_auto(ctx: &Ctx, spec: &AmbientSpec) -> Result<(Ambient, auto::AutoCho
         None => auto::CostTable::Static,
     };
     let path = ctx.base_dir.join(file);
-    let env = crate::lighting::environment::load(&path)
+    let env = crate::lighting::io::load(&path)
         .map_err(|e| ctx.err("ambient.environment", e.to_string()))?
         .into_environment();
     let choice = auto::choose(&env, max_error, &costs)
@@ -1074,7 +1071,7 @@ fn ambient_auto(ctx: &Ctx, spec: &AmbientSpec) -> Result<(Ambient, auto::AutoCho
 /// with [`fit::fit_model`] and its default options. Relative paths resolve against
 /// `ctx.base_dir`.
 fn ambient_from_environment(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, SceneError> {
-    let Some(kind) = AmbientKind::from_name(&spec.model) else {
+    let Some(kind) = spec.model.parse::<AmbientKind>().ok() else {
         return Err(ctx.err(
             "ambient.model",
             format!("unknown ambient model \"{}\"", spec.model),
@@ -1100,7 +1097,7 @@ fn ambient_from_environment(ctx: &Ctx, spec: &AmbientSpec) -> Result<Ambient, Sc
         ));
     }
     let path = ctx.base_dir.join(file);
-    let env = crate::lighting::environment::load(&path)
+    let env = crate::lighting::io::load(&path)
         .map_err(|e| ctx.err("ambient.environment", e.to_string()))?
         .into_environment();
     if kind == AmbientKind::Cubemap {

@@ -111,7 +111,7 @@ pub enum Ambient {
     /// An irradiance cube to filter from an environment.
     FilteredCubemap {
         /// Environment radiance (samples with exact solid angles).
-        environment: Arc<crate::lighting::environment::Environment>,
+        environment: Arc<crate::lighting::Environment>,
         /// Face size of the irradiance cubemap, in texels.
         resolution: u32,
     },

@@ -8,8 +8,9 @@ use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
 
-use crate::lighting::cubemap::face_coords;
-use crate::lighting::environment::{self, box_filtered_cubemap, EnvironmentError};
+use crate::lighting::image::cubemap::face_coords;
+use crate::lighting::image::resample::box_filtered_cubemap;
+use crate::lighting::io::{self, EnvironmentError};
 use crate::lighting::{Environment, Procedural};
 
 /// One environment of a study.
@@ -92,7 +93,7 @@ pub fn probes(data_dir: &Path) -> Result<Vec<StudyEnvironment>, EnvironmentError
 
 /// An environment file (equirect `.hdr`/`.exr`, KTX cube), named by its file stem.
 pub fn from_file(path: &Path) -> Result<StudyEnvironment, EnvironmentError> {
-    let env = environment::load(path)?.into_environment();
+    let env = io::load(path)?.into_environment();
     Ok(StudyEnvironment {
         name: path
             .file_stem()

@@ -3,7 +3,7 @@
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
-use ambit::lighting::ktx;
+use ambit::lighting::io::ktx;
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(c) = ktx::read_ktx1(data) {
@@ -28,7 +28,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let path = dir.join(format!("input.{ext}"));
     std::fs::write(&path, data).expect("write the input");
-    match ambit::lighting::environment::load(&path) {
+    match ambit::lighting::io::load(&path) {
         Ok(img) => {
             let env = img.environment();
             assert!(env.samples.iter().all(|s| s.radiance.is_finite()));

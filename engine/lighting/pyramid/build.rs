@@ -1,67 +1,17 @@
-//! An energy-preserving downsampling pyramid of an environment, and the two ways irradiance is
-//! computed from it: exactly (a tree walk that refines only where the horizon cuts a cell) and
-//! approximately with a stated error bound (a *cut* of the pyramid, for the GPU filter).
-//!
-//! Cells are those of cubes of face size `R = 1, 2, 4, …, finest` (Vulkan face table,
-//! [`crate::lighting::cubemap`]); every sample of the environment (any set: equirect pixels,
-//! cube texels, procedural discs) belongs to the finest cell its direction falls in, and a cell
-//! of face size `R` is the union of its four children of face size `2R`. A cell `g` stores per
-//! channel `c`
-//!
-//! ```text
-//! M_gc = Σ_k L_kc ΔΩ_k ω_k     (first moment: the sum of radiance × solid angle × direction)
-//! P⁺_gc, P⁻_gc                 (Σ of the positive and of the negative L_kc ΔΩ_k)
-//! ```
-//!
-//! which merges exactly under union (energy, i.e. `Σ L ΔΩ`, is preserved at every level), plus
-//! the bounding cone of the cell (centre direction `a_g`, half-angle `r_g`, from its corners).
-//!
-//! **Exact irradiance** ([`Pyramid::irradiance`]): `E(n) = Σ_k L_k ΔΩ_k max(0, n·ω_k)`. For a cell
-//! wholly above the horizon of `n` (`n·a ≥ sin r`) every `max` is the identity, so its samples
-//! add `n·M` exactly; a cell wholly below (`n·a ≤ −sin r`) adds 0; only cells the horizon cuts
-//! are refined, down to the samples of the finest cells. The result is the brute-force sum up to
-//! rounding, at a cost of about the number of cells along one great circle per level plus the
-//! samples of the cut finest cells (for 8 M samples: ~30 k operations per normal instead of 8 M).
-//!
-//! **Cut** ([`Pyramid::cut`]): a set of nodes (cells of mixed levels, or single samples) that
-//! partition the samples, each evaluated as `max(0, n·M)` (sign-aware) with no refinement: the
-//! GPU filter's fast path. A node whose cell lies on one side of the horizon is again exact;
-//! one the horizon cuts errs by the Jensen gap of the clamped cosine, which is bounded by
-//!
-//! ```text
-//! 0 ≤ Σ w max(0, n·ω) − max(0, n·M) ≤ ½ Σ w |n·ω − n·μ| ≤ ½ P · min(sin r, √(1 − |μ|²))
-//! ```
-//!
-//! with `w = |L| ΔΩ`, `P = Σ w`, `μ = Σ w ω / P` (Cauchy–Schwarz with `Σ w |ω|² = P`). So at
-//! every normal the cut's error in `E/π` is at most `(1/π) Σ_{nodes the horizon cuts} e_g`,
-//! `e_g = ½ P_g min(sin r_g, s_g)`, [`Cut::bound_at`]. The cut starts at the level
-//! [`cut_level`] picks from the output face size and splits every node with `e_g > τ`, or with
-//! radiance of both signs, down to single samples where needed; `τ` is chosen so the bound is
-//! at most [`CUT_TOLERANCE`] of the environment's mean radiance (per channel, measured against
-//! the brute force in `tests/environment_scale.rs`).
+//! Building the pyramid (module docs of [`super`]): every sample into its finest cell, the
+//! cells' moments and bounding cones, coarser levels from their children.
 #![forbid(unsafe_code)]
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use glam::DVec3;
 
-use crate::lighting::cubemap;
 use crate::lighting::environment::{Environment, Sample};
-use crate::lighting::irradiance::parallel_map;
+use crate::lighting::image::cubemap;
+use crate::lighting::util::parallel_map;
 
 /// Largest finest face size: 6·256² = 393 k cells.
 pub const MAX_FINEST: u32 = 256;
-
-/// Target of the cut's error bound, relative to the mean radiance of each channel.
-pub const CUT_TOLERANCE: f64 = 1e-3;
-
-/// Above this many samples, [`Pyramid::irradiance_fit_many`] (fit reports, the six-direction
-/// and cubemap fits, the reference renderer's filter) takes the bounded walk instead of the
-/// exact one: 4 M, so a 2048×1024 equirect stays exact and a 4096×2048 one is fast.
-pub const EXACT_WALK_LIMIT: usize = 1 << 22;
-
-/// Output face size whose cut the bounded walk follows ([`Pyramid::irradiance_bounded`]).
-pub const WALK_RESOLUTION: u32 = 16;
 
 /// The merged moments of a cell.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -75,7 +25,8 @@ pub struct Moments {
 }
 
 impl Moments {
-    fn add(&mut self, o: &Moments) {
+    /// Merges the moments of another cell (the union of their samples).
+    pub(super) fn add(&mut self, o: &Moments) {
         for c in 0..3 {
             self.first[c] += o.first[c];
         }
@@ -84,12 +35,22 @@ impl Moments {
     }
 
     /// Adds one sample: direction `dir`, `L ΔΩ` per channel `weight`.
-    fn add_leaf(&mut self, dir: DVec3, weight: DVec3) {
+    pub(super) fn add_leaf(&mut self, dir: DVec3, weight: DVec3) {
         for c in 0..3 {
             self.first[c] += dir * weight[c];
         }
         self.positive += weight.max(DVec3::ZERO);
         self.negative += (-weight).max(DVec3::ZERO);
+    }
+
+    /// The cell's term of `E(n)` as one node (not divided by π): `s·max(0, s·n·M)` per
+    /// channel, `s` the channel's [`Moments::signs`]; exact when the cell lies on one side of
+    /// the horizon of `n`.
+    pub fn term(&self, n: DVec3) -> DVec3 {
+        let s = self.signs();
+        DVec3::from_array(std::array::from_fn(|c| {
+            s[c] * (s[c] * n.dot(self.first[c])).max(0.0)
+        }))
     }
 
     /// Whether no sample carries radiance.
@@ -107,7 +68,7 @@ impl Moments {
     }
 
     /// `e_g` per channel (module docs) for a cell of cone half-angle sine `sin_r`.
-    fn error_weight(&self, sin_r: f64) -> DVec3 {
+    pub(super) fn error_weight(&self, sin_r: f64) -> DVec3 {
         DVec3::from_array(std::array::from_fn(|c| {
             let p = self.positive[c] + self.negative[c];
             if p == 0.0 {
@@ -122,32 +83,32 @@ impl Moments {
 
 /// A cell of one level: its moments and bounding cone.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Cell {
-    moments: Moments,
-    axis: DVec3,
-    sin_r: f64,
+pub(super) struct Cell {
+    pub(super) moments: Moments,
+    pub(super) axis: DVec3,
+    pub(super) sin_r: f64,
 }
 
 /// One level: the cells of a cube of face size `size`, index `face·size² + j·size + i`.
 #[derive(Clone, Debug, PartialEq)]
-struct Level {
-    size: u32,
-    cells: Vec<Cell>,
+pub(super) struct Level {
+    pub(super) size: u32,
+    pub(super) cells: Vec<Cell>,
 }
 
 /// The pyramid of an environment (module docs). It refers to the environment's samples by
 /// index (4 bytes each) rather than copying them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pyramid<'e> {
-    env: &'e Environment,
+    pub(super) env: &'e Environment,
     /// Coarsest first: `levels[k].size = 2^k`.
-    levels: Vec<Level>,
+    pub(super) levels: Vec<Level>,
     /// The sample indices, grouped by finest cell.
-    leaves: Vec<u32>,
+    pub(super) leaves: Vec<u32>,
     /// `leaves[start[c]..start[c + 1]]` are the samples of finest cell `c`.
-    start: Vec<u32>,
+    pub(super) start: Vec<u32>,
     /// `Σ |L_c| ΔΩ` over the whole environment.
-    total: DVec3,
+    pub(super) total: DVec3,
 }
 
 /// The face size of the finest level for `samples` samples: the largest power of two with at
@@ -158,12 +119,6 @@ pub fn finest_size(samples: usize) -> u32 {
         r *= 2;
     }
     r
-}
-
-/// The level the cut starts from for an output cube of face size `resolution`: face size
-/// `4·resolution` rounded up to a power of two, at least 32, at most the finest level.
-pub fn cut_level(resolution: u32) -> u32 {
-    (4 * resolution.max(1)).next_power_of_two().max(32)
 }
 
 /// Finest cell of direction `d` for face size `size`.
@@ -177,7 +132,7 @@ fn cell_of(d: DVec3, size: u32) -> usize {
 
 /// The four cells of the next finer level inside cell `idx` of a level of face size `size`
 /// (index `face·size² + j·size + i`), in the order (0, 0), (1, 0), (0, 1), (1, 1).
-fn children(size: u32, idx: usize) -> [usize; 4] {
+pub(super) fn children(size: u32, idx: usize) -> [usize; 4] {
     let s = size as usize;
     let (face, j, i) = (idx / (s * s), idx / s % s, idx % s);
     let cs = 2 * s;
@@ -205,7 +160,7 @@ fn cone(size: u32, face: usize, i: u32, j: u32) -> (DVec3, f64) {
 
 impl<'e> Pyramid<'e> {
     /// The environment's samples in finest-level cell `idx`.
-    fn samples_of(&self, idx: usize) -> impl Iterator<Item = Sample> + '_ {
+    pub(super) fn samples_of(&self, idx: usize) -> impl Iterator<Item = Sample> + '_ {
         let range = self.start[idx] as usize..self.start[idx + 1] as usize;
         self.leaves[range]
             .iter()
@@ -227,7 +182,7 @@ impl<'e> Pyramid<'e> {
         let t = crate::timings::phase("  pyramid: cells and moments");
         let threads = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
-            .min(env.len().div_ceil(crate::lighting::environment::PART))
+            .min(env.len().div_ceil(Environment::PART))
             .max(1);
         let per = env.len().div_ceil(threads).max(1);
         let mut owner = vec![0u32; env.len()];
@@ -375,223 +330,6 @@ impl<'e> Pyramid<'e> {
         }
         m
     }
-
-    /// Exact `E(n)/π` at unit normal `n` (module docs): equal to the brute-force sum over the
-    /// samples up to rounding.
-    pub fn irradiance(&self, n: DVec3) -> DVec3 {
-        let mut acc = DVec3::ZERO;
-        let mut stack: Vec<(usize, usize)> = (0..6).map(|c| (0, c)).collect();
-        let last = self.levels.len() - 1;
-        while let Some((level, idx)) = stack.pop() {
-            let l = &self.levels[level];
-            let cell = &l.cells[idx];
-            if cell.moments.is_empty() {
-                continue;
-            }
-            let d = n.dot(cell.axis);
-            if d <= -cell.sin_r {
-                // Wholly below the horizon: adds nothing.
-            } else if d >= cell.sin_r {
-                let f = &cell.moments.first;
-                acc += DVec3::new(n.dot(f[0]), n.dot(f[1]), n.dot(f[2]));
-            } else if level == last {
-                for s in self.samples_of(idx) {
-                    let c = n.dot(s.dir);
-                    if c > 0.0 {
-                        acc += s.radiance * s.solid_angle * c;
-                    }
-                }
-            } else {
-                for child in children(l.size, idx) {
-                    stack.push((level + 1, child));
-                }
-            }
-        }
-        acc / std::f64::consts::PI
-    }
-
-    /// [`Pyramid::irradiance`] at many normals, in parallel.
-    pub fn irradiance_many(&self, normals: &[DVec3]) -> Vec<DVec3> {
-        let _t = crate::timings::phase("pyramid irradiance");
-        parallel_map(normals, |&n| self.irradiance(n))
-    }
-
-    /// `E(n)/π` as [`Pyramid::cut`]`(WALK_RESOLUTION)` gives it, and that cut's bound
-    /// ([`Cut::bound_at`]), without building the cut: the exact walk, except that a cell the
-    /// horizon cuts is taken as its node term (`max(0, n·M)`, error ≤ `e_g/π`) once it is at or
-    /// below the cut's start level and the cut would keep it whole. Cells on one side of the
-    /// horizon add what the cut's nodes inside them add (exactly, both ways), so the value is
-    /// the cut's up to rounding: the same bound, ≤ [`CUT_TOLERANCE`] of the mean radiance.
-    /// Returns `(value, bound)`.
-    pub fn irradiance_bounded(&self, n: DVec3) -> (DVec3, DVec3) {
-        let start_size = cut_level(WALK_RESOLUTION).min(self.finest());
-        let start_level = start_size.trailing_zeros() as usize;
-        let tau = self.cut_threshold(start_size);
-        let (mut acc, mut bound) = (DVec3::ZERO, DVec3::ZERO);
-        let mut stack: Vec<(usize, usize)> = (0..6).map(|c| (0, c)).collect();
-        let last = self.levels.len() - 1;
-        while let Some((level, idx)) = stack.pop() {
-            let l = &self.levels[level];
-            let cell = &l.cells[idx];
-            let m = &cell.moments;
-            if m.is_empty() {
-                continue;
-            }
-            let d = n.dot(cell.axis);
-            if d <= -cell.sin_r {
-                continue;
-            }
-            if d >= cell.sin_r {
-                let f = &m.first;
-                acc += DVec3::new(n.dot(f[0]), n.dot(f[1]), n.dot(f[2]));
-                continue;
-            }
-            if level >= start_level {
-                let e = m.error_weight(cell.sin_r);
-                let signs = m.signs();
-                if (0..3).all(|c| e[c] <= tau[c]) && signs.iter().all(|&s| s != 0.0) {
-                    acc += DVec3::from_array(std::array::from_fn(|c| {
-                        signs[c] * (signs[c] * n.dot(m.first[c])).max(0.0)
-                    }));
-                    bound += e;
-                    continue;
-                }
-            }
-            if level == last {
-                for s in self.samples_of(idx) {
-                    let c = n.dot(s.dir);
-                    if c > 0.0 {
-                        acc += s.radiance * s.solid_angle * c;
-                    }
-                }
-            } else {
-                for child in children(l.size, idx) {
-                    stack.push((level + 1, child));
-                }
-            }
-        }
-        (acc / std::f64::consts::PI, bound / std::f64::consts::PI)
-    }
-
-    /// `E/π` at many normals for fitting and reports: [`Pyramid::irradiance_many`] (exact) up
-    /// to [`EXACT_WALK_LIMIT`] samples, the bounded walk above.
-    pub fn irradiance_fit_many(&self, normals: &[DVec3]) -> Vec<DVec3> {
-        if self.len() <= EXACT_WALK_LIMIT {
-            return self.irradiance_many(normals);
-        }
-        let _t = crate::timings::phase("pyramid bounded walk");
-        parallel_map(normals, |&n| self.irradiance_bounded(n).0)
-    }
-
-    /// The cut's split threshold per channel for a cut starting at face size `start_size`.
-    fn cut_threshold(&self, start_size: u32) -> DVec3 {
-        // A great circle meets at most about 8·R cells of a face-size-R cube (measured ≤ 6.2 R
-        // for R = 32..256); splitting adds at most the children of the split cells, so a
-        // threshold of ε·π·mean / (16·R) keeps the bound within ε·mean.
-        self.mean_abs_radiance()
-            * (CUT_TOLERANCE * std::f64::consts::PI / (16.0 * start_size as f64))
-    }
-
-    /// The cut for an output cube of face size `resolution` (module docs): starts at
-    /// [`cut_level`] (capped at the finest level) and splits nodes whose error weight exceeds
-    /// the per-channel threshold, or whose radiance has both signs.
-    pub fn cut(&self, resolution: u32) -> Cut {
-        let _t = crate::timings::phase("pyramid cut");
-        let start_size = cut_level(resolution).min(self.finest());
-        let start_level = start_size.trailing_zeros() as usize;
-        let tau = self.cut_threshold(start_size);
-        let mut nodes = Vec::new();
-        let last = self.levels.len() - 1;
-        let n0 = self.levels[start_level].cells.len();
-        let mut stack: Vec<(usize, usize)> = (0..n0).rev().map(|c| (start_level, c)).collect();
-        while let Some((level, idx)) = stack.pop() {
-            let l = &self.levels[level];
-            let cell = &l.cells[idx];
-            let m = &cell.moments;
-            if m.is_empty() {
-                continue;
-            }
-            let e = m.error_weight(cell.sin_r);
-            let fits = (0..3).all(|c| e[c] <= tau[c]) && m.signs().iter().all(|&s| s != 0.0);
-            if fits {
-                nodes.push(Node {
-                    moments: *m,
-                    axis: cell.axis,
-                    sin_r: cell.sin_r,
-                    error: e,
-                });
-            } else if level == last {
-                for s in self.samples_of(idx) {
-                    let mut lm = Moments::default();
-                    lm.add_leaf(s.dir, s.radiance * s.solid_angle);
-                    nodes.push(Node {
-                        moments: lm,
-                        axis: s.dir,
-                        sin_r: 0.0,
-                        error: DVec3::ZERO,
-                    });
-                }
-            } else {
-                for child in children(l.size, idx).into_iter().rev() {
-                    stack.push((level + 1, child));
-                }
-            }
-        }
-        Cut {
-            nodes,
-            level: start_size,
-            mean: self.mean_abs_radiance(),
-        }
-    }
-}
-
-/// One node of a [`Cut`]: a cell's (or a single sample's) moments and cone.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Node {
-    pub moments: Moments,
-    pub axis: DVec3,
-    /// Sine of the cone half-angle (0 for a single sample).
-    pub sin_r: f64,
-    /// `e_g` per channel (module docs).
-    pub error: DVec3,
-}
-
-impl Node {
-    /// This node's term of `E(n)` (not divided by π): `s·max(0, s·n·M)` per channel.
-    pub fn term(&self, n: DVec3) -> DVec3 {
-        let s = self.moments.signs();
-        DVec3::from_array(std::array::from_fn(|c| {
-            s[c] * (s[c] * n.dot(self.moments.first[c])).max(0.0)
-        }))
-    }
-}
-
-/// A cut of the pyramid: nodes that partition the samples (module docs).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Cut {
-    pub nodes: Vec<Node>,
-    /// Face size of the level the cut started from.
-    pub level: u32,
-    /// Mean `|radiance|` per channel of the environment.
-    pub mean: DVec3,
-}
-
-impl Cut {
-    /// `E(n)/π` as the cut gives it (the GPU filter's sum, in f64).
-    pub fn irradiance(&self, n: DVec3) -> DVec3 {
-        self.nodes.iter().map(|g| g.term(n)).sum::<DVec3>() / std::f64::consts::PI
-    }
-
-    /// The rigorous bound on `|cut − exact|` of `E/π` at unit normal `n`, per channel:
-    /// `(1/π) Σ e_g` over the nodes whose cone the horizon of `n` cuts.
-    pub fn bound_at(&self, n: DVec3) -> DVec3 {
-        self.nodes
-            .iter()
-            .filter(|g| n.dot(g.axis).abs() < g.sin_r)
-            .map(|g| g.error)
-            .sum::<DVec3>()
-            / std::f64::consts::PI
-    }
 }
 
 #[cfg(test)]
@@ -675,61 +413,12 @@ mod tests {
     }
 
     #[test]
-    fn the_bounded_walk_stays_within_its_bound_of_the_exact_value() {
-        use crate::lighting::environment::Procedural;
-        let env = Procedural::Sun {
-            sky: glam::Vec3::new(0.2, 0.3, 0.5),
-            sun: glam::Vec3::splat(500.0),
-            direction: glam::Vec3::new(0.3, 1.0, 0.2),
-            angular_radius: 0.05,
-        }
-        .environment(64);
-        let pyramid = Pyramid::new(&env);
-        let mean = pyramid.mean_abs_radiance();
-        // |value − exact| ≤ bound ≤ CUT_TOLERANCE · mean, up to rounding.
-        let within_bound = |n: DVec3, value: DVec3, bound: DVec3| {
-            let exact = pyramid.irradiance(n);
-            assert!(exact.min_element() > 0.0);
-            assert!(
-                ((value - exact).abs() - bound).max_element() <= 1e-12 * mean.max_element(),
-                "{n}: {value} vs {exact} ± {bound}"
-            );
-            assert!(
-                (bound - CUT_TOLERANCE * mean).max_element() <= 1e-12,
-                "{bound} vs {mean}"
-            );
-        };
-        for n in crate::lighting::fit::fibonacci_sphere(60) {
-            let (value, bound) = pyramid.irradiance_bounded(n);
-            within_bound(n, value, bound);
-        }
-        // The cut the GPU filter sums: within its own bound of the exact value at every
-        // normal, the bound within the tolerance and positive somewhere (the horizon cuts
-        // some nodes), with fewer nodes than samples.
-        for resolution in [4, 16] {
-            let cut = pyramid.cut(resolution);
-            assert!(cut.nodes.len() < env.len(), "{} nodes", cut.nodes.len());
-            let mut largest = 0.0f64;
-            for n in crate::lighting::fit::fibonacci_sphere(60) {
-                let bound = cut.bound_at(n);
-                within_bound(n, cut.irradiance(n), bound);
-                largest = largest.max(bound.max_element());
-            }
-            assert!(largest > 0.0);
-        }
-    }
-
-    #[test]
-    fn level_sizes_follow_their_rules() {
+    fn finest_sizes_follow_their_rule() {
         // The finest face size: the largest power of two r with 6 r² cells of ≥ 4 samples.
         for (samples, r) in [(1, 1), (95, 1), (96, 2), (383, 2), (384, 4), (1536, 8)] {
             assert_eq!(finest_size(samples), r, "{samples} samples");
         }
         assert_eq!(finest_size(usize::MAX / 64), MAX_FINEST);
-        // The cut's level: 4·resolution rounded up to a power of two, at least 32.
-        for (res, level) in [(1, 32), (8, 32), (9, 64), (16, 64), (20, 128), (64, 256)] {
-            assert_eq!(cut_level(res), level, "resolution {res}");
-        }
     }
 
     #[test]

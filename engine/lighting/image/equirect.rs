@@ -3,6 +3,7 @@
 //! `φ = 2πu − π`, `θ = πv` (from +Y), `dir = (sin θ sin φ, cos θ, −sin θ cos φ)`.
 //! So `u = 0.5` looks down −Z, `u = 0.75` down +X, row 0 is the zenith.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use std::f64::consts::PI;
 
@@ -11,8 +12,11 @@ use glam::{DVec3, Vec3};
 /// A lat-long float RGB image, row-major, row 0 at the zenith.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Equirect {
+    /// Width in pixels (the `φ` direction).
     pub width: u32,
+    /// Height in pixels (the `θ` direction, row 0 at the zenith).
     pub height: u32,
+    /// The `width × height` pixels, row-major.
     pub pixels: Vec<Vec3>,
 }
 
@@ -95,14 +99,6 @@ impl Equirect {
         };
         (1.0 - fy) * ((1.0 - fx) * at(x0, y0) + fx * at(x0 + 1, y0))
             + fy * ((1.0 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1))
-    }
-
-    /// Resamples into a cubemap of `size²` faces: each texel is the average of `k × k`
-    /// bilinear samples of this image at sub-texel centres, weighted by their exact solid
-    /// angles (`k = supersample`, at least 1). `k` of about `ceil(W / (4·size))` covers every
-    /// source pixel.
-    pub fn to_cubemap(&self, size: u32, supersample: u32) -> crate::lighting::cubemap::Cubemap {
-        crate::lighting::environment::box_filtered_cubemap(size, supersample, |d| self.sample(d))
     }
 
     /// Whether every stored value is finite; the first offending `(i, j)` otherwise.

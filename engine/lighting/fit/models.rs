@@ -1,50 +1,19 @@
-//! Fitting each ambient model to an environment, and measuring the fit.
-//!
-//! The target is the exact `E(n)/π` ([`exact_irradiance`]); a fit minimises the squared error
-//! of `l_A(n)` against it over the sphere of normals, solid-angle weighted (conventions.md):
-//! - constant: the mean of `E/π` over the sphere, which is the mean radiance (`c00` alone).
-//! - SH4 / SH9: projection ([`sh::project`]), which is that least-squares fit, then the
-//!   optional [`Window`] of [`FitOptions::window`].
-//! - hemispheric: `l_A = a + b (n·d)` with `a = (sky+ground)/2`, `b = (sky−ground)/2`, which
-//!   lies in SH bands 0 and 1, so the error splits by band: `a = c00` exactly, and with `g_c`
-//!   the band-1 vector `(c11, c1-1, c10)` of channel `c`, the band-1 error is
-//!   `(4π/3) Σ_c |g_c − b_c d|²`: a rank-one fit of the 3×3 matrix `G` (rows `g_c`, channels
-//!   equally weighted), so `d` is the dominant eigenvector of `GᵀG` and `b_c = g_c·d`; the sign
-//!   of `d` makes `Σ b_c ≥ 0` (sky is the brighter side); where the band-1 part vanishes
-//!   (`GᵀG`'s top eigenvalue ≤ 1e-30·(1 + |a*|²)) `d` is +Y. Non-negativity: with `d` fixed, each
-//!   channel minimises `3(a − a*)² + (b − b*)²` subject to `|b| ≤ a` (sky, ground ≥ 0), solved
-//!   exactly (interior, either edge `b = ±a`, or 0); `d` is not re-optimised under the
-//!   constraint.
-//! - six-direction: non-negative least squares ([`nnls`]) per channel over a quadrature of
-//!   normals: the texel centres of a cube of face size
-//!   [`FitOptions::six_direction_resolution`], each weighted by its exact solid angle.
-//! - cubemap: the exact irradiance cubemap ([`irradiance::irradiance_cubemap`]) or, with
-//!   [`CubemapMethod::FromSh9`], the (windowed) SH9 irradiance at each texel centre.
-//!
-//! Reports ([`FitReport`]) compare the model as the engine evaluates it
-//! ([`AmbientModel::eval`], clamped at 0) with the exact value on a fixed Fibonacci sphere of
-//! [`FitOptions::report_normals`] normals (2000 by default).
+//! The fit of each ambient model to an environment (the methods in the docs of [`super`]),
+//! with its options and errors.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
-use serde::ser::SerializeMap;
-use serde::{Deserialize, Serialize};
 
-use crate::lighting::ambient::{AmbientKind, AmbientModel, SIX_DIRECTION_KEYS};
-use crate::lighting::cubemap::{self, Cubemap};
+use super::nnls::{nnls, NnlsError};
 use crate::lighting::environment::Environment;
+use crate::lighting::image::cubemap;
 use crate::lighting::irradiance;
-use crate::lighting::nnls::{nnls, NnlsError};
 use crate::lighting::pyramid::Pyramid;
 use crate::lighting::sh::{self, Window};
-
-pub use crate::lighting::irradiance::exact_irradiance;
-
-/// Rec. 709 luminance weights used by [`FitReport::relative_rmse`].
-pub const LUMINANCE: [f64; 3] = [0.2126, 0.7152, 0.0722];
+use crate::lighting::{AmbientKind, AmbientModel};
 
 /// How the cubemap model is built.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -95,126 +64,6 @@ pub enum FitError {
     /// The six-direction NNLS failed.
     #[error("six-direction fit: {0}")]
     Nnls(#[from] NnlsError),
-}
-
-/// How well a model matches the exact `E/π` on the report normals.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FitReport {
-    /// `sqrt(Σ_n Σ_c w_c (l_A,c − E_c/π)² / Σ_n Σ_c w_c (E_c/π)²)`, `w` = [`LUMINANCE`]
-    /// (luminance-weighted per-channel errors, so channel errors cannot cancel).
-    pub relative_rmse: f64,
-    /// Largest absolute error of any channel at any normal, l_A units (radiance).
-    pub max_error: f64,
-    /// Smallest value of any channel of the *unclamped* model (negative: SH ringing).
-    pub min_value: f64,
-}
-
-/// A fitted model and its report. Serializes with the scene file's keys, plus `"error"`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FitResult {
-    /// The fitted model.
-    pub model: AmbientModel,
-    /// How well it fits.
-    pub report: FitReport,
-}
-
-/// The exact `E/π` at a fixed set of normals, computed once and shared between fits.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Reference {
-    /// Unit normals (Fibonacci sphere).
-    pub normals: Vec<DVec3>,
-    /// Exact `E/π` at each normal.
-    pub values: Vec<DVec3>,
-}
-
-impl Reference {
-    /// The exact irradiance of `env` on a Fibonacci sphere of `count` normals.
-    pub fn new(env: &Environment, count: usize) -> Reference {
-        let normals = fibonacci_sphere(count);
-        let values = irradiance::exact_irradiance_many(env, &normals);
-        Reference { normals, values }
-    }
-
-    /// [`Reference::new`] from the environment's already built pyramid (the same values up to
-    /// [`crate::lighting::pyramid::EXACT_WALK_LIMIT`] samples; the bounded walk above).
-    pub fn from_pyramid(pyramid: &Pyramid, count: usize) -> Reference {
-        let normals = fibonacci_sphere(count);
-        let values = pyramid.irradiance_fit_many(&normals);
-        Reference { normals, values }
-    }
-
-    /// The report of `model` against these values.
-    pub fn report(&self, model: &AmbientModel) -> FitReport {
-        let (mut num, mut den) = (0.0, 0.0);
-        let (mut max_error, mut min_value) = (0.0f64, f64::INFINITY);
-        for (n, exact) in self.normals.iter().zip(&self.values) {
-            let nf = n.as_vec3();
-            let got = model.eval(nf).as_dvec3();
-            let raw = model.eval_unclamped(nf).as_dvec3();
-            for c in 0..3 {
-                let e = got[c] - exact[c];
-                num += LUMINANCE[c] * e * e;
-                den += LUMINANCE[c] * exact[c] * exact[c];
-                max_error = max_error.max(e.abs());
-                min_value = min_value.min(raw[c]);
-            }
-        }
-        FitReport {
-            relative_rmse: if den > 0.0 {
-                (num / den).sqrt()
-            } else {
-                num.sqrt()
-            },
-            max_error,
-            min_value,
-        }
-    }
-}
-
-/// `count` unit vectors of a Fibonacci (golden-angle) spiral: point `k` at
-/// `z = 1 − (2k + 1)/count`, azimuth `k·π(3 − √5)`; each stands for `4π/count` steradians.
-pub fn fibonacci_sphere(count: usize) -> Vec<DVec3> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..count)
-        .map(|k| {
-            let z = 1.0 - (2.0 * k as f64 + 1.0) / count as f64;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let (s, c) = (golden * k as f64).sin_cos();
-            DVec3::new(r * c, r * s, z)
-        })
-        .collect()
-}
-
-/// Fits model `kind` to `env` and reports its error (module docs).
-pub fn fit(
-    env: &Environment,
-    kind: AmbientKind,
-    options: &FitOptions,
-) -> Result<FitResult, FitError> {
-    if env.is_empty() {
-        return Err(FitError::EmptyEnvironment);
-    }
-    // One pyramid serves the report and the fits that need exact irradiance.
-    let pyramid = Pyramid::new(env);
-    let reference = Reference::from_pyramid(&pyramid, options.report_normals);
-    let t = crate::timings::phase("fit model");
-    let model = fit_model_using(env, Some(&pyramid), kind, options)?;
-    t.end();
-    let _t = crate::timings::phase("fit report");
-    let report = reference.report(&model);
-    Ok(FitResult { model, report })
-}
-
-/// [`fit`] with a precomputed [`Reference`] (to fit many models to one environment).
-pub fn fit_with_reference(
-    env: &Environment,
-    kind: AmbientKind,
-    options: &FitOptions,
-    reference: &Reference,
-) -> Result<FitResult, FitError> {
-    let model = fit_model(env, kind, options)?;
-    let report = reference.report(&model);
-    Ok(FitResult { model, report })
 }
 
 /// Fits model `kind` to `env` without a report.
@@ -283,8 +132,8 @@ pub fn fit_model_using(
         AmbientKind::Constant => AmbientModel::Constant {
             color: env.mean_radiance().as_vec3(),
         },
-        AmbientKind::Sh4 => sh::sh4_model(&windowed),
-        AmbientKind::Sh9 => sh::sh9_model(&windowed),
+        AmbientKind::Sh4 => AmbientModel::sh4_from_radiance(&windowed),
+        AmbientKind::Sh9 => AmbientModel::sh9_from_radiance(&windowed),
         AmbientKind::Hemispheric => hemispheric(&radiance_sh),
         AmbientKind::SixDirection => six_direction_of(
             pyramid.expect("built above"),
@@ -437,84 +286,9 @@ pub fn six_direction_of(pyramid: &Pyramid, resolution: u32) -> Result<AmbientMod
     Ok(AmbientModel::SixDirection(colours))
 }
 
-fn rgb(v: Vec3) -> [f32; 3] {
-    v.to_array()
-}
-
-impl Serialize for FitResult {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut map = serializer.serialize_map(None)?;
-        map.serialize_entry("model", self.model.kind().name())?;
-        match &self.model {
-            AmbientModel::None => {}
-            AmbientModel::Constant { color } => map.serialize_entry("color", &rgb(*color))?,
-            AmbientModel::Hemispheric {
-                sky,
-                ground,
-                direction,
-            } => {
-                map.serialize_entry("sky", &rgb(*sky))?;
-                map.serialize_entry("ground", &rgb(*ground))?;
-                map.serialize_entry("direction", &rgb(*direction))?;
-            }
-            AmbientModel::Sh4(c) => {
-                map.serialize_entry("coefficients", &c.map(rgb))?;
-            }
-            AmbientModel::Sh9(c) => {
-                map.serialize_entry("coefficients", &c.map(rgb))?;
-            }
-            AmbientModel::Cubemap(cube) => map.serialize_entry("resolution", &cube.size)?,
-            AmbientModel::SixDirection(c) => {
-                for (key, v) in SIX_DIRECTION_KEYS.iter().zip(c) {
-                    map.serialize_entry(key, &rgb(*v))?;
-                }
-            }
-        }
-        map.serialize_entry("error", &self.report)?;
-        map.end()
-    }
-}
-
-/// The irradiance cubemap (`E/π` per texel) of a cubemap fit, if it is one. Its texels are
-/// not serialized: [`FitResult`] writes only `"resolution"` for the cubemap model.
-pub fn cubemap_of(result: &FitResult) -> Option<&Cubemap> {
-    match &result.model {
-        AmbientModel::Cubemap(c) => Some(c),
-        _ => None,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fibonacci_points_are_unit_evenly_spaced_in_z_and_uniform_on_the_sphere() {
-        let n = 500;
-        let p = fibonacci_sphere(n);
-        assert_eq!(p.len(), n);
-        for (k, d) in p.iter().enumerate() {
-            assert!((d.length() - 1.0).abs() < 1e-12);
-            // Equal-area bands: z_k = 1 − (2k + 1)/n.
-            let z = 1.0 - (2 * k + 1) as f64 / n as f64;
-            assert!((d.z - z).abs() < 1e-12, "point {k}: z {} vs {z}", d.z);
-            // Successive azimuths step by the golden angle, 137.50776405003785° (published).
-            let step = (137.507_764_050_037_85f64).to_radians() * k as f64;
-            let turn = (d.y.atan2(d.x) - step).rem_euclid(std::f64::consts::TAU);
-            assert!(
-                turn.min(std::f64::consts::TAU - turn) < 1e-9,
-                "point {k}: azimuth off by {turn}"
-            );
-        }
-        // Uniform on the sphere: mean direction ≈ 0, mean z² = 1/3 (here 1/3 − 1/(3n²)).
-        let mean = p.iter().sum::<DVec3>() / n as f64;
-        assert!(mean.length() < 5.0 / n as f64, "{mean}");
-        let z2 = p.iter().map(|d| d.z * d.z).sum::<f64>() / n as f64;
-        assert!(
-            (z2 - (1.0 / 3.0 - 1.0 / (3.0 * (n * n) as f64))).abs() < 1e-12,
-            "{z2}"
-        );
-    }
 
     #[test]
     fn a_hemispheric_fit_without_a_gradient_points_up() {

@@ -5,16 +5,69 @@
 //! starts). Values are bit-identical to the `image` crate's decoder, which [`decode`]'s caller
 //! uses for every other layout ([`Layout::Other`]).
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use glam::Vec3;
+
+/// Why a Radiance file in the common layout cannot be decoded (scanlines count from 0 at the
+/// top).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum RgbeError {
+    /// The header never ends.
+    #[error("header has no end (no empty line before the dimensions)")]
+    UnterminatedHeader,
+    /// The file ends before scanline `row` starts.
+    #[error("pixel data ends at scanline {row} of {height}")]
+    EndsAtScanline {
+        /// The scanline.
+        row: usize,
+        /// The image height.
+        height: usize,
+    },
+    /// The file ends inside scanline `row`.
+    #[error("pixel data ends inside scanline {row} of {height}")]
+    EndsInsideScanline {
+        /// The scanline.
+        row: usize,
+        /// The image height.
+        height: usize,
+    },
+    /// A scanline's marker states another width than the header's.
+    #[error("scanline {row} of {height} says it has {len} pixels, the image is {width} wide")]
+    ScanlineWidth {
+        /// The scanline.
+        row: usize,
+        /// The image height.
+        height: usize,
+        /// The width the scanline states.
+        len: usize,
+        /// The header's width.
+        width: usize,
+    },
+    /// A run of length 0 or one past the end of the scanline.
+    #[error("scanline {row} of {height}: bad run length {run} at pixel {x}")]
+    BadRun {
+        /// The scanline.
+        row: usize,
+        /// The image height.
+        height: usize,
+        /// The run byte.
+        run: u8,
+        /// The pixel the run starts at.
+        x: usize,
+    },
+}
 
 /// What the header says about the pixel data.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Layout {
     /// The common layout: `width × height` pixels from byte `data` on.
     Rle {
+        /// Pixels per scanline.
         width: u32,
+        /// Scanlines.
         height: u32,
+        /// Offset of the first scanline in the file.
         data: usize,
     },
     /// Anything else (other orientations, XYZE, flat or old-RLE scanlines): not handled here.
@@ -22,7 +75,7 @@ pub enum Layout {
 }
 
 /// Reads the header of `bytes` (module docs). Errors only for a header that cannot be valid.
-pub fn layout(bytes: &[u8]) -> Result<Layout, String> {
+pub fn layout(bytes: &[u8]) -> Result<Layout, RgbeError> {
     let mut pos = 0;
     let line = |pos: &mut usize| -> Option<&[u8]> {
         let rest = bytes.get(*pos..)?;
@@ -38,7 +91,7 @@ pub fn layout(bytes: &[u8]) -> Result<Layout, String> {
     }
     loop {
         let Some(l) = line(&mut pos) else {
-            return Err("header has no end (no empty line before the dimensions)".into());
+            return Err(RgbeError::UnterminatedHeader);
         };
         if l.is_empty() {
             break;
@@ -79,7 +132,7 @@ pub fn decode(
     width: u32,
     height: u32,
     data: usize,
-) -> Result<Option<Vec<Vec3>>, String> {
+) -> Result<Option<Vec<Vec3>>, RgbeError> {
     let (w, h) = (width as usize, height as usize);
     // Where each scanline starts: walk the runs without writing anything.
     let mut starts = Vec::with_capacity(h);
@@ -88,15 +141,18 @@ pub fn decode(
         starts.push(pos);
         let marker = bytes
             .get(pos..pos + 4)
-            .ok_or_else(|| format!("pixel data ends at scanline {j} of {h}"))?;
+            .ok_or(RgbeError::EndsAtScanline { row: j, height: h })?;
         if marker[0] != 2 || marker[1] != 2 || marker[2] & 0x80 != 0 {
             return Ok(None);
         }
         let len = ((marker[2] as usize) << 8) | marker[3] as usize;
         if len != w {
-            return Err(format!(
-                "scanline {j} of {h} says it has {len} pixels, the image is {w} wide"
-            ));
+            return Err(RgbeError::ScanlineWidth {
+                row: j,
+                height: h,
+                len,
+                width: w,
+            });
         }
         pos += 4;
         for _component in 0..4 {
@@ -104,23 +160,26 @@ pub fn decode(
             while x < w {
                 let &run = bytes
                     .get(pos)
-                    .ok_or_else(|| format!("pixel data ends inside scanline {j} of {h}"))?;
+                    .ok_or(RgbeError::EndsInsideScanline { row: j, height: h })?;
                 let (count, skip) = if run > 128 {
                     (run as usize - 128, 2)
                 } else {
                     (run as usize, 1 + run as usize)
                 };
                 if count == 0 || x + count > w {
-                    return Err(format!(
-                        "scanline {j} of {h}: bad run length {run} at pixel {x}"
-                    ));
+                    return Err(RgbeError::BadRun {
+                        row: j,
+                        height: h,
+                        run,
+                        x,
+                    });
                 }
                 x += count;
                 pos += skip;
             }
         }
         if pos > bytes.len() {
-            return Err(format!("pixel data ends inside scanline {j} of {h}"));
+            return Err(RgbeError::EndsInsideScanline { row: j, height: h });
         }
     }
     let mut pixels = vec![Vec3::ZERO; w * h];
@@ -261,13 +320,24 @@ mod tests {
         };
         let cut = &bytes[..bytes.len() - 3];
         let e = decode(cut, 64, 4, data).unwrap_err();
-        assert!(e.contains("scanline 3 of 4"), "{e}");
+        assert!(e.to_string().contains("scanline 3 of 4"), "{e}");
         let mut bad = bytes.clone();
         bad[data + 4] = 128 + 65; // a run of 65 in a 64-pixel line
         let e = decode(&bad, 64, 4, data).unwrap_err();
-        assert_eq!(e, "scanline 0 of 4: bad run length 193 at pixel 0");
+        assert_eq!(
+            e.to_string(),
+            "scanline 0 of 4: bad run length 193 at pixel 0"
+        );
         let e = decode(&bytes, 65, 4, data).unwrap_err();
-        assert!(e.contains("scanline 0 of 4 says it has 64 pixels"), "{e}");
+        assert_eq!(
+            e,
+            RgbeError::ScanlineWidth {
+                row: 0,
+                height: 4,
+                len: 64,
+                width: 65
+            }
+        );
     }
 
     #[test]
@@ -286,7 +356,10 @@ mod tests {
                 data: 29
             })
         );
-        assert!(layout(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n").is_err());
+        assert_eq!(
+            layout(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n"),
+            Err(RgbeError::UnterminatedHeader)
+        );
         // Flat scanlines (first bytes are not the 2, 2 marker).
         let flat = b"#?RADIANCE\n\n-Y 1 +X 8\n\x10\x10\x10\x80";
         let Layout::Rle {

@@ -8,13 +8,93 @@
 //!   `glInternalFormat = GL_R11F_G11F_B10F` (0x8C3A), as Filament's `cmgen` writes them. Faces
 //!   `+X..−Z`, top row first, each face and row padded to 4 bytes.
 //!
-//! Parsers take the file's bytes and return the reason of a failure as text; the caller adds
-//! the file name ([`crate::lighting::environment::EnvironmentError`]). Alpha is dropped.
+//! Parsers take the file's bytes and return the reason of a failure as a [`KtxError`]; the
+//! caller adds the file name ([`crate::lighting::io::EnvironmentError::Ktx`]). Alpha is
+//! dropped.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use glam::Vec3;
 
-use crate::lighting::cubemap::Cubemap;
+use crate::lighting::image::cubemap::Cubemap;
+
+/// Why a KTX file cannot be read as a cubemap.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum KtxError {
+    /// The file does not start with the identifier of `expected` (`"KTX 1"`, `"KTX 2"`, or
+    /// `"KTX"` for either).
+    #[error("not a {expected} file (bad identifier)")]
+    BadIdentifier {
+        /// The container looked for.
+        expected: &'static str,
+    },
+    /// The file ends before a field or the data it needs.
+    #[error("truncated: needs bytes {start}..{end} of {len}")]
+    Truncated {
+        /// First byte needed.
+        start: usize,
+        /// One past the last byte needed.
+        end: usize,
+        /// The file's length.
+        len: usize,
+    },
+    /// A KTX 1 endianness field that is neither order.
+    #[error("bad endianness field {0:#010x}")]
+    Endianness(u32),
+    /// A KTX 1 `glInternalFormat` other than `GL_R11F_G11F_B10F`.
+    #[error("unsupported glInternalFormat {0:#06x} (only GL_R11F_G11F_B10F, 0x8C3A)")]
+    GlFormat(u32),
+    /// A KTX 2 `vkFormat` outside the module's list.
+    #[error(
+        "unsupported vkFormat {0} (use R16G16B16A16_SFLOAT, R32G32B32A32_SFLOAT, \
+         B10G11R11_UFLOAT_PACK32 or their RGB variants)"
+    )]
+    VkFormat(u32),
+    /// A KTX 2 supercompression scheme other than none.
+    #[error("supercompression scheme {0} is not supported (only none)")]
+    Supercompression(u32),
+    /// The header does not describe one square cubemap.
+    #[error("not a square cubemap ({width}x{height}x{depth}, {faces} faces, {layers} layers)")]
+    NotSquareCube {
+        /// `pixelWidth`.
+        width: u32,
+        /// `pixelHeight`.
+        height: u32,
+        /// `pixelDepth`.
+        depth: u32,
+        /// `faceCount` (`numberOfFaces`).
+        faces: u32,
+        /// `layerCount` (`numberOfArrayElements`).
+        layers: u32,
+    },
+    /// A face larger than [`MAX_FACE_SIZE`].
+    #[error("face size {0} is larger than the {MAX_FACE_SIZE} texels supported")]
+    FaceTooLarge(u32),
+    /// Six faces of this size do not fit in memory's address space.
+    #[error("{0}x{0} faces are too large")]
+    FacesTooLarge(usize),
+    /// A KTX 1 mip 0 `imageSize` that is neither one face's size nor six faces'.
+    #[error("mip 0 imageSize {image_size} does not match {size}x{size} faces of 4-byte texels")]
+    ImageSize {
+        /// The `imageSize` field.
+        image_size: usize,
+        /// The face size.
+        size: usize,
+    },
+    /// A KTX 2 level 0 shorter than six faces.
+    #[error("level 0 holds {have} bytes, a {size}x{size} cube needs {need}")]
+    LevelTooShort {
+        /// `byteLength` of level 0.
+        have: u64,
+        /// The face size.
+        size: usize,
+        /// The bytes six faces need.
+        need: usize,
+    },
+    /// A KTX 2 level offset beyond the address space.
+    #[error("level offset {0} too large")]
+    LevelOffset(u64),
+}
 
 const KTX1_ID: [u8; 12] = [
     0xAB, 0x4B, 0x54, 0x58, 0x20, 0x31, 0x31, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A,
@@ -55,6 +135,17 @@ pub fn face_size(bytes: &[u8]) -> Option<u32> {
     }
 }
 
+/// Reads mip 0 of a KTX 1 or KTX 2 cubemap, whichever the identifier says.
+pub fn read(bytes: &[u8]) -> Result<Cubemap, KtxError> {
+    if is_ktx1(bytes) {
+        read_ktx1(bytes)
+    } else if is_ktx2(bytes) {
+        read_ktx2(bytes)
+    } else {
+        Err(KtxError::BadIdentifier { expected: "KTX" })
+    }
+}
+
 /// Little-endian field reader with bounds checks.
 struct Reader<'a> {
     bytes: &'a [u8],
@@ -62,27 +153,27 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
-    fn slice(&self, at: usize, len: usize) -> Result<&[u8], String> {
+    fn slice(&self, at: usize, len: usize) -> Result<&[u8], KtxError> {
         at.checked_add(len)
             .and_then(|end| self.bytes.get(at..end))
-            .ok_or_else(|| {
-                format!(
-                    "truncated: needs bytes {at}..{} of {}",
-                    at.saturating_add(len),
-                    self.bytes.len()
-                )
+            .ok_or(KtxError::Truncated {
+                start: at,
+                end: at.saturating_add(len),
+                len: self.bytes.len(),
             })
     }
-    fn u32(&self, at: usize) -> Result<u32, String> {
-        let b: [u8; 4] = self.slice(at, 4)?.try_into().map_err(|_| "bad slice")?;
+    fn u32(&self, at: usize) -> Result<u32, KtxError> {
+        let s = self.slice(at, 4)?;
+        let b = [s[0], s[1], s[2], s[3]];
         Ok(if self.big_endian {
             u32::from_be_bytes(b)
         } else {
             u32::from_le_bytes(b)
         })
     }
-    fn u64(&self, at: usize) -> Result<u64, String> {
-        let b: [u8; 8] = self.slice(at, 8)?.try_into().map_err(|_| "bad slice")?;
+    fn u64(&self, at: usize) -> Result<u64, KtxError> {
+        let s = self.slice(at, 8)?;
+        let b = std::array::from_fn(|k| s[k]);
         Ok(u64::from_le_bytes(b))
     }
 }
@@ -127,10 +218,33 @@ pub fn r11g11b10_to_rgb(p: u32) -> Vec3 {
 /// allocation depends on them.
 pub const MAX_FACE_SIZE: u32 = 16384;
 
+/// Refuses a header that is not one square cube face set of at most [`MAX_FACE_SIZE`].
+fn check_cube(
+    width: u32,
+    height: u32,
+    depth: u32,
+    faces: u32,
+    layers: u32,
+) -> Result<(), KtxError> {
+    if faces != 6 || layers > 1 || depth > 1 || width != height || width == 0 {
+        return Err(KtxError::NotSquareCube {
+            width,
+            height,
+            depth,
+            faces,
+            layers,
+        });
+    }
+    if width > MAX_FACE_SIZE {
+        return Err(KtxError::FaceTooLarge(width));
+    }
+    Ok(())
+}
+
 /// Reads mip 0 of a KTX 1.1 `GL_R11F_G11F_B10F` cubemap.
-pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
+pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, KtxError> {
     if !is_ktx1(bytes) {
-        return Err("not a KTX 1 file (bad identifier)".into());
+        return Err(KtxError::BadIdentifier { expected: "KTX 1" });
     }
     let mut r = Reader {
         bytes,
@@ -139,27 +253,16 @@ pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
     match r.u32(12)? {
         0x0403_0201 => {}
         0x0102_0304 => r.big_endian = true,
-        e => return Err(format!("bad endianness field {e:#010x}")),
+        e => return Err(KtxError::Endianness(e)),
     }
     let field = |k: usize| r.u32(16 + 4 * k);
     let internal = field(3)?;
     let (width, height, depth) = (field(5)?, field(6)?, field(7)?);
     let (layers, faces, kv_bytes) = (field(8)?, field(9)?, field(11)?);
     if internal != GL_R11F_G11F_B10F {
-        return Err(format!(
-            "unsupported glInternalFormat {internal:#06x} (only GL_R11F_G11F_B10F, 0x8C3A)"
-        ));
+        return Err(KtxError::GlFormat(internal));
     }
-    if faces != 6 || layers > 1 || depth > 1 || width != height || width == 0 {
-        return Err(format!(
-            "not a square cubemap ({width}x{height}x{depth}, {faces} faces, {layers} layers)"
-        ));
-    }
-    if width > MAX_FACE_SIZE {
-        return Err(format!(
-            "face size {width} is larger than the {MAX_FACE_SIZE} texels supported"
-        ));
-    }
+    check_cube(width, height, depth, faces, layers)?;
     let mut at = 64 + kv_bytes as usize;
     let image_size = r.u32(at)? as usize;
     at += 4;
@@ -168,12 +271,13 @@ pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
         .checked_mul(n)
         .and_then(|t| t.checked_mul(4))
         .filter(|b| b.checked_mul(6).is_some())
-        .ok_or_else(|| format!("{n}x{n} faces are too large"))?;
+        .ok_or(KtxError::FacesTooLarge(n))?;
     // For a non-array cubemap `imageSize` is one face's size (some writers put all six).
     if image_size != face_bytes && image_size != 6 * face_bytes {
-        return Err(format!(
-            "mip 0 imageSize {image_size} does not match {n}x{n} faces of 4-byte texels"
-        ));
+        return Err(KtxError::ImageSize {
+            image_size,
+            size: n,
+        });
     }
     // Check that all six faces are there before allocating for them (the header's size is
     // untrusted: a 16384² cube would need 19 GB).
@@ -196,9 +300,9 @@ pub fn read_ktx1(bytes: &[u8]) -> Result<Cubemap, String> {
 }
 
 /// Reads mip 0 of a KTX 2.0 float cubemap (formats in the module docs).
-pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, String> {
+pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, KtxError> {
     if !is_ktx2(bytes) {
-        return Err("not a KTX 2 file (bad identifier)".into());
+        return Err(KtxError::BadIdentifier { expected: "KTX 2" });
     }
     let r = Reader {
         bytes,
@@ -209,20 +313,9 @@ pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, String> {
     let (width, height, depth) = (field(2)?, field(3)?, field(4)?);
     let (layers, faces, supercompression) = (field(5)?, field(6)?, field(8)?);
     if supercompression != 0 {
-        return Err(format!(
-            "supercompression scheme {supercompression} is not supported (only none)"
-        ));
+        return Err(KtxError::Supercompression(supercompression));
     }
-    if faces != 6 || layers > 1 || depth > 1 || width != height || width == 0 {
-        return Err(format!(
-            "not a square cubemap ({width}x{height}x{depth}, {faces} faces, {layers} layers)"
-        ));
-    }
-    if width > MAX_FACE_SIZE {
-        return Err(format!(
-            "face size {width} is larger than the {MAX_FACE_SIZE} texels supported"
-        ));
-    }
+    check_cube(width, height, depth, faces, layers)?;
     // Level index starts after the 48-byte header and the 32-byte index.
     let level0_offset = r.u64(80)?;
     let level0_length = r.u64(88)?;
@@ -232,26 +325,22 @@ pub fn read_ktx2(bytes: &[u8]) -> Result<Cubemap, String> {
         109 => 16,
         106 => 12,
         122 => 4,
-        f => {
-            return Err(format!(
-                "unsupported vkFormat {f} (use R16G16B16A16_SFLOAT, R32G32B32A32_SFLOAT, \
-                 B10G11R11_UFLOAT_PACK32 or their RGB variants)"
-            ))
-        }
+        f => return Err(KtxError::VkFormat(f)),
     };
     let n = width as usize;
     let face_bytes = n
         .checked_mul(n)
         .and_then(|t| t.checked_mul(texel_bytes))
         .filter(|b| b.checked_mul(6).is_some())
-        .ok_or_else(|| format!("{n}x{n} faces are too large"))?;
+        .ok_or(KtxError::FacesTooLarge(n))?;
     if level0_length < 6 * face_bytes as u64 {
-        return Err(format!(
-            "level 0 holds {level0_length} bytes, a {n}x{n} cube needs {}",
-            6 * face_bytes
-        ));
+        return Err(KtxError::LevelTooShort {
+            have: level0_length,
+            size: n,
+            need: 6 * face_bytes,
+        });
     }
-    let base = usize::try_from(level0_offset).map_err(|_| "level offset too large")?;
+    let base = usize::try_from(level0_offset).map_err(|_| KtxError::LevelOffset(level0_offset))?;
     let data = r.slice(base, 6 * face_bytes)?;
     let f32_at = |b: &[u8], k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
     let f16_at = |b: &[u8], k: usize| f16_to_f32(u16::from_le_bytes([b[k], b[k + 1]]));
@@ -304,13 +393,32 @@ mod tests {
         let cube = Cubemap::from_fn(3, |d| d.as_vec3() * 2.0 + Vec3::ONE);
         let bytes = encode_ktx2_rgba32f(&cube);
         assert_eq!(read_ktx2(&bytes).unwrap(), cube);
-        assert!(read_ktx2(&bytes[..bytes.len() - 1])
-            .unwrap_err()
-            .contains("truncated"));
+        let len = bytes.len();
+        assert_eq!(
+            read_ktx2(&bytes[..len - 1]),
+            Err(KtxError::Truncated {
+                start: 104,
+                end: len,
+                len: len - 1
+            })
+        );
         let mut bad = bytes.clone();
         bad[12] = 37; // R8G8B8A8_UNORM
-        assert!(read_ktx2(&bad).unwrap_err().contains("vkFormat 37"));
-        assert!(read_ktx1(&bytes).is_err());
+        assert_eq!(read_ktx2(&bad), Err(KtxError::VkFormat(37)));
+        assert!(read_ktx2(&bad)
+            .unwrap_err()
+            .to_string()
+            .starts_with("unsupported vkFormat 37 (use R16G16B16A16_SFLOAT"));
+        assert_eq!(
+            read_ktx1(&bytes),
+            Err(KtxError::BadIdentifier { expected: "KTX 1" })
+        );
+        // Either container through `read`; anything else is neither.
+        assert_eq!(read(&bytes).unwrap(), cube);
+        assert_eq!(
+            read(b"KTX 2.0 but not really").unwrap_err().to_string(),
+            "not a KTX file (bad identifier)"
+        );
     }
 
     #[test]
@@ -365,25 +473,29 @@ mod tests {
                 .unwrap_or_else(|e| panic!("layers {layers}, imageSize {image_size}: {e}"));
             assert_eq!(cube, Cubemap::filled(3, Vec3::ONE));
         }
-        let e = read_ktx1(&ktx1(3, 2, face, one)).unwrap_err();
+        let e = read_ktx1(&ktx1(3, 2, face, one)).unwrap_err().to_string();
         assert!(
             e.contains("not a square cubemap") && e.contains("2 layers"),
             "{e}"
         );
-        let e = read_ktx1(&ktx1(3, 0, 5 * face, one)).unwrap_err();
+        let e = read_ktx1(&ktx1(3, 0, 5 * face, one))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("imageSize 180"), "{e}");
         // Three of six faces: refused up front, naming the bytes all six need (68 + 6·36).
-        let e = read_ktx1(&ktx1(3, 0, face, one)[..68 + 3 * face as usize]).unwrap_err();
+        let e = read_ktx1(&ktx1(3, 0, face, one)[..68 + 3 * face as usize])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("truncated: needs bytes 68..284 of 176"), "{e}");
         // MAX_FACE_SIZE itself passes the size check (then fails on the missing data).
         let mut header = ktx1(1, 0, 4, one);
         header[16 + 4 * 5..16 + 4 * 7].copy_from_slice(&[MAX_FACE_SIZE.to_le_bytes(); 2].concat());
         header[64..68].copy_from_slice(&(MAX_FACE_SIZE * MAX_FACE_SIZE * 4).to_le_bytes());
         let e = read_ktx1(&header).unwrap_err();
-        assert!(e.contains("truncated") && !e.contains("larger than"), "{e}");
+        assert!(matches!(e, KtxError::Truncated { .. }), "{e}");
         header[16 + 4 * 5..16 + 4 * 7]
             .copy_from_slice(&[(MAX_FACE_SIZE + 1).to_le_bytes(); 2].concat());
-        let e = read_ktx1(&header).unwrap_err();
+        let e = read_ktx1(&header).unwrap_err().to_string();
         assert!(
             e.contains("face size 16385 is larger than the 16384 texels supported"),
             "{e}"
@@ -405,7 +517,7 @@ mod tests {
     fn ktx2_half_float_cubes_and_short_levels() {
         // R16G16B16A16_SFLOAT (97): the RGBA32F encoding with its level rewritten as halves.
         let cube = Cubemap::from_fn(2, |d| {
-            let f = crate::lighting::cubemap::face_coords(d).0 as f32;
+            let f = crate::lighting::image::cubemap::face_coords(d).0 as f32;
             Vec3::new(0.5 + f, -0.25 * (f + 1.0), 1024.0 / (f + 1.0).exp2())
         });
         let mut bytes = encode_ktx2_rgba32f(&cube);
@@ -424,7 +536,7 @@ mod tests {
         assert_eq!(read_ktx2(&bytes).unwrap(), cube);
         // A level shorter than six faces is refused even when the bytes follow.
         bytes[88..96].copy_from_slice(&(len - 1).to_le_bytes());
-        let e = read_ktx2(&bytes).unwrap_err();
+        let e = read_ktx2(&bytes).unwrap_err().to_string();
         assert!(
             e.contains("level 0 holds 191 bytes, a 2x2 cube needs 192"),
             "{e}"

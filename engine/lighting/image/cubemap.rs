@@ -232,15 +232,6 @@ impl Cubemap {
         self.texel(f2, to_index(sc2), to_index(tc2)).as_dvec3()
     }
 
-    /// Resamples into an equirectangular image `width × width/2` (conventions.md mapping),
-    /// each pixel the seamless bilinear sample at its centre direction.
-    pub fn to_equirect(&self, width: u32) -> crate::lighting::equirect::Equirect {
-        let height = (width / 2).max(1);
-        crate::lighting::equirect::Equirect::from_fn(width, height, |d| {
-            self.sample_f64(d).as_vec3()
-        })
-    }
-
     /// Whether every stored value is finite; the first offending `(face, i, j)` otherwise.
     pub fn first_non_finite(&self) -> Option<(usize, u32, u32)> {
         for (face, texels) in self.faces.iter().enumerate() {

@@ -3,14 +3,18 @@
 //! equations `G = AᵀA`, `h = Aᵀb` (fine for the handful of well-conditioned unknowns the
 //! ambient fits have). f64 throughout.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 /// The NNLS problem was degenerate.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum NnlsError {
+    /// The columns of `A` on the passive set are linearly dependent.
     #[error("NNLS: singular normal matrix on the passive set (columns are linearly dependent)")]
     Singular,
+    /// The active-set iteration hit its cap (cycling from rounding).
     #[error("NNLS: no convergence after {0} iterations")]
     NoConvergence(usize),
+    /// `A`, `b` (or `G`, `h`) have inconsistent sizes.
     #[error("NNLS: dimensions disagree ({0})")]
     Shape(String),
 }

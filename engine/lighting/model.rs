@@ -1,4 +1,7 @@
-//! The lecture's ambient models `l_A(n)` as plain parameters, with their CPU evaluation.
+//! The lecture's ambient models `l_A(n)` as plain parameters, with their CPU evaluation, and
+//! the one mapping between the models and their scene-file spelling: the `model` names
+//! ([`AmbientKind`]'s [`Display`](std::fmt::Display) and [`FromStr`]) and the keys of their
+//! colours ([`SIX_DIRECTION_KEYS`], [`SH_KEYS`]).
 //!
 //! `l_A(n)` has units of radiance (irradiance `E(n)/π`, conventions.md). Every model evaluates
 //! to a colour that the engine clamps at zero (an SH fit can ring below zero; see
@@ -6,9 +9,12 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+use std::str::FromStr;
+
 use glam::Vec3;
 
-use crate::lighting::cubemap::Cubemap;
+use crate::lighting::image::cubemap::Cubemap;
+use crate::lighting::sh::{self, ShCoeffs};
 
 /// Names of the six-direction colours in their canonical order `+x, −x, +y, −y, +z, −z`.
 pub const SIX_DIRECTION_KEYS: [&str; 6] = [
@@ -75,7 +81,8 @@ pub enum AmbientKind {
 }
 
 impl AmbientKind {
-    /// The scene-file name of the model.
+    /// The scene-file name of the model (also its [`Display`](std::fmt::Display); parsed back
+    /// by [`FromStr`]).
     pub fn name(self) -> &'static str {
         match self {
             AmbientKind::None => "none",
@@ -98,10 +105,31 @@ impl AmbientKind {
         AmbientKind::Cubemap,
         AmbientKind::SixDirection,
     ];
+}
 
-    /// Parses a scene-file model name.
-    pub fn from_name(name: &str) -> Option<AmbientKind> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
+impl std::fmt::Display for AmbientKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A model name that is none of [`AmbientKind::ALL`]'s.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown ambient model `{0}` (use none, constant, hemispheric, sh4, sh9, cubemap or \
+     six_direction)"
+)]
+pub struct UnknownAmbientKind(pub String);
+
+impl FromStr for AmbientKind {
+    type Err = UnknownAmbientKind;
+
+    /// Parses a scene-file model name ([`AmbientKind::name`]).
+    fn from_str(name: &str) -> Result<AmbientKind, UnknownAmbientKind> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == name)
+            .ok_or_else(|| UnknownAmbientKind(name.to_owned()))
     }
 }
 
@@ -131,6 +159,18 @@ impl AmbientModel {
             Vec3::new(0.8, 0.2, 0.4),
             Vec3::new(0.3, 0.6, 0.7),
         ])
+    }
+
+    /// `Sh9` of radiance SH coefficients `l` ([`sh::project`]): the lecture's nine
+    /// coefficients of `E/π` ([`sh::lecture_coefficients`]).
+    pub fn sh9_from_radiance(l: &ShCoeffs) -> AmbientModel {
+        AmbientModel::Sh9(sh::lecture_coefficients(l).map(|c| c.as_vec3()))
+    }
+
+    /// `Sh4` (bands 0 and 1) of radiance SH coefficients `l`.
+    pub fn sh4_from_radiance(l: &ShCoeffs) -> AmbientModel {
+        let c = sh::lecture_coefficients(l);
+        AmbientModel::Sh4([c[0], c[1], c[2], c[3]].map(|c| c.as_vec3()))
     }
 
     /// Evaluates the raw model formula at unit normal `n` (no clamp; SH can go negative).
@@ -169,5 +209,61 @@ impl AmbientModel {
     /// `l_A(n)` as the engine uses it: the model formula clamped at zero per channel.
     pub fn eval(&self, n: Vec3) -> Vec3 {
         self.eval_unclamped(n).max(Vec3::ZERO)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+
+    #[test]
+    fn lecture_polynomial_equals_band_sum() {
+        let l: ShCoeffs = std::array::from_fn(|k| DVec3::new(k as f64 + 1.0, -(k as f64), 0.5));
+        let model = AmbientModel::sh9_from_radiance(&l);
+        for n in [DVec3::X, DVec3::new(0.3, -0.5, 0.8).normalize(), -DVec3::Z] {
+            let a = sh::irradiance_over_pi(&l, n);
+            let b = model.eval_unclamped(n.as_vec3()).as_dvec3();
+            assert!((a - b).abs().max_element() < 1e-5, "{a} {b}");
+        }
+        // SH4 keeps bands 0 and 1: the band sum with the l = 2 coefficients zeroed.
+        let mut low = l;
+        low[4..].fill(DVec3::ZERO);
+        let model = AmbientModel::sh4_from_radiance(&l);
+        for n in [DVec3::Y, DVec3::new(-0.6, 0.0, 0.8)] {
+            let a = sh::irradiance_over_pi(&low, n);
+            let b = model.eval_unclamped(n.as_vec3()).as_dvec3();
+            assert!((a - b).abs().max_element() < 1e-5, "{a} {b}");
+        }
+    }
+
+    #[test]
+    fn model_names_round_trip_and_unknown_names_are_refused() {
+        let names: Vec<String> = AmbientKind::ALL.iter().map(|k| k.to_string()).collect();
+        assert_eq!(
+            names,
+            [
+                "none",
+                "constant",
+                "hemispheric",
+                "sh4",
+                "sh9",
+                "cubemap",
+                "six_direction"
+            ]
+        );
+        for kind in AmbientKind::ALL {
+            assert_eq!(kind.to_string().parse::<AmbientKind>(), Ok(kind));
+            assert_eq!(
+                kind as u32,
+                AmbientKind::ALL.iter().position(|k| *k == kind).unwrap() as u32
+            );
+        }
+        let err = "SH9".parse::<AmbientKind>().unwrap_err();
+        assert_eq!(err, UnknownAmbientKind("SH9".into()));
+        assert!(err
+            .to_string()
+            .starts_with("unknown ambient model `SH9` (use none,"));
     }
 }
