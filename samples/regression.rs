@@ -17,8 +17,7 @@ use ambit::frame::{srgb8_to_linear, DisplayImage, Frame, PngCompression};
 use ambit::reference::{render as reference_render, ReferenceOptions};
 use ambit::render::Renderer;
 use ambit::scene::builder::{CameraDesc, LightDesc, MaterialDesc, ObjectDesc, SceneBuilder};
-use ambit::scene::file::AmbientSpec;
-use ambit::scene::Scene;
+use ambit::scene::{AmbientDesc, Scene};
 use ambit::vk::{Gpu, GpuOptions};
 use anyhow::{bail, ensure};
 
@@ -30,9 +29,6 @@ pub fn golden_path() -> PathBuf {
 /// The scene under test: a sphere and a cube on a plane, a spot and a directional light,
 /// six-direction ambient with the lecture's colours.
 pub fn scene() -> Scene {
-    let mut lecture = AmbientSpec::none();
-    lecture.model = "six_direction".into();
-    lecture.preset = Some("lecture".into());
     SceneBuilder::new()
         .named("regression sample")
         .size(96, 72)
@@ -76,7 +72,7 @@ pub fn scene() -> Scene {
             .decay(1.0),
         )
         .light(LightDesc::directional([0.3, 0.3, 0.35], [-0.4, 1.0, 0.5]))
-        .ambient(lecture)
+        .ambient(AmbientDesc::lecture_six_direction())
         .build()
         .expect("the sample scene is valid")
 }

@@ -12,8 +12,7 @@ use ambit::frame::{DisplayImage, Frame, PngCompression};
 use ambit::reference::{render as reference_render, ReferenceOptions};
 use ambit::render::Renderer;
 use ambit::scene::builder::{CameraDesc, LightDesc, MaterialDesc, ObjectDesc, SceneBuilder};
-use ambit::scene::file::AmbientSpec;
-use ambit::scene::Scene;
+use ambit::scene::{AmbientDesc, Scene};
 use ambit::vk::{Gpu, GpuOptions};
 use anyhow::ensure;
 
@@ -34,12 +33,15 @@ pub fn scene() -> Result<Scene, ambit::scene::SceneError> {
                 .distance(1.0)
                 .decay(2.0),
         )
-        .ambient(AmbientSpec::sh(&[
-            [0.20, 0.22, 0.25],
-            [0.02, 0.01, 0.00],
-            [0.08, 0.09, 0.12],
-            [0.01, 0.01, 0.01],
-        ]));
+        .ambient(AmbientDesc::Sh4(
+            [
+                [0.20, 0.22, 0.25],
+                [0.02, 0.01, 0.00],
+                [0.08, 0.09, 0.12],
+                [0.01, 0.01, 0.01],
+            ]
+            .map(glam::Vec3::from_array),
+        ));
     for (i, gamma) in [4.0f32, 32.0, 256.0].into_iter().enumerate() {
         b = b.object(
             ObjectDesc::sphere()

@@ -152,7 +152,9 @@ diffuse = [0.8, 0.8, 0.8]
 mesh = "plane"
 scale = 3.0
 "#;
-    let mut scene = ambit::scene::file::parse_scene(text, "t".as_ref(), ".".as_ref()).unwrap();
+    let mut scene = ambit::scene::parse_scene(text, "t".as_ref(), ".".as_ref())
+        .and_then(|d| d.resolve())
+        .unwrap();
     scene.ambient = ambit::scene::Ambient::FilteredCubemap {
         environment: env,
         resolution: 8,

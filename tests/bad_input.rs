@@ -415,7 +415,7 @@ fn mutated_sample_scenes_load_or_fail_in_one_line() {
             let Ok(t) = String::from_utf8(v) else {
                 continue;
             };
-            match ambit::scene::parse_scene(&t, file, &dir) {
+            match ambit::scene::parse_scene(&t, file, &dir).and_then(|d| d.resolve()) {
                 Ok(_) => ok += 1,
                 Err(e) => {
                     failed += 1;

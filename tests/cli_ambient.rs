@@ -69,19 +69,20 @@ fn fit_prints_scene_file_keys_that_load_back_as_the_same_model() {
             "[camera]\nprojection = \"orthographic\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nhalf_height = 1.0\n{}",
             text.lines().filter(|l| !l.starts_with('#')).collect::<Vec<_>>().join("\n")
         );
-        let scene = ambit::scene::file::parse_scene(&scene_text, "fit.toml".as_ref(), ".".as_ref())
+        let scene = ambit::scene::parse_scene(&scene_text, "fit.toml".as_ref(), ".".as_ref())
+            .and_then(|d| d.resolve())
             .unwrap_or_else(|e| panic!("{model}: {e}\n{scene_text}"));
         let ambit::scene::Ambient::Model(m) = scene.ambient else {
             panic!("{model}")
         };
-        let direct = ambit::scene::file::parse_scene(
+        let direct = ambit::scene::parse_scene(
             &format!(
                 "[camera]\nprojection = \"orthographic\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nhalf_height = 1.0\n[ambient]\nmodel = \"{model}\"\nenvironment = \"{}\"",
                 env.display()
             ),
             "fit.toml".as_ref(),
             ".".as_ref(),
-        )
+        ).and_then(|d| d.resolve())
         .unwrap();
         let ambit::scene::Ambient::Model(fitted) = direct.ambient else {
             panic!("{model}")

@@ -11,8 +11,8 @@ use ambit::compare::{compare, write_failure_images, Tolerance};
 use ambit::frame::{srgb8_to_linear, Frame};
 use ambit::reference::ReferenceOptions;
 use ambit::render::{FrameOptions, OutputNeeds, Renderer, ShaderSelection, TargetFormat};
-use ambit::scene::file::{load_scene, parse_scene};
 use ambit::scene::Scene;
+use ambit::scene::{load_scene, parse_scene};
 use glam::{Vec3, Vec4};
 
 fn failure_dir() -> PathBuf {
@@ -234,7 +234,9 @@ diffuse = [0.8, 0.6, 0.4]
 "#,
         eye.x, eye.y, eye.z, toward_light.x, toward_light.y, toward_light.z
     );
-    parse_scene(&text, Path::new("facing.toml"), Path::new(".")).unwrap()
+    parse_scene(&text, Path::new("facing.toml"), Path::new("."))
+        .and_then(|d| d.resolve())
+        .unwrap()
 }
 
 #[test]

@@ -343,8 +343,9 @@ fn khr_lights_punctual_map_to_the_course_lights() {
     let scene = "[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 45.0\n\
          [[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\ndirection = [1.0, 0.0, 0.0]\n\
          [[objects]]\nmesh = \"lights.gltf\"\ntranslation = [10.0, 0.0, 0.0]\n";
-    let s =
-        ambit::scene::parse_scene(scene, Path::new("s.toml"), dir).expect("scene with glTF lights");
+    let s = ambit::scene::parse_scene(scene, Path::new("s.toml"), dir)
+        .and_then(|d| d.resolve())
+        .expect("scene with glTF lights");
     assert_eq!(
         s.lights.len(),
         5,

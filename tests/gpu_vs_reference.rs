@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use ambit::compare::{compare, write_failure_images, Report, Tolerance};
 use ambit::reference::ReferenceOptions;
 use ambit::render::{Renderer, ShaderSelection};
-use ambit::scene::file::parse_scene;
+use ambit::scene::parse_scene;
 use ambit::scene::Scene;
 
 const W: u32 = 160;
@@ -177,7 +177,9 @@ fn every_term_matches_the_reference() {
     common::with_gpu(|gpu| {
         let mut renderer = Renderer::new(gpu).unwrap();
         for (name, text) in cases() {
-            let scene = parse_scene(&text, Path::new(name), Path::new(".")).unwrap();
+            let scene = parse_scene(&text, Path::new(name), Path::new("."))
+                .and_then(|d| d.resolve())
+                .unwrap();
             judge(&mut renderer, name, &scene);
         }
     });
@@ -189,7 +191,9 @@ fn generic_and_specialized_shaders_agree_bit_for_bit() {
         let mut specialized = Renderer::with_selection(gpu, ShaderSelection::Specialized).unwrap();
         let mut generic = Renderer::with_selection(gpu, ShaderSelection::Uber).unwrap();
         let text = base(LAMBERT_PHONG, &format!("{SUN}\n{HEMI}"));
-        let scene = parse_scene(&text, Path::new("t"), Path::new(".")).unwrap();
+        let scene = parse_scene(&text, Path::new("t"), Path::new("."))
+            .and_then(|d| d.resolve())
+            .unwrap();
         let a = specialized.render(&scene).unwrap();
         let b = generic.render(&scene).unwrap();
         let r = compare(&a, &b, &Tolerance::default(), None).unwrap();
@@ -215,7 +219,7 @@ fn sample_scenes_match_the_reference() {
             if text.contains("shared/data") && !have_data {
                 continue;
             }
-            let mut scene = ambit::scene::file::load_scene(&path).unwrap();
+            let mut scene = ambit::scene::load_scene(&path).unwrap();
             // Small frames keep the CPU reference quick; the shading is size-independent.
             let aspect = scene.width as f32 / scene.height as f32;
             scene.width = 192;
@@ -309,7 +313,9 @@ fn ambient_term_is_l_a_times_m_a() {
     let own = glam::Vec3::new(0.9, 0.15, 0.6);
     let floor = glam::Vec3::splat(0.6);
     let text = base(OWN_AMBIENT, CONSTANT);
-    let scene = parse_scene(&text, Path::new("t"), Path::new(".")).unwrap();
+    let scene = parse_scene(&text, Path::new("t"), Path::new("."))
+        .and_then(|d| d.resolve())
+        .unwrap();
     let gpu = common::with_gpu(|gpu| Renderer::new(gpu).unwrap().render(&scene).unwrap());
     let reference = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
     let mut seen = [0usize; 3];

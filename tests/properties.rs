@@ -139,7 +139,7 @@ proptest! {
     #[test]
     fn scene_files_load_or_fail_in_one_line(text in scene_text()) {
         let file = Path::new("prop.toml");
-        match ambit::scene::parse_scene(&text, file, Path::new("/nonexistent-prop-dir")) {
+        match ambit::scene::parse_scene(&text, file, Path::new("/nonexistent-prop-dir")).and_then(|d| d.resolve()) {
             Ok(s) => {
                 prop_assert!(s.width >= 1 && s.height >= 1);
                 prop_assert!(s.camera.position.is_finite());
@@ -154,7 +154,7 @@ proptest! {
 
     #[test]
     fn arbitrary_text_never_panics_the_scene_loader(text in "\\PC{0,200}") {
-        if let Err(e) = ambit::scene::parse_scene(&text, Path::new("any.toml"), Path::new("/nonexistent-prop-dir")) {
+        if let Err(e) = ambit::scene::parse_scene(&text, Path::new("any.toml"), Path::new("/nonexistent-prop-dir")).and_then(|d| d.resolve()) {
             one_line_naming(&e.to_string(), "any.toml")?;
         }
     }

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use ambit::lighting::AmbientModel;
-use ambit::scene::file::{default_scene, load_scene, parse_scene};
+use ambit::scene::{default_scene, load_scene, parse_scene};
 use ambit::scene::{Ambient, Light, Projection, Scene, SceneError, MAX_LIGHTS};
 use glam::Vec3;
 
@@ -24,7 +24,7 @@ fn samples_dir() -> PathBuf {
 }
 
 fn parse(text: &str) -> Result<Scene, SceneError> {
-    parse_scene(text, Path::new(FILE), &std::env::temp_dir())
+    parse_scene(text, Path::new(FILE), &std::env::temp_dir()).and_then(|d| d.resolve())
 }
 
 fn parse_err(text: &str) -> SceneError {
@@ -437,7 +437,9 @@ fn broken_gltf_is_reported_through_the_scene_file() {
     let dir = temp_dir("broken_gltf");
     std::fs::write(dir.join("bad.gltf"), "{ \"asset\": { \"version\": ").expect("write");
     let text = format!("{CAMERA}\n[[objects]]\nmesh = \"bad.gltf\"\n");
-    let e = parse_scene(&text, Path::new(FILE), &dir).expect_err("broken glTF");
+    let e = parse_scene(&text, Path::new(FILE), &dir)
+        .and_then(|d| d.resolve())
+        .expect_err("broken glTF");
     assert_eq!(e.field, "objects[0].mesh");
     assert!(
         e.reason.contains("bad.gltf") && e.reason.contains("invalid JSON"),
@@ -454,7 +456,9 @@ fn gltf_objects_are_placed_by_the_scene_object_transform() {
     let text = format!(
         "{CAMERA}\n[[objects]]\nname = \"b\"\nmesh = \"assimp-gltf2-tests/BoxTextured-glTF/BoxTextured.gltf\"\ntranslation = [10.0, 0.0, 0.0]\nscale = 2.0\n"
     );
-    let s = parse_scene(&text, Path::new(FILE), &data).expect("box scene");
+    let s = parse_scene(&text, Path::new(FILE), &data)
+        .and_then(|d| d.resolve())
+        .expect("box scene");
     assert_eq!(s.objects.len(), 1);
     let o = &s.objects[0];
     assert!(o.name.starts_with("b/"), "{}", o.name);
@@ -480,7 +484,9 @@ fn gltf_camera_is_used_when_the_scene_has_none() {
         return;
     };
     let text = "[[objects]]\nmesh = \"assimp-gltf2-tests/cameras/Cameras.gltf\"\ntranslation = [0.0, 1.0, 0.0]\n";
-    let s = parse_scene(text, Path::new(FILE), &data).expect("camera from glTF");
+    let s = parse_scene(text, Path::new(FILE), &data)
+        .and_then(|d| d.resolve())
+        .expect("camera from glTF");
     assert_eq!(s.camera.position, Vec3::new(0.5, 1.5, 3.0));
     assert!(close(s.camera.forward(), Vec3::NEG_Z));
     assert_eq!(s.camera.projection, Projection::Perspective { fov_y: 0.7 });
@@ -488,7 +494,9 @@ fn gltf_camera_is_used_when_the_scene_has_none() {
     // The object's rotation (90° about z, then its translation) turns the camera's position
     // (0.5, 0.5, 3) → (−0.5, 0.5, 3) + (0, 1, 0), its view and its up vector.
     let turned = format!("{text}rotation_degrees = [0.0, 0.0, 90.0]\n");
-    let s = parse_scene(&turned, Path::new(FILE), &data).expect("turned camera from glTF");
+    let s = parse_scene(&turned, Path::new(FILE), &data)
+        .and_then(|d| d.resolve())
+        .expect("turned camera from glTF");
     assert!(
         close(s.camera.position, Vec3::new(-0.5, 1.5, 3.0)),
         "{}",
@@ -501,7 +509,9 @@ fn gltf_camera_is_used_when_the_scene_has_none() {
     );
     assert!(close(s.camera.up, Vec3::NEG_X), "{}", s.camera.up);
     // An explicit [camera] wins.
-    let s = parse_scene(&format!("{CAMERA}{text}"), Path::new(FILE), &data).expect("explicit");
+    let s = parse_scene(&format!("{CAMERA}{text}"), Path::new(FILE), &data)
+        .and_then(|d| d.resolve())
+        .expect("explicit");
     assert_eq!(s.camera.position, Vec3::new(0.0, 1.0, 5.0));
 }
 

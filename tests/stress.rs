@@ -22,7 +22,7 @@ use ambit::lighting::{AmbientKind, AmbientModel};
 use ambit::render::irradiance::{read_cube, FilterMode, IrradianceFilter};
 use ambit::render::probe::AmbientProbe;
 use ambit::render::{FrameOptions, Renderer, ShaderSelection, TargetFormat};
-use ambit::scene::file::parse_scene;
+use ambit::scene::parse_scene;
 use ambit::scene::{Ambient, Scene};
 use glam::{DVec3, Vec3};
 
@@ -65,7 +65,9 @@ fn plane_point(i: u32, j: u32) -> DVec3 {
 }
 
 fn scene(text: &str) -> Scene {
-    parse_scene(text, "stress.toml".as_ref(), ".".as_ref()).unwrap_or_else(|e| panic!("{e}"))
+    parse_scene(text, "stress.toml".as_ref(), ".".as_ref())
+        .and_then(|d| d.resolve())
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// One row of the README table.
@@ -884,7 +886,9 @@ fn degenerate_gltf_triangles_and_broken_normals() {
         "mesh = \"plane\"\nscale = 2.0\n[objects.material]\n",
         "mesh = \"quad.gltf\"\n",
     );
-    let s = parse_scene(&text, &dir.join("s.toml"), &dir).unwrap_or_else(|e| panic!("{e}"));
+    let s = parse_scene(&text, &dir.join("s.toml"), &dir)
+        .and_then(|d| d.resolve())
+        .unwrap_or_else(|e| panic!("{e}"));
     std::fs::remove_dir_all(&dir).unwrap();
     // glTF material: m_D = 0.8, m_S = 0.04, γ = clamp((2/α² − 2)/4, 1, 1e4) = 1 (α = 1).
     let v = directional_closed_form(2.0, DVec3::from_array(d), 0.8, 0.04, 1.0, 0.0);

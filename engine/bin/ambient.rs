@@ -452,7 +452,7 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
     let (ambient, environment): (Ambient, Option<Arc<Environment>>) =
         match (req.scene, req.env, req.model) {
             (Some(path), _, _) => {
-                let scene = ambit::scene::file::load_scene(path)?;
+                let scene = ambit::scene::read_scene(path)?.resolve()?;
                 let env = match &scene.ambient {
                     Ambient::FilteredCubemap { environment, .. } => Some(environment.clone()),
                     Ambient::Model(_) => None,

@@ -307,7 +307,7 @@ pub(crate) fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
 /// A scene file, or the built-in default scene.
 fn load_scene(path: Option<&Path>) -> Result<Scene> {
     Ok(match path {
-        Some(p) => ambit::scene::file::load_scene(p)?,
+        Some(p) => ambit::scene::read_scene(p)?.resolve()?,
         None => ambit::scene::default_scene(),
     })
 }

@@ -77,7 +77,7 @@ pub fn bench(options: &GpuOptions, args: &BenchArgs<'_>) -> Result<ExitCode> {
     }
     let mut cases = Vec::new();
     for path in args.scenes {
-        let mut scene = ambit::scene::file::load_scene(path)?;
+        let mut scene = ambit::scene::read_scene(path)?.resolve()?;
         scene.width = args.width.unwrap_or(scene.width);
         scene.height = args.height.unwrap_or(scene.height);
         let name = path.file_name().map_or(path.display().to_string(), |n| {

@@ -218,9 +218,10 @@ impl Judging<'_> {
 
 /// Loads one entry's scene with the suite's size overrides, its meshes interned.
 fn load(entry: &Entry, interner: &Interner) -> Result<Scene, String> {
-    let mut scene = ambit::scene::file::load_scene(&entry.scene).map_err(|e| e.to_string())?;
-    scene.width = entry.width.unwrap_or(scene.width);
-    scene.height = entry.height.unwrap_or(scene.height);
+    let mut desc = ambit::scene::read_scene(&entry.scene).map_err(|e| e.to_string())?;
+    desc.width = entry.width.unwrap_or(desc.width);
+    desc.height = entry.height.unwrap_or(desc.height);
+    let mut scene = desc.resolve().map_err(|e| e.to_string())?;
     interner.intern(&mut scene);
     Ok(scene)
 }

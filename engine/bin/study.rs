@@ -98,7 +98,7 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
     }
     chart::font().map_err(anyhow::Error::msg)?;
     let scene = match &args.scene {
-        Some(p) => ambit::scene::file::load_scene(p)?,
+        Some(p) => ambit::scene::read_scene(p)?.resolve()?,
         None => study::standard_scene(),
     };
     let envs = environments(args)?;

@@ -40,8 +40,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::compare::Tolerance;
-use crate::scene::file::MAX_IMAGE_SIZE;
 use crate::scene::SceneError;
+use crate::scene::MAX_IMAGE_SIZE;
 
 /// The name of the suite file inside a suite folder.
 pub const SUITE_FILE: &str = "suite.toml";
@@ -327,7 +327,7 @@ pub fn parse_suite(text: &str, file: &Path) -> Result<Suite, SceneError> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let spec: SuiteSpec = crate::scene::file::deserialize(text, file)?;
+    let spec: SuiteSpec = crate::scene::deserialize_toml(text, file)?;
     let defaults = check_settings(file, "defaults.", &spec.defaults)?;
     if spec.scenes.is_empty() {
         return Err(SceneError::new(

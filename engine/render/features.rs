@@ -531,7 +531,9 @@ mod tests {
 
     fn scene(body: &str) -> Scene {
         let text = format!("{CAMERA}\n{body}");
-        parse_scene(&text, Path::new("t.toml"), Path::new(".")).unwrap()
+        parse_scene(&text, Path::new("t.toml"), Path::new("."))
+            .and_then(|d| d.resolve())
+            .unwrap()
     }
 
     fn light(kind: &str) -> String {
@@ -639,6 +641,7 @@ mod tests {
             Path::new("t.toml"),
             Path::new("."),
         )
+        .and_then(|d| d.resolve())
         .unwrap();
         let f = FeatureSet::of(&s, OutputNeeds::DISPLAY);
         assert!(f.orthographic);

@@ -1,11 +1,12 @@
-//! The typed scene API: build a [`Scene`] in code with the fields and defaults of a scene
-//! file, checked by the same code with the same messages (the builders fill in the file's
-//! own specs and [`SceneBuilder::build`] runs the loader's checks on them). Errors name the
-//! scene (default `<code>`) where a file would be named, and the same field paths:
+//! The typed scene API: describe a scene in code with the fields and defaults of a scene
+//! file. The builders fill in the file's own structures and [`SceneBuilder::desc`] runs the
+//! parser's checks on them, so the builder and the file make the same [`SceneDesc`] with the
+//! same messages; [`SceneBuilder::build`] resolves it too. Errors name the scene (default
+//! `<code>`) where a file would be named, and the same field paths:
 //!
 //! ```
 //! use ambit::scene::builder::{CameraDesc, LightDesc, MaterialDesc, ObjectDesc, SceneBuilder};
-//! use ambit::scene::file::AmbientSpec;
+//! use ambit::scene::AmbientDesc;
 //!
 //! let scene = SceneBuilder::new()
 //!     .size(320, 240)
@@ -18,28 +19,28 @@
 //!     )
 //!     .object(ObjectDesc::plane().scale(5.0))
 //!     .light(LightDesc::directional([1.0, 1.0, 1.0], [0.3, 1.0, 0.2]))
-//!     .ambient(AmbientSpec::hemispheric([0.2, 0.25, 0.3], [0.1, 0.08, 0.05]))
+//!     .ambient(AmbientDesc::hemispheric([0.2, 0.25, 0.3], [0.1, 0.08, 0.05]))
 //!     .build()
 //!     .unwrap();
 //! assert_eq!(scene.objects.len(), 2);
 //!
-//! // The loader's checks, the loader's messages.
+//! // The parser's checks, the parser's messages.
 //! let err = SceneBuilder::new()
 //!     .camera(CameraDesc::perspective([0.0, 0.0, 5.0], [0.0; 3], 45.0))
 //!     .object(ObjectDesc::cube().scale(0.0))
-//!     .build()
+//!     .desc()
 //!     .unwrap_err();
 //! assert_eq!(err.to_string(), "<code>: objects[0].scale: must be nonzero in every axis (got [0, 0, 0])");
 //! ```
-#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 use std::path::{Path, PathBuf};
 
-use super::{
-    build_scene, AmbientSpec, CameraSpec, Ctx, LightSpec, MaterialSpec, ObjectSpec, OutputSpec,
-    ScaleSpec, SceneSpec,
+use super::ambient_table::AmbientTable;
+use super::schema::{
+    CameraSpec, LightSpec, MaterialSpec, ObjectSpec, OutputSpec, ScaleSpec, SceneSpec,
 };
-use crate::scene::{Scene, SceneError};
+use super::{validate, AmbientDesc, Scene, SceneDesc, SceneError};
 
 /// A scene under construction (see the module docs).
 pub struct SceneBuilder {
@@ -59,13 +60,7 @@ impl SceneBuilder {
     /// resolve against the current directory.
     pub fn new() -> SceneBuilder {
         SceneBuilder {
-            spec: SceneSpec {
-                output: None,
-                camera: None,
-                objects: Vec::new(),
-                lights: Vec::new(),
-                ambient: None,
-            },
+            spec: SceneSpec::default(),
             name: PathBuf::from("<code>"),
             base_dir: PathBuf::new(),
         }
@@ -84,11 +79,7 @@ impl SceneBuilder {
     }
 
     fn output(&mut self) -> &mut OutputSpec {
-        self.spec.output.get_or_insert(OutputSpec {
-            width: None,
-            height: None,
-            background: None,
-        })
+        self.spec.output.get_or_insert_with(OutputSpec::default)
     }
 
     /// `output.width`, `output.height` in pixels (1..=16384; default 1280 × 720).
@@ -123,19 +114,21 @@ impl SceneBuilder {
         self
     }
 
-    /// `[ambient]` (default: none).
-    pub fn ambient(mut self, ambient: AmbientSpec) -> SceneBuilder {
-        self.spec.ambient = Some(ambient);
+    /// `[ambient]` (default: none), checked as its table would be (a hemispheric direction
+    /// is normalized, a cubemap resolution must be in 1..=256, ...).
+    pub fn ambient(mut self, ambient: AmbientDesc) -> SceneBuilder {
+        self.spec.ambient = Some(AmbientTable::from(&ambient));
         self
     }
 
-    /// Checks everything as the scene-file loader does and builds the scene.
+    /// Checks everything as the scene-file parser does: the description, no file read.
+    pub fn desc(&self) -> Result<SceneDesc, SceneError> {
+        validate::scene_desc(&self.spec, &self.name, &self.base_dir)
+    }
+
+    /// [`SceneBuilder::desc`], then [`SceneDesc::resolve`]: the scene, its files loaded.
     pub fn build(&self) -> Result<Scene, SceneError> {
-        let ctx = Ctx {
-            file: &self.name,
-            base_dir: &self.base_dir,
-        };
-        build_scene(&ctx, &self.spec)
+        self.desc()?.resolve()
     }
 }
 
@@ -148,11 +141,7 @@ impl CameraDesc {
             projection: projection.to_string(),
             position,
             target,
-            up: None,
-            fov_y_degrees: None,
-            half_height: None,
-            near: None,
-            far: None,
+            ..CameraSpec::default()
         })
     }
 
@@ -204,15 +193,8 @@ pub struct ObjectDesc(ObjectSpec);
 impl ObjectDesc {
     fn new(mesh: &str) -> ObjectDesc {
         ObjectDesc(ObjectSpec {
-            name: None,
             mesh: mesh.to_string(),
-            segments: None,
-            rings: None,
-            translation: None,
-            rotation_degrees: None,
-            scale: None,
-            two_sided: None,
-            material: None,
+            ..ObjectSpec::default()
         })
     }
 
@@ -304,13 +286,7 @@ impl Default for MaterialDesc {
 impl MaterialDesc {
     /// A material with every field at its default.
     pub fn new() -> MaterialDesc {
-        MaterialDesc(MaterialSpec {
-            diffuse: None,
-            specular: None,
-            shininess: None,
-            emission: None,
-            ambient: None,
-        })
+        MaterialDesc(MaterialSpec::default())
     }
 
     /// `diffuse` `m_D` (linear RGB ≥ 0).
@@ -352,12 +328,7 @@ impl LightDesc {
         LightDesc(LightSpec {
             kind: kind.to_string(),
             color: Some(color),
-            direction: None,
-            position: None,
-            distance: None,
-            decay: None,
-            cone_inner: None,
-            cone_outer: None,
+            ..LightSpec::default()
         })
     }
 
@@ -402,265 +373,5 @@ impl LightDesc {
     pub fn decay(mut self, beta: f32) -> LightDesc {
         self.0.decay = Some(beta);
         self
-    }
-}
-
-/// Constructors of the `[ambient]` table for code.
-impl AmbientSpec {
-    fn model(model: &str) -> AmbientSpec {
-        AmbientSpec {
-            model: model.to_string(),
-            ..AmbientSpec::default()
-        }
-    }
-
-    /// `model = "none"`.
-    pub fn none() -> AmbientSpec {
-        Self::model("none")
-    }
-
-    /// `model = "constant"`, `color`.
-    pub fn constant(color: impl Into<[f32; 3]>) -> AmbientSpec {
-        AmbientSpec {
-            color: Some(color.into()),
-            ..Self::model("constant")
-        }
-    }
-
-    /// `model = "hemispheric"`, `sky`, `ground` (direction default +Y).
-    pub fn hemispheric(sky: impl Into<[f32; 3]>, ground: impl Into<[f32; 3]>) -> AmbientSpec {
-        AmbientSpec {
-            sky: Some(sky.into()),
-            ground: Some(ground.into()),
-            ..Self::model("hemispheric")
-        }
-    }
-
-    /// `direction` of a hemispheric model.
-    pub fn with_direction(mut self, d: impl Into<[f32; 3]>) -> AmbientSpec {
-        self.direction = Some(d.into());
-        self
-    }
-
-    /// `model = "sh4"` or `"sh9"` by the number of coefficients (lecture order).
-    pub fn sh(coefficients: &[[f32; 3]]) -> AmbientSpec {
-        let model = if coefficients.len() == 4 {
-            "sh4"
-        } else {
-            "sh9"
-        };
-        AmbientSpec {
-            coefficients: Some(coefficients.to_vec()),
-            ..Self::model(model)
-        }
-    }
-
-    /// `model = "six_direction"` with colours `+x, −x, +y, −y, +z, −z`.
-    pub fn six_direction(c: [[f32; 3]; 6]) -> AmbientSpec {
-        AmbientSpec {
-            positive_x: Some(c[0]),
-            negative_x: Some(c[1]),
-            positive_y: Some(c[2]),
-            negative_y: Some(c[3]),
-            positive_z: Some(c[4]),
-            negative_z: Some(c[5]),
-            ..Self::model("six_direction")
-        }
-    }
-
-    /// `model = MODEL`, fitted to `environment` on build (any model but `cubemap`).
-    pub fn fitted(model: &str, environment: impl Into<String>) -> AmbientSpec {
-        AmbientSpec {
-            environment: Some(environment.into()),
-            ..Self::model(model)
-        }
-    }
-
-    /// `model = "cubemap"`: the irradiance cube of `environment`, `resolution`² per face,
-    /// filtered on the GPU.
-    pub fn cubemap(environment: impl Into<String>, resolution: u32) -> AmbientSpec {
-        AmbientSpec {
-            environment: Some(environment.into()),
-            resolution: Some(resolution as i64),
-            ..Self::model("cubemap")
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scene::file::parse_scene;
-
-    /// The builder and the file give the same scene, and the same error for the same
-    /// mistake (one implementation of the checks).
-    #[test]
-    fn builder_and_file_agree_on_scenes_and_errors() {
-        let toml = r#"
-            [output]
-            width = 64
-            height = 48
-            [camera]
-            projection = "perspective"
-            position = [0.0, 1.0, 5.0]
-            target = [0.0, 0.0, 0.0]
-            fov_y_degrees = 50.0
-            [[objects]]
-            mesh = "sphere"
-            segments = 12
-            rings = 6
-            translation = [0.5, 0.0, 0.0]
-            [objects.material]
-            diffuse = [0.5, 0.4, 0.3]
-            specular = [0.2, 0.25, 0.3]
-            shininess = 3.0
-            emission = [0.05, 0.0, 0.1]
-            ambient = [0.3, 0.2, 0.1]
-            [[lights]]
-            type = "spot"
-            color = [1.0, 1.0, 1.0]
-            position = [0.0, 3.0, 0.0]
-            direction = [0.0, -1.0, 0.0]
-            cone_inner = 10.0
-            cone_outer = 20.0
-            [ambient]
-            model = "constant"
-            color = [0.1, 0.2, 0.3]
-        "#;
-        let file = parse_scene(toml, Path::new("<code>"), Path::new("")).unwrap();
-        let built = SceneBuilder::new()
-            .size(64, 48)
-            .camera(CameraDesc::perspective([0.0, 1.0, 5.0], [0.0; 3], 50.0))
-            .object(
-                ObjectDesc::sphere()
-                    .segments(12)
-                    .rings(6)
-                    .translation([0.5, 0.0, 0.0])
-                    .material(
-                        MaterialDesc::new()
-                            .diffuse([0.5, 0.4, 0.3])
-                            .specular([0.2, 0.25, 0.3])
-                            .shininess(3.0)
-                            .emission([0.05, 0.0, 0.1])
-                            .ambient([0.3, 0.2, 0.1]),
-                    ),
-            )
-            .light(LightDesc::spot(
-                [1.0; 3],
-                [0.0, 3.0, 0.0],
-                [0.0, -1.0, 0.0],
-                10.0,
-                20.0,
-            ))
-            .ambient(AmbientSpec::constant([0.1, 0.2, 0.3]))
-            .build()
-            .unwrap();
-        assert_eq!((built.width, built.height), (file.width, file.height));
-        assert_eq!(built.camera, file.camera);
-        assert_eq!(built.lights, file.lights);
-        assert_eq!(built.ambient, file.ambient);
-        assert_eq!(built.objects.len(), 1);
-        assert_eq!(built.objects[0].transform, file.objects[0].transform);
-        assert_eq!(built.objects[0].material, file.objects[0].material);
-        assert_eq!(built.objects[0].mesh.indices, file.objects[0].mesh.indices);
-
-        let bad_toml = toml.replace("cone_outer = 20.0", "cone_outer = 5.0");
-        let file_err = parse_scene(&bad_toml, Path::new("<code>"), Path::new("")).unwrap_err();
-        let built_err = SceneBuilder::new()
-            .size(64, 48)
-            .camera(CameraDesc::perspective([0.0, 1.0, 5.0], [0.0; 3], 50.0))
-            .light(LightDesc::spot(
-                [1.0; 3],
-                [0.0, 3.0, 0.0],
-                [0.0, -1.0, 0.0],
-                10.0,
-                5.0,
-            ))
-            .build()
-            .unwrap_err();
-        assert_eq!(built_err, file_err);
-        assert_eq!(built_err.field, "lights[0].cone_inner");
-
-        let no_camera = SceneBuilder::new().named("my scene").build().unwrap_err();
-        assert_eq!(no_camera.file, Path::new("my scene"));
-        assert_eq!(no_camera.field, "camera");
-    }
-
-    /// Each `AmbientSpec` constructor gives the ambient of its `[ambient]` table.
-    #[test]
-    fn ambient_constructors_equal_their_toml_tables() {
-        let camera = "[camera]\nprojection = \"perspective\"\nposition = [0.0, 1.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 50.0\n";
-        let sh4 = [
-            [0.5, 0.4, 0.3],
-            [0.1, 0.0, -0.1],
-            [0.2, 0.1, 0.0],
-            [-0.05, 0.0, 0.05],
-        ];
-        let mut sh9 = sh4.to_vec();
-        sh9.extend([[0.01, 0.02, 0.03]; 5]);
-        let six = [
-            [0.1, 0.0, 0.0],
-            [0.2, 0.0, 0.0],
-            [0.0, 0.3, 0.0],
-            [0.0, 0.4, 0.0],
-            [0.0, 0.0, 0.5],
-            [0.0, 0.0, 0.6],
-        ];
-        let cases = [
-            (AmbientSpec::none(), "model = \"none\"".to_string()),
-            (
-                AmbientSpec::hemispheric([0.6, 0.7, 0.8], [0.2, 0.1, 0.0])
-                    .with_direction([0.0, 0.0, 1.0]),
-                "model = \"hemispheric\"\nsky = [0.6, 0.7, 0.8]\nground = [0.2, 0.1, 0.0]\ndirection = [0.0, 0.0, 1.0]".into(),
-            ),
-            (
-                AmbientSpec::sh(&sh4),
-                format!("model = \"sh4\"\ncoefficients = {sh4:?}"),
-            ),
-            (
-                AmbientSpec::sh(&sh9),
-                format!("model = \"sh9\"\ncoefficients = {sh9:?}"),
-            ),
-            (
-                AmbientSpec::six_direction(six),
-                format!(
-                    "model = \"six_direction\"\npositive_x = {:?}\nnegative_x = {:?}\npositive_y = {:?}\nnegative_y = {:?}\npositive_z = {:?}\nnegative_z = {:?}",
-                    six[0], six[1], six[2], six[3], six[4], six[5]
-                ),
-            ),
-        ];
-        // A 4×2 equirect for the cubemap and fitted models, beside the "scene file".
-        let dir = std::env::temp_dir().join(format!("ambit_builder_{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let pixels: Vec<image::Rgb<f32>> = (0..8)
-            .map(|k| image::Rgb([0.25 * k as f32, 1.0, 0.5]))
-            .collect();
-        let file = std::fs::File::create(dir.join("sky.hdr")).unwrap();
-        image::codecs::hdr::HdrEncoder::new(file)
-            .encode(&pixels, 4, 2)
-            .unwrap();
-        let cases = cases.into_iter().chain([
-            (
-                AmbientSpec::cubemap("sky.hdr", 8),
-                "model = \"cubemap\"\nenvironment = \"sky.hdr\"\nresolution = 8".to_string(),
-            ),
-            (
-                AmbientSpec::fitted("sh9", "sky.hdr"),
-                "model = \"sh9\"\nenvironment = \"sky.hdr\"".to_string(),
-            ),
-        ]);
-        for (spec, table) in cases {
-            let text = format!("{camera}[ambient]\n{table}\n");
-            let file = parse_scene(&text, Path::new("<code>"), &dir)
-                .unwrap_or_else(|e| panic!("{text}: {e}"));
-            let built = SceneBuilder::new()
-                .base_dir(&dir)
-                .camera(CameraDesc::perspective([0.0, 1.0, 5.0], [0.0; 3], 50.0))
-                .ambient(spec)
-                .build()
-                .unwrap_or_else(|e| panic!("{table}: {e}"));
-            assert_eq!(built.ambient, file.ambient, "{table}");
-        }
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -2,29 +2,61 @@
 //!
 //! Conventions (conventions.md): right-handed, +Y up, metres; linear RGB; the camera looks down
 //! its local −Z; Vulkan clip space (y down in the framebuffer, depth in [0, 1]).
+//!
+//! A scene is first described, then resolved:
+//! - [`SceneDesc`] (`desc.rs`): the typed description (output, camera, [`PlacedObject`]s with
+//!   their [`MeshSource`], lights, [`AmbientDesc`]), every value checked, no file read. Made
+//!   by [`parse_scene`] / [`read_scene`] from a scene file (`schema.rs` the TOML as written,
+//!   `ambient_table.rs` the `[ambient]` table, `validate.rs` and `check.rs` the checks,
+//!   `parse.rs` the TOML reading), or by the [`builder`] in code, which fills in the same
+//!   structures and runs the same checks.
+//! - [`SceneDesc::resolve`] (`resolve.rs`): reads the glTF files ([`gltf_import`]) and
+//!   environments, fits ambient models, runs the `auto` search, places glTF content
+//!   (`placement.rs`) → [`Scene`], ready to render. [`load_scene`] reads, parses and resolves.
+//! - [`default_scene`] (`default.rs`): the built-in scene, described with the builder.
+//! - The data: [`Scene`], [`Object`], [`Material`], [`Light`], [`Ambient`] (here),
+//!   [`Camera`] / [`Projection`] (`camera.rs`), [`Mesh`] (`mesh.rs`), [`SceneError`]
+//!   (`error.rs`, the one error type, naming file, field and reason).
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod camera;
-pub mod error;
-pub mod file;
+mod ambient_table;
+pub mod builder;
+mod camera;
+mod check;
+mod default;
+mod desc;
+mod error;
 pub mod gltf_import;
-pub mod mesh;
+mod mesh;
+mod parse;
+mod placement;
+mod resolve;
+mod schema;
+#[cfg(test)]
+mod tests;
+mod validate;
 
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, Projection};
+pub use default::default_scene;
+pub use desc::{AmbientDesc, MeshSource, PlacedObject, SceneDesc, Shape};
 pub use error::SceneError;
-pub use file::builder;
-pub use file::{default_scene, load_scene, parse_scene};
 pub use mesh::Mesh;
+pub(crate) use parse::deserialize_toml;
+pub use parse::{parse_scene, read_scene};
+pub use resolve::load_scene;
 
 use crate::lighting::AmbientModel;
 
 /// The most lights of all types together that one scene may hold (the uniform block's array).
 pub const MAX_LIGHTS: usize = 32;
+
+/// The largest accepted output width or height, in pixels.
+pub const MAX_IMAGE_SIZE: i64 = 16384;
 
 /// Surface parameters of the lecture's equation.
 #[derive(Clone, Copy, Debug, PartialEq)]

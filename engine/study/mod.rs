@@ -46,11 +46,12 @@ pub const STANDARD_SCENE: &str = include_str!("../../samples/scenes/study.toml")
 
 /// The standard scene, parsed ([`STANDARD_SCENE`]).
 pub fn standard_scene() -> Scene {
-    crate::scene::file::parse_scene(
+    crate::scene::parse_scene(
         STANDARD_SCENE,
         Path::new("samples/scenes/study.toml"),
         Path::new("."),
     )
+    .and_then(|desc| desc.resolve())
     .expect("the built-in study scene parses")
 }
 
