@@ -163,14 +163,14 @@ scale = 3.0
         // Re-rendering reuses the filtered cube and reproduces the frame exactly.
         let again = renderer.render(&scene).unwrap();
         assert_eq!(first, again);
-        assert_eq!(renderer.cached_cubemaps(), 1);
+        assert_eq!(renderer.resource_stats().cubes, 1);
         let mut coarser = scene.clone();
         if let ambit::scene::Ambient::FilteredCubemap { resolution, .. } = &mut coarser.ambient {
             *resolution = 4;
         }
         renderer.render(&coarser).unwrap();
         assert_eq!(
-            renderer.cached_cubemaps(),
+            renderer.resource_stats().cubes,
             2,
             "a new resolution is a new cube"
         );

@@ -416,6 +416,6 @@ fn steady_state_frames_create_no_vulkan_objects() {
         renderer.render_with(&scene, &uber).unwrap();
         renderer.render_with(&scene, &options).unwrap();
         assert_eq!(gpu.object_counts(), with_uber);
-        assert_eq!(renderer.pipeline_count(), 2);
+        assert_eq!(renderer.resource_stats().pipelines, 2);
     });
 }

@@ -29,7 +29,7 @@ mod scene_in_code;
 
 mod common;
 
-use ambit::render::renderer::upload_cubemap;
+use ambit::render::upload_cubemap;
 use ambit::vk::sync::ImageState;
 use ambit::vk::{EnabledFeatures, Gpu};
 

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use ambit::frame::Frame;
 use ambit::lighting::AmbientModel;
-use ambit::render::renderer::{round_trip_buffer, round_trip_image};
+use ambit::render::test_support::{round_trip_buffer, round_trip_image};
 use ambit::render::Renderer;
 use ambit::scene::{Ambient, Camera, Material, Mesh, Object, Projection, Scene};
 use glam::{Mat4, Vec3};

@@ -11,7 +11,8 @@
 use std::fmt;
 
 use crate::lighting::AmbientKind;
-use crate::render::shaders::{self, ShaderModuleInfo};
+use crate::render::shaders;
+use crate::vk::shader::ShaderModuleInfo;
 use crate::scene::{Ambient, Light, Projection, Scene};
 
 /// The forward pass's fragment shader file.

@@ -1,15 +1,43 @@
 //! Rendering on the GPU: layouts shared with the shaders, feature analysis, passes and the
 //! renderer.
+//!
+//! Where things live (one public path per item: the types most callers touch are re-exported
+//! here from private modules; function families stay in their public modules):
+//!
+//! | at `ambit::render` | from (private) | job |
+//! |---|---|---|
+//! | [`Renderer`], [`PassTimes`], [`ResourceStats`] | `renderer` | the conductor: prepare, plan, record, read back, evict |
+//! | [`FrameOptions`], [`FramePlan`] | `plan` | how a frame is asked for, what it will run (computed once a frame) |
+//! | [`FeatureSet`], [`VariantChoice`], [`OutputNeeds`], [`ShaderSelection`], [`TargetFormat`] | `features` | what a scene calls for and the fragment variant that simulates only that (pure) |
+//! | [`RenderTarget`], [`TargetImage`] | `render_target` | the caller's images for [`Renderer::record`] and their checks |
+//! | [`CacheLimits`], [`upload_cubemap`] | `resident` | the GPU-resident scene: meshes and cubes, uploaded on first need, evicted |
+//! | [`RenderError`] | `error` | the renderer's errors |
+//! | — | `forward` | the forward pass (`new` once, `prepare` + `record` per frame) |
+//! | — | `deletion` | deferred deletion: retired objects kept until the GPU is past their last use |
+//!
+//! Public modules: [`gpu_layout`] (the layouts the shaders mirror, [`gpu_layout::pack_ambient`]),
+//! [`irradiance`] (the irradiance-filter pass), [`probe`] (the ambient probe pass),
+//! [`readback`] (image readback and half-float tables), [`shaders`] (the compiled modules),
+//! [`targets`] (the renderer's offscreen targets), and, with the `test-support` feature,
+//! `test_support` (round trips through the GPU for the Vulkan layer's tests).
 #![warn(missing_docs)]
 
-pub mod features;
+mod deletion;
+mod error;
+mod features;
+mod forward;
 pub mod gpu_layout;
 pub mod irradiance;
+mod plan;
 pub mod probe;
 pub mod readback;
-pub mod renderer;
+mod render_target;
+mod renderer;
+mod resident;
 pub mod shaders;
 pub mod targets;
+#[cfg(feature = "test-support")]
+pub mod test_support;
 
 /// The GLSL of ambit's ambient models, standalone (no bindings, no includes): paste it into
 /// a shader of your own after `#define AMBIENT_PARAMS <a vec4[9] holding what
@@ -34,7 +62,9 @@ pub mod targets;
 /// ```
 pub const AMBIENT_GLSL: &str = include_str!("../../shaders/include/ambient.glsl");
 
+pub use error::RenderError;
 pub use features::{FeatureSet, OutputNeeds, ShaderSelection, TargetFormat, VariantChoice};
-pub use renderer::{
-    FrameOptions, FramePlan, PassTimes, RenderError, RenderTarget, Renderer, TargetImage,
-};
+pub use plan::{FrameOptions, FramePlan};
+pub use render_target::{RenderTarget, TargetImage};
+pub use renderer::{PassTimes, Renderer, ResourceStats};
+pub use resident::{upload_cubemap, CacheLimits};

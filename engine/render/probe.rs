@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::gpu_layout::{pack_ambient, FrameUniforms, PackedAmbient};
 use super::readback::Readback;
-use super::renderer::upload_cubemap;
+use super::resident::upload_cubemap;
 use super::shaders;
 use crate::frame::Frame;
 use crate::lighting::cubemap::Cubemap;

@@ -1,10 +1,9 @@
 //! The shader modules compiled by `build.rs` (the generated table), and lookup by file,
-//! variant name or define set.
+//! variant name or define set. The types of the table (modules, bindings, block layouts)
+//! are [`crate::vk::shader`]'s.
 #![forbid(unsafe_code)]
 
-pub use crate::vk::shader::{
-    BindingInfo, BindingKind, BlockLayout, MemberLayout, ShaderModuleInfo, ShaderStage,
-};
+use crate::vk::shader::ShaderModuleInfo;
 
 /// The generated table of modules: one `static` per module, named `FILE__VARIANT`, and
 /// `ALL`, every module sorted by file then variant.

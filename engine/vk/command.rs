@@ -10,6 +10,7 @@ use super::pipeline::Program;
 use super::query::TimestampPool;
 use super::resources::{texel_size, Buffer, Image};
 use super::sync::{buffer_barrier, image_barrier, BufferState, ImageState, StateTracker};
+use super::timeline::UsePoint;
 
 /// Records one submission (or into a caller's command buffer). Borrows every resource it
 /// records for `'a`, so none can be dropped before [`Gpu::submit`] has waited for the work.
@@ -29,6 +30,7 @@ pub struct Recorder<'a> {
     )>,
     tracker: StateTracker,
     images: Vec<&'a Image>,
+    point: UsePoint,
     _borrows: std::marker::PhantomData<&'a ()>,
 }
 
@@ -66,7 +68,8 @@ impl Gpu {
         cmd: &'a mut ExternalCommandBuffer,
         record: impl FnOnce(&mut Recorder<'a>) -> Result<T, VkError>,
     ) -> Result<T, VkError> {
-        let mut rec = Recorder::new(&self.shared, cmd.raw);
+        let serial = self.shared.timeline.begin_recording();
+        let mut rec = Recorder::new(&self.shared, cmd.raw, UsePoint::of_recording(serial));
         let result = record(&mut rec);
         rec.commit(result.is_ok());
         result
@@ -112,6 +115,10 @@ impl Gpu {
                 }
             }
         };
+        // Numbered under the pool's lock (submission order); complete on every way out, when
+        // nothing of it can run any more (waited for, never submitted, or waited idle).
+        let serial = shared.timeline.begin_submission();
+        let _complete = CompleteOnExit { shared, serial };
         let pool = state.pool;
         let discard = |cb, fence| {
             // SAFETY: the buffer is not pending (never submitted, or waited for, or the device
@@ -130,7 +137,7 @@ impl Gpu {
             discard(cb, fence);
             return Err(VkError::from_result("vkBeginCommandBuffer", e));
         }
-        let mut rec = Recorder::new(shared, cb);
+        let mut rec = Recorder::new(shared, cb, UsePoint::of_submission(serial));
         let result = record(&mut rec);
         // SAFETY: the buffer is in the recording state.
         let ended = unsafe { device.end_command_buffer(cb) };
@@ -191,6 +198,18 @@ impl Gpu {
     }
 }
 
+/// Marks a submission complete when [`Gpu::submit`] returns (or unwinds).
+struct CompleteOnExit<'s> {
+    shared: &'s Shared,
+    serial: u64,
+}
+
+impl Drop for CompleteOnExit<'_> {
+    fn drop(&mut self) {
+        self.shared.timeline.complete_submission(self.serial);
+    }
+}
+
 /// A copy between an image and a buffer with an explicit row pitch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RowPitch {
@@ -209,13 +228,14 @@ impl RowPitch {
 }
 
 impl<'a> Recorder<'a> {
-    fn new(shared: &'a Shared, cb: vk::CommandBuffer) -> Recorder<'a> {
+    fn new(shared: &'a Shared, cb: vk::CommandBuffer, point: UsePoint) -> Recorder<'a> {
         Recorder {
             shared,
             cb,
             bound: None,
             tracker: StateTracker::default(),
             images: Vec::new(),
+            point,
             _borrows: std::marker::PhantomData,
         }
     }
@@ -235,6 +255,12 @@ impl<'a> Recorder<'a> {
 
     fn device(&self) -> &ash::Device {
         &self.shared.device
+    }
+
+    /// The point of this recording on the GPU's timelines: what a resource recorded here
+    /// must wait for before it is destroyed ([`Gpu::is_complete`]).
+    pub fn use_point(&self) -> UsePoint {
+        self.point
     }
 
     /// The state `image` is in at this point of the recording.

@@ -110,6 +110,7 @@ impl DescriptorSet {
             pool,
             raw: vk::DescriptorSet::null(),
         };
+        Counters::bump(&set.shared.counters.live_descriptor_sets);
         let layouts = [program.set_layout];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool)
@@ -161,5 +162,6 @@ impl Drop for DescriptorSet {
     fn drop(&mut self) {
         // SAFETY: no GPU work is pending (module invariant); destroying the pool frees the set.
         unsafe { self.shared.device.destroy_descriptor_pool(self.pool, None) };
+        Counters::drop_one(&self.shared.counters.live_descriptor_sets);
     }
 }

@@ -10,6 +10,7 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::error::{Check, VkError};
 use super::instance::{Instance, ValidationLog, ValidationMode};
+use super::timeline::Timeline;
 
 /// How to open the GPU.
 #[derive(Clone, Debug)]
@@ -36,7 +37,7 @@ pub struct DeviceInfo {
     /// The device's name (`VkPhysicalDeviceProperties::deviceName`).
     pub name: String,
     /// Discrete, integrated, virtual GPU, CPU or other.
-    pub device_type: String,
+    pub device_type: DeviceType,
     /// Driver name and version.
     pub driver: String,
     /// The device's Vulkan version, `major.minor.patch`.
@@ -59,6 +60,63 @@ pub struct DeviceInfo {
     pub validation: bool,
 }
 
+/// What kind of device it is (`VkPhysicalDeviceType`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DeviceType {
+    /// A discrete GPU.
+    DiscreteGpu,
+    /// A GPU integrated with the host's CPU.
+    IntegratedGpu,
+    /// A virtual GPU (a virtualised environment's).
+    VirtualGpu,
+    /// An implementation running on the host's CPU (lavapipe).
+    Cpu,
+    /// Any other type.
+    Other,
+}
+
+impl DeviceType {
+    /// The type of a `VkPhysicalDeviceType`.
+    pub fn from_vk(t: vk::PhysicalDeviceType) -> DeviceType {
+        match t {
+            vk::PhysicalDeviceType::DISCRETE_GPU => DeviceType::DiscreteGpu,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => DeviceType::IntegratedGpu,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => DeviceType::VirtualGpu,
+            vk::PhysicalDeviceType::CPU => DeviceType::Cpu,
+            _ => DeviceType::Other,
+        }
+    }
+
+    /// How it is written in reports: `discrete GPU`, `integrated GPU`, `virtual GPU`, `CPU`
+    /// or `other`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DeviceType::DiscreteGpu => "discrete GPU",
+            DeviceType::IntegratedGpu => "integrated GPU",
+            DeviceType::VirtualGpu => "virtual GPU",
+            DeviceType::Cpu => "CPU",
+            DeviceType::Other => "other",
+        }
+    }
+
+    /// Preference among suitable devices: real GPUs first, then CPU implementations.
+    fn rank(self) -> u32 {
+        match self {
+            DeviceType::DiscreteGpu => 0,
+            DeviceType::IntegratedGpu => 1,
+            DeviceType::VirtualGpu => 2,
+            DeviceType::Cpu => 3,
+            DeviceType::Other => 4,
+        }
+    }
+}
+
+impl std::fmt::Display for DeviceType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// How many Vulkan objects of each kind the engine has created on a device (destroyed ones
 /// included): steady-state frames must leave these unchanged.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -77,7 +135,33 @@ pub struct ObjectCounts {
     pub fences: u64,
 }
 
-/// The live counters behind [`ObjectCounts`].
+/// How many of the engine's Vulkan objects of each kind exist on a device now (created and
+/// not yet destroyed): what a long-running host watches to see that memory stays bounded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LiveObjects {
+    /// Buffers.
+    pub buffers: u64,
+    /// Images.
+    pub images: u64,
+    /// Descriptor sets (each with its own pool).
+    pub descriptor_sets: u64,
+    /// Pipelines.
+    pub pipelines: u64,
+}
+
+/// What the memory allocator holds (gpu-allocator's report; a shared allocator's
+/// allocations of the caller's included).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MemoryUsage {
+    /// Live allocations.
+    pub allocations: usize,
+    /// Bytes of all live allocations.
+    pub allocated_bytes: u64,
+    /// Bytes of the device memory blocks the allocator holds (allocated or free).
+    pub reserved_bytes: u64,
+}
+
+/// The counters behind [`ObjectCounts`] (created so far) and [`LiveObjects`] (alive now).
 #[derive(Debug, Default)]
 pub(crate) struct Counters {
     pub buffers: AtomicU64,
@@ -86,11 +170,30 @@ pub(crate) struct Counters {
     pub pipelines: AtomicU64,
     pub command_buffers: AtomicU64,
     pub fences: AtomicU64,
+    pub live_buffers: AtomicU64,
+    pub live_images: AtomicU64,
+    pub live_descriptor_sets: AtomicU64,
+    pub live_pipelines: AtomicU64,
 }
 
 impl Counters {
     pub fn bump(counter: &AtomicU64) {
         counter.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// One object of a live counter fewer (its owner's `Drop`).
+    pub fn drop_one(counter: &AtomicU64) {
+        counter.fetch_sub(1, Ordering::Relaxed);
+    }
+
+    fn live(&self) -> LiveObjects {
+        let get = |c: &AtomicU64| c.load(Ordering::Relaxed);
+        LiveObjects {
+            buffers: get(&self.live_buffers),
+            images: get(&self.live_images),
+            descriptor_sets: get(&self.live_descriptor_sets),
+            pipelines: get(&self.live_pipelines),
+        }
     }
 
     fn snapshot(&self) -> ObjectCounts {
@@ -130,6 +233,8 @@ pub(crate) struct Shared {
     pub queue: Mutex<vk::Queue>,
     pub command_pool: Mutex<CommandState>,
     pub counters: Counters,
+    /// Where ambit's submissions and the caller's recordings stand (deferred deletion).
+    pub timeline: Timeline,
     pub allocator: AllocatorRef,
     pub info: DeviceInfo,
 }
@@ -351,27 +456,6 @@ pub struct Gpu {
     pub(crate) shared: Arc<Shared>,
 }
 
-fn type_name(t: vk::PhysicalDeviceType) -> &'static str {
-    match t {
-        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
-        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
-        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
-        vk::PhysicalDeviceType::CPU => "CPU",
-        _ => "other",
-    }
-}
-
-/// Preference among suitable devices: real GPUs first, then CPU implementations (lavapipe).
-fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
-    match t {
-        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
-        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
-        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
-        vk::PhysicalDeviceType::CPU => 3,
-        _ => 4,
-    }
-}
-
 /// What a physical device is, its limits and the queue family's timestamp support.
 fn device_info(
     instance: &ash::Instance,
@@ -400,7 +484,7 @@ fn device_info(
             .device_name_as_c_str()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default(),
-        device_type: type_name(props.device_type).to_string(),
+        device_type: DeviceType::from_vk(props.device_type),
         driver,
         api_version: version_name(props.api_version),
         max_image_dimension_2d: limits.max_image_dimension2_d,
@@ -491,7 +575,7 @@ impl Gpu {
         }
         let found = all
             .iter()
-            .map(|c| format!("{} ({})", c.name, type_name(c.props.device_type)))
+            .map(|c| format!("{} ({})", c.name, DeviceType::from_vk(c.props.device_type)))
             .collect::<Vec<_>>()
             .join(", ");
         let suitable =
@@ -511,7 +595,7 @@ impl Gpu {
             None => all
                 .iter()
                 .filter(suitable)
-                .min_by_key(|c| type_rank(c.props.device_type)),
+                .min_by_key(|c| DeviceType::from_vk(c.props.device_type).rank()),
         };
         let c = chosen.ok_or(VkError::NoSuitableDevice { found })?;
         let family = c.family.expect("suitable devices have a queue family");
@@ -670,6 +754,7 @@ impl Gpu {
             queue: Mutex::new(queue),
             command_pool: Mutex::new(CommandState { pool, spare: None }),
             counters: Counters::default(),
+            timeline: Timeline::default(),
             allocator,
             info,
         };
@@ -684,6 +769,22 @@ impl Gpu {
     /// How many objects of each kind were created on this device so far.
     pub fn object_counts(&self) -> ObjectCounts {
         self.shared.counters.snapshot()
+    }
+
+    /// How many of ambit's buffers, images, descriptor sets and pipelines exist on this
+    /// device now.
+    pub fn live_objects(&self) -> LiveObjects {
+        self.shared.counters.live()
+    }
+
+    /// What the memory allocator holds now.
+    pub fn memory_usage(&self) -> MemoryUsage {
+        let report = self.shared.allocator().generate_report();
+        MemoryUsage {
+            allocations: report.allocations.len(),
+            allocated_bytes: report.total_allocated_bytes,
+            reserved_bytes: report.total_capacity_bytes,
+        }
     }
 
     /// The selected device and its limits.

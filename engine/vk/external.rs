@@ -26,7 +26,9 @@ impl ExternalCommandBuffer {
     /// recording state whenever ambit records into it, and not recorded into by another thread
     /// at the same time. Everything ambit records refers to ambit's own objects (pipelines,
     /// buffers, images of the renderer and the scene's meshes): the command buffer must have
-    /// completed execution (or been reset) before those are dropped.
+    /// completed execution (or been reset) before those are dropped. ambit drops them when
+    /// their owner (e.g. the `Renderer`) is dropped, or earlier only once the caller has
+    /// declared the recording complete with [`super::Gpu::recordings_completed`].
     pub unsafe fn new(raw: vk::CommandBuffer) -> ExternalCommandBuffer {
         ExternalCommandBuffer { raw }
     }

@@ -10,7 +10,10 @@
 //!   when a resource is dropped; a [`Recorder`] borrows what it records, so nothing it uses can
 //!   be dropped before its submission completes. Recordings into a caller's command buffer
 //!   ([`Gpu::record_into`]) move that duty to the caller, who vouched for it when wrapping
-//!   the buffer ([`ExternalCommandBuffer::new`] is `unsafe`).
+//!   the buffer ([`ExternalCommandBuffer::new`] is `unsafe`), and who alone can declare such
+//!   recordings complete ([`Gpu::recordings_completed`], `unsafe` too). Owners that replace
+//!   or evict resources while recordings may be in flight keep them until
+//!   [`Gpu::is_complete`] says the GPU is past their [`UsePoint`] (module `timeline`).
 //! - A [`Gpu`] made by [`Gpu::from_raw`] wraps the caller's instance and device and never
 //!   destroys them; one made by [`Gpu::new`] owns and destroys its own.
 //! - Every resource holds an `Arc` of the device core, which is destroyed last: its `Drop`
@@ -29,6 +32,7 @@ mod pipeline;
 mod query;
 mod resources;
 pub mod shader;
+mod timeline;
 pub mod spirv_cost;
 pub mod sync;
 
@@ -36,14 +40,15 @@ pub use ash::vk as raw;
 pub use command::{Attachment, Recorder, RowPitch};
 pub use descriptor::{DescriptorSet, DescriptorWrite};
 pub use device::{
-    DeviceInfo, EnabledFeatures, Gpu, GpuOptions, ObjectCounts, RawGpu, REQUIRED_API_VERSION,
-    REQUIRED_FEATURES,
+    DeviceInfo, DeviceType, EnabledFeatures, Gpu, GpuOptions, LiveObjects, MemoryUsage,
+    ObjectCounts, RawGpu, REQUIRED_API_VERSION, REQUIRED_FEATURES,
 };
 pub use error::VkError;
 pub use external::{ExternalCommandBuffer, ExternalImage, ExternalState};
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};
 pub use query::TimestampPool;
+pub use timeline::UsePoint;
 pub use resources::{
     texel_size, Buffer, BufferDesc, Image, ImageDesc, ImageKind, MemoryLocation, Sampler,
 };

@@ -212,6 +212,7 @@ impl Program {
             push_stages,
             bindings,
         };
+        Counters::bump(&gpu.shared.counters.live_pipelines);
         gpu.shared.set_name(pipeline, name);
         program
     }
@@ -378,5 +379,6 @@ impl Drop for Program {
                 .device
                 .destroy_descriptor_set_layout(self.set_layout, None);
         }
+        Counters::drop_one(&self.shared.counters.live_pipelines);
     }
 }

@@ -127,6 +127,7 @@ impl Buffer {
             allocation: Some(allocation),
             desc: desc.clone(),
         };
+        Counters::bump(&buffer.shared.counters.live_buffers);
         bound.check("vkBindBufferMemory")?;
         buffer.shared.set_name(raw, &desc.name);
         Ok(buffer)
@@ -187,6 +188,7 @@ impl Drop for Buffer {
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
         }
+        Counters::drop_one(&self.shared.counters.live_buffers);
     }
 }
 
@@ -355,6 +357,7 @@ impl Image {
             desc: desc.clone(),
             state: AtomicU8::new(state_to_u8(ImageState::Undefined)),
         };
+        Counters::bump(&image.shared.counters.live_images);
         // SAFETY: `raw` is a live image of this device.
         let requirements = unsafe { image.shared.device.get_image_memory_requirements(raw) };
         let allocation = allocate(
@@ -459,6 +462,7 @@ impl Drop for Image {
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
         }
+        Counters::drop_one(&self.shared.counters.live_images);
     }
 }
 

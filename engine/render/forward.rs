@@ -1,0 +1,325 @@
+//! The forward pass: one draw per object into a colour (and optional depth) attachment,
+//! shaded by the frame's fragment variant.
+//!
+//! Pass shape: [`ForwardPass::new`] once (the uniform and material buffers, the sampler);
+//! [`ForwardPass::prepare`] per frame, which makes what the frame needs on first need (the
+//! pipeline of its fragment variant and attachment formats, the descriptor set of that
+//! pipeline and irradiance cube, a larger material buffer) and packs its materials;
+//! [`ForwardPass::record`] per frame, which records the frame's uniform and material updates
+//! (`vkCmdUpdateBuffer`: each recording carries its own, so frames in flight never share
+//! host-written memory), the caller's attachment transitions, then the draws.
+//!
+//! Pipelines are kept for the pass's lifetime: there is one per compiled fragment variant,
+//! colour format and depth format, a set fixed at build time. Descriptor sets are retired
+//! with the cube they bind ([`ForwardPass::forget_cubes`]) and all of them with the material
+//! buffer when it grows, through the renderer's [`DeletionQueue`].
+#![forbid(unsafe_code)]
+
+use std::collections::HashMap;
+
+use ash::vk;
+use glam::Mat4;
+
+use super::deletion::DeletionQueue;
+use super::gpu_layout::{DrawPush, FrameUniforms, GpuMaterial};
+use super::resident::{CubeId, GpuMesh};
+use super::shaders;
+use crate::scene::Scene;
+use crate::vk::shader::ShaderModuleInfo;
+use crate::vk::sync::BufferState;
+use crate::vk::{
+    Attachment, Buffer, BufferDesc, DescriptorSet, DescriptorWrite, Gpu, GraphicsDesc, Image,
+    MemoryLocation, Program, Recorder, Sampler, UsePoint, VertexLayout, VkError,
+};
+
+const VERTEX_STRIDE: u32 = 24;
+
+/// Interleaved position and normal, both `vec3` (what [`super::resident`] uploads).
+fn vertex_layout() -> VertexLayout {
+    VertexLayout {
+        stride: VERTEX_STRIDE,
+        attributes: vec![
+            (0, vk::Format::R32G32B32_SFLOAT, 0),
+            (1, vk::Format::R32G32B32_SFLOAT, 12),
+        ],
+    }
+}
+
+/// A forward pipeline: fragment module, colour format, depth format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    fragment: *const ShaderModuleInfo,
+    color: vk::Format,
+    depth: Option<vk::Format>,
+}
+
+/// A descriptor set: the pipeline it is laid out for and the irradiance cube it binds
+/// (`None`: the renderer's empty cube).
+type SetKey = (PipelineKey, Option<CubeId>);
+
+/// What a frame needs of the pass, besides its draws.
+pub(crate) struct FrameInputs<'s> {
+    /// The fragment variant.
+    pub fragment: &'static ShaderModuleInfo,
+    /// The colour attachment's format.
+    pub color: vk::Format,
+    /// The depth attachment's format, when the frame tests depth.
+    pub depth: Option<vk::Format>,
+    /// The irradiance cube bound (its identity, `None` for the empty cube, and the image).
+    pub cube: (Option<CubeId>, &'s Image),
+    /// The frame's uniform block.
+    pub uniforms: FrameUniforms,
+    /// The scene: its objects' materials and its background.
+    pub scene: &'s Scene,
+}
+
+/// One frame of the pass, prepared: what [`ForwardPass::record`] records.
+pub(crate) struct ForwardFrame {
+    set: SetKey,
+    uniforms: FrameUniforms,
+    materials: Vec<GpuMaterial>,
+    clear: [f32; 4],
+}
+
+/// One object's draw: its mesh on the GPU, transform and sidedness (its material is the
+/// `index`-th of the frame's).
+pub(crate) struct Draw<'a> {
+    pub mesh: &'a GpuMesh,
+    pub transform: Mat4,
+    pub two_sided: bool,
+}
+
+/// The forward pass (see the module docs).
+pub(crate) struct ForwardPass {
+    pipelines: HashMap<PipelineKey, Program>,
+    /// Descriptor sets with their last use (they point at `uniforms`, `materials`, a cube).
+    sets: HashMap<SetKey, (DescriptorSet, UsePoint)>,
+    /// The per-frame uniform block, rewritten by every recorded frame (device-local).
+    uniforms: Buffer,
+    /// One [`GpuMaterial`] per object, rewritten by every recorded frame; grown (and the
+    /// descriptor sets retired) only when a scene has more objects than it holds.
+    materials: Buffer,
+    material_capacity: usize,
+    materials_use: UsePoint,
+    sampler: Sampler,
+}
+
+fn materials_buffer(gpu: &Gpu, capacity: usize) -> Result<Buffer, VkError> {
+    Buffer::new(
+        gpu,
+        &BufferDesc::new(
+            "object materials",
+            (capacity * std::mem::size_of::<GpuMaterial>()) as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+        ),
+    )
+}
+
+impl ForwardPass {
+    /// The buffers and sampler every frame uses; pipelines and sets come on first need.
+    pub fn new(gpu: &Gpu) -> Result<ForwardPass, VkError> {
+        Ok(ForwardPass {
+            pipelines: HashMap::new(),
+            sets: HashMap::new(),
+            uniforms: Buffer::new(
+                gpu,
+                &BufferDesc::new(
+                    "frame uniforms",
+                    std::mem::size_of::<FrameUniforms>() as u64,
+                    vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuOnly,
+                ),
+            )?,
+            materials: materials_buffer(gpu, 64)?,
+            material_capacity: 64,
+            materials_use: UsePoint::NONE,
+            sampler: Sampler::linear_clamp(gpu, "irradiance sampler")?,
+        })
+    }
+
+    /// Pipelines made so far.
+    pub fn pipelines(&self) -> usize {
+        self.pipelines.len()
+    }
+
+    /// Descriptor sets held.
+    pub fn descriptor_sets(&self) -> usize {
+        self.sets.len()
+    }
+
+    /// Makes what the frame needs (pipeline, material capacity, descriptor set) and packs
+    /// its materials; what it replaces goes to `deletions`.
+    pub fn prepare(
+        &mut self,
+        gpu: &Gpu,
+        inputs: &FrameInputs<'_>,
+        deletions: &mut DeletionQueue,
+    ) -> Result<ForwardFrame, VkError> {
+        let key = PipelineKey {
+            fragment: inputs.fragment,
+            color: inputs.color,
+            depth: inputs.depth,
+        };
+        self.pipeline(gpu, key, inputs.fragment)?;
+        let scene = inputs.scene;
+        self.reserve_materials(gpu, scene.objects.len().max(1), deletions)?;
+        let (cube_id, cube) = inputs.cube;
+        let set_key = (key, cube_id);
+        if !self.sets.contains_key(&set_key) {
+            let set = DescriptorSet::new(
+                gpu,
+                &self.pipelines[&key],
+                &[
+                    (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
+                    (1, DescriptorWrite::SampledImage(cube)),
+                    (2, DescriptorWrite::Sampler(&self.sampler)),
+                    (3, DescriptorWrite::StorageBuffer(&self.materials)),
+                ],
+            )?;
+            self.sets.insert(set_key, (set, UsePoint::NONE));
+        }
+        let b = scene.background;
+        Ok(ForwardFrame {
+            set: set_key,
+            uniforms: inputs.uniforms,
+            materials: scene
+                .objects
+                .iter()
+                .map(|o| GpuMaterial::new(&o.material))
+                .collect(),
+            clear: [b.x, b.y, b.z, 0.0],
+        })
+    }
+
+    fn pipeline(
+        &mut self,
+        gpu: &Gpu,
+        key: PipelineKey,
+        fragment: &'static ShaderModuleInfo,
+    ) -> Result<(), VkError> {
+        if self.pipelines.contains_key(&key) {
+            return Ok(());
+        }
+        let start = std::time::Instant::now();
+        let program = Program::graphics(
+            gpu,
+            &GraphicsDesc {
+                name: "forward",
+                vertex: shaders::module("forward.vert", "default"),
+                fragment,
+                vertex_layout: vertex_layout(),
+                color_format: key.color,
+                depth_format: key.depth,
+            },
+        )?;
+        log::debug!(
+            "forward pipeline {} ({:?}, depth {:?}): created in {:.2} ms",
+            fragment.variant,
+            key.color,
+            key.depth,
+            start.elapsed().as_secs_f64() * 1e3
+        );
+        self.pipelines.insert(key, program);
+        Ok(())
+    }
+
+    /// Grows the material buffer to hold `needed` materials (the next power of two),
+    /// retiring the old one and every descriptor set, which point at it.
+    fn reserve_materials(
+        &mut self,
+        gpu: &Gpu,
+        needed: usize,
+        deletions: &mut DeletionQueue,
+    ) -> Result<(), VkError> {
+        if needed <= self.material_capacity {
+            return Ok(());
+        }
+        let capacity = needed.next_power_of_two();
+        let old = std::mem::replace(&mut self.materials, materials_buffer(gpu, capacity)?);
+        deletions.retire(std::mem::take(&mut self.materials_use), old);
+        for (_, (set, used)) in self.sets.drain() {
+            deletions.retire(used, set);
+        }
+        self.material_capacity = capacity;
+        Ok(())
+    }
+
+    /// Retires the descriptor sets that bind the cubes `evicted`.
+    pub fn forget_cubes(&mut self, evicted: &[CubeId], deletions: &mut DeletionQueue) {
+        if evicted.is_empty() {
+            return;
+        }
+        let gone: Vec<SetKey> = self
+            .sets
+            .keys()
+            .filter(|(_, cube)| cube.is_some_and(|c| evicted.contains(&c)))
+            .copied()
+            .collect();
+        for key in gone {
+            if let Some((set, used)) = self.sets.remove(&key) {
+                deletions.retire(used, set);
+            }
+        }
+    }
+
+    /// Records `frame`: the uniform and material updates (outside any render pass), then
+    /// `attach`, which records the attachments' transitions into their attachment states
+    /// and returns them, then the draws (cleared to the scene's background, alpha 0).
+    ///
+    /// Barriers of the updates: uniforms and materials shader read → transfer write →
+    /// vertex/fragment shader read.
+    pub fn record<'a>(
+        &'a self,
+        rec: &mut Recorder<'a>,
+        frame: &ForwardFrame,
+        draws: &[Draw<'a>],
+        attach: impl FnOnce(&mut Recorder<'a>) -> (Attachment<'a>, Option<Attachment<'a>>),
+    ) {
+        self.record_updates(rec, frame);
+        let (color, depth) = attach(rec);
+        let (set, _) = &self.sets[&frame.set];
+        rec.begin_rendering_to(color, frame.clear, depth);
+        rec.bind_program(&self.pipelines[&frame.set.0]);
+        rec.bind_set(set);
+        let mut cull: Option<bool> = None;
+        let mut bound: Option<&GpuMesh> = None;
+        for (index, d) in draws.iter().enumerate() {
+            if cull != Some(!d.two_sided) {
+                rec.set_cull_back(!d.two_sided);
+                cull = Some(!d.two_sided);
+            }
+            if !bound.is_some_and(|b| std::ptr::eq(b, d.mesh)) {
+                rec.bind_mesh(&d.mesh.vertices, &d.mesh.indices);
+                bound = Some(d.mesh);
+            }
+            rec.push_constants(&DrawPush::new(d.transform, index as u32));
+            rec.draw_indexed(d.mesh.count);
+        }
+        rec.end_rendering();
+    }
+
+    fn record_updates<'a>(&'a self, rec: &mut Recorder<'a>, frame: &ForwardFrame) {
+        let buffers = [&self.uniforms, &self.materials];
+        let to_dst: Vec<_> = buffers
+            .iter()
+            .map(|b| (*b, BufferState::ShaderRead, BufferState::TransferDst))
+            .collect();
+        rec.barrier(&[], &to_dst);
+        rec.update_buffer(&self.uniforms, 0, bytemuck::bytes_of(&frame.uniforms));
+        rec.update_buffer(&self.materials, 0, bytemuck::cast_slice(&frame.materials));
+        let to_read: Vec<_> = buffers
+            .iter()
+            .map(|b| (*b, BufferState::TransferDst, BufferState::ShaderRead))
+            .collect();
+        rec.barrier(&[], &to_read);
+    }
+
+    /// Notes that the submission or recording at `point` used `frame`'s set and buffers.
+    pub fn mark_used(&mut self, frame: &ForwardFrame, point: UsePoint) {
+        if let Some((_, used)) = self.sets.get_mut(&frame.set) {
+            *used = used.merge(point);
+        }
+        self.materials_use = self.materials_use.merge(point);
+    }
+}

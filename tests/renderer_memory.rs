@@ -1,0 +1,278 @@
+//! A host that renders thousands of different scenes through one `Renderer` holds a bounded
+//! amount of GPU memory: 1,000 scenes, each of its own size and sphere tessellation, with an
+//! irradiance cube (uploaded or filtered) now and then and one scene with more objects than
+//! the material buffer holds. After every scene the renderer's own counts, the device's live
+//! Vulkan objects and the allocator's bytes are checked against bounds that do not depend
+//! on how many scenes came before.
+//!
+//! Run with `AMBIT_VALIDATION=require` (as CI does); prints the figures after 10, 100 and
+//! 1,000 scenes.
+
+#[path = "../samples/host/mod.rs"]
+mod host;
+
+mod common;
+
+use std::sync::Arc;
+
+use ambit::lighting::cubemap::Cubemap;
+use ambit::lighting::environment::Environment;
+use ambit::lighting::AmbientModel;
+use ambit::render::{CacheLimits, RenderTarget, Renderer, ResourceStats, TargetImage};
+use ambit::scene::{Ambient, Mesh, Scene};
+use ambit::vk::raw as vk;
+use ambit::vk::{ExternalCommandBuffer, ExternalImage, Gpu, LiveObjects, MemoryUsage};
+use glam::Vec3;
+
+/// Scene `k`: 8×8 to 40×30 pixels, the default scene's floor and balls with fresh meshes
+/// (the balls' sphere tessellated `6..=34 × 4..=18`), an uploaded cubemap model every 25th
+/// scene, a filtered environment every 40th, 70 balls in scene 500 (the material buffer
+/// holds 64 at first).
+fn scene(k: usize) -> Scene {
+    let mut s = ambit::scene::default_scene();
+    s.width = 8 + (k * 7 % 33) as u32;
+    s.height = 8 + (k * 5 % 23) as u32;
+    let sphere = Arc::new(Mesh::sphere(6 + (k % 29) as u32, 4 + (k * 3 % 15) as u32));
+    let plane = Arc::new(Mesh::plane());
+    for o in &mut s.objects {
+        o.mesh = if o.two_sided {
+            plane.clone()
+        } else {
+            sphere.clone()
+        };
+    }
+    if k == 500 {
+        let ball = s.objects[1].clone();
+        s.objects.extend(std::iter::repeat_n(ball, 67));
+    }
+    let grey = Vec3::splat(0.1 + (k % 7) as f32 * 0.05);
+    if k % 25 == 0 {
+        let map = Cubemap::filled(2 + (k % 5) as u32, grey);
+        s.ambient = Ambient::Model(AmbientModel::Cubemap(Arc::new(map)));
+    } else if k % 40 == 0 {
+        s.ambient = Ambient::FilteredCubemap {
+            environment: Arc::new(Environment::from_cubemap(&Cubemap::filled(2, grey))),
+            resolution: 3 + (k % 3) as u32,
+        };
+    }
+    s
+}
+
+/// Everything watched after a scene.
+#[derive(Clone, Copy, Debug)]
+struct Snapshot {
+    stats: ResourceStats,
+    live: LiveObjects,
+    memory: MemoryUsage,
+}
+
+fn snapshot(renderer: &Renderer, gpu: &Gpu) -> Snapshot {
+    Snapshot {
+        stats: renderer.resource_stats(),
+        live: gpu.live_objects(),
+        memory: gpu.memory_usage(),
+    }
+}
+
+fn print(label: &str, s: &Snapshot) {
+    eprintln!(
+        "{label:>12}: meshes {:3} cubes {} sets {} pipelines {} retired {} | live buffers {:3} \
+         images {} sets {} pipelines {} | allocated {:8} B in {:3} allocations, reserved {:9} B",
+        s.stats.meshes,
+        s.stats.cubes,
+        s.stats.descriptor_sets,
+        s.stats.pipelines,
+        s.stats.retired,
+        s.live.buffers,
+        s.live.images,
+        s.live.descriptor_sets,
+        s.live.pipelines,
+        s.memory.allocated_bytes,
+        s.memory.allocations,
+        s.memory.reserved_bytes,
+    );
+}
+
+/// Renders scenes `range` through `renderer`, keeping each alive only while `keep` says,
+/// and returns the snapshot after each.
+fn run(
+    renderer: &mut Renderer,
+    gpu: &Gpu,
+    range: std::ops::Range<usize>,
+    kept: &mut Vec<Scene>,
+    keep: bool,
+) -> Vec<Snapshot> {
+    range
+        .map(|k| {
+            let s = scene(k);
+            let frame = renderer.render(&s).unwrap();
+            assert_eq!(frame.pixels.len(), (s.width * s.height) as usize);
+            if keep {
+                kept.push(s);
+            }
+            snapshot(renderer, gpu)
+        })
+        .collect()
+}
+
+/// The largest value of `f` over `snaps`.
+fn max_of(snaps: &[Snapshot], f: impl Fn(&Snapshot) -> u64) -> u64 {
+    snaps.iter().map(f).max().unwrap_or(0)
+}
+
+#[test]
+fn a_thousand_different_scenes_hold_bounded_memory() {
+    common::with_gpu(|gpu| {
+        let before = gpu.memory_usage();
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let mut kept = Vec::new();
+
+        // Phase 1: each scene dropped after its frame (what `ambit regress` does).
+        let snaps = run(&mut renderer, gpu, 1..1001, &mut kept, false);
+        for (label, k) in [("10 scenes", 10), ("100 scenes", 100), ("1000 scenes", 1000)] {
+            print(label, &snaps[k - 1]);
+        }
+        // One scene's worth: what the first frame added to the allocator (its targets, its
+        // meshes, the renderer's buffers).
+        let one_scene = snaps[0].memory.allocated_bytes - before.allocated_bytes;
+        let early = &snaps[..50];
+        let bound = |f: &dyn Fn(&Snapshot) -> u64| max_of(early, f);
+        let (buffers, images, sets) = (
+            bound(&|s| s.live.buffers),
+            bound(&|s| s.live.images),
+            bound(&|s| s.live.descriptor_sets),
+        );
+        // Scene 500's 70 objects grow the material buffer once (its descriptor sets are
+        // made again): one more set at most, ever.
+        for (i, s) in snaps.iter().enumerate() {
+            let k = i + 1;
+            // A dropped scene's meshes and cube are gone after the next frame: the renderer
+            // holds the latest scene's two meshes and at most its cube.
+            assert_eq!(s.stats.meshes, 2, "scene {k}: {:?}", s.stats);
+            assert!(s.stats.cubes <= 1, "scene {k}: {:?}", s.stats);
+            // Only ambit's own (waited-for) submissions ran: nothing waits for deletion.
+            assert_eq!(s.stats.retired, 0, "scene {k}");
+            assert_eq!(s.stats.frames, k as u64);
+            assert!(s.stats.pipelines <= 4, "scene {k}: {:?}", s.stats);
+            assert!(s.live.buffers <= buffers, "scene {k}: {:?}", s.live);
+            assert!(s.live.images <= images, "scene {k}: {:?}", s.live);
+            assert!(s.live.descriptor_sets <= sets + 1, "scene {k}: {:?}", s.live);
+            assert!(
+                s.memory.allocated_bytes <= bound(&|s| s.memory.allocated_bytes) + one_scene,
+                "scene {k}: {} bytes allocated, {} after the first 50 scenes at most",
+                s.memory.allocated_bytes,
+                bound(&|s| s.memory.allocated_bytes)
+            );
+        }
+        // The same kind of scene (plain ambient) after 50 and after 1,000 scenes holds the
+        // same objects, and bytes within what one scene needs.
+        let (at50, at1000) = (&snaps[49 - 1], &snaps[999 - 1]);
+        assert_eq!(at50.live.buffers, at1000.live.buffers);
+        assert_eq!(at50.live.images, at1000.live.images);
+        assert!(at50.memory.allocated_bytes.abs_diff(at1000.memory.allocated_bytes) <= one_scene);
+
+        // Phase 2: the host keeps every scene alive; the cache limits bound what stays.
+        let limits = CacheLimits {
+            meshes: 8,
+            cubes: 2,
+        };
+        renderer.set_cache_limits(limits);
+        let snaps = run(&mut renderer, gpu, 1001..1201, &mut kept, true);
+        print("200 kept", snaps.last().unwrap());
+        for (i, s) in snaps.iter().enumerate() {
+            // The limits, plus what the latest frame itself drew.
+            assert!(s.stats.meshes <= limits.meshes + 2, "kept {i}: {:?}", s.stats);
+            assert!(s.stats.cubes <= limits.cubes + 1, "kept {i}: {:?}", s.stats);
+            assert!(s.stats.descriptor_sets <= s.stats.pipelines * (limits.cubes + 2));
+        }
+        let (a, b) = (&snaps[49], &snaps[199]);
+        assert_eq!(a.stats.meshes, b.stats.meshes);
+        assert!(b.live.buffers <= a.live.buffers + 2 && b.live.images <= a.live.images + 1);
+        // Kept scenes drawn again hit the cache: the latest ones are still resident.
+        let again = snapshot(&renderer, gpu).live;
+        renderer.render(kept.last().unwrap()).unwrap();
+        assert_eq!(gpu.live_objects(), again, "a resident scene was uploaded again");
+        // Dropping them leaves only what the next frame draws.
+        kept.clear();
+        renderer.render(&scene(3)).unwrap();
+        assert_eq!(renderer.resource_stats().meshes, 2);
+        assert_eq!(renderer.resource_stats().cubes, 0);
+        drop(renderer);
+        assert_eq!(gpu.live_objects(), LiveObjects::default());
+        assert_eq!(gpu.memory_usage().allocated_bytes, 0);
+    });
+}
+
+/// Frames recorded into the host's command buffers (three per submission, no wait between
+/// them), each of a different scene, into host images of two sizes in turn (so ambit's own
+/// depth image is replaced every batch): what a dropped scene's frame used waits while its
+/// command buffer may run, and is destroyed once the host declares the recordings complete.
+/// The host's validation layer would report an object destroyed while a submitted command
+/// buffer still uses it (and any leak at `vkDestroyDevice`).
+#[test]
+fn recorded_frames_free_what_they_used_once_declared_complete() {
+    let host = host::Host::new().unwrap();
+    let format = vk::Format::R16G16B16A16_SFLOAT;
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+    let images = [(24, 16), (16, 24)].map(|(w, h)| host.image(w, h, format, usage).unwrap());
+    {
+        let gpu = Gpu::from_raw(host.raw_gpu()).unwrap();
+        let mut renderer = Renderer::new(&gpu).unwrap();
+        // SAFETY: the host's images and views, alive until after every submission completes.
+        let targets = images.each_ref().map(|i| unsafe {
+            ExternalImage::new_2d(i.image, i.view, format, i.width, i.height)
+        });
+        let mut live = Vec::new();
+        let mut k = 0;
+        for batch in 0..60 {
+            let image = &targets[batch % 2];
+            let mut cbs = Vec::new();
+            for j in 0..3 {
+                k += 1;
+                let s = scene(k);
+                let cb = host.begin().unwrap();
+                // SAFETY: a primary command buffer of the host's device and queue family,
+                // recording; it completes (submit_and_wait) before the renderer is dropped
+                // and before the recordings are declared complete.
+                let mut cmd = unsafe { ExternalCommandBuffer::new(cb) };
+                let target = RenderTarget {
+                    color: TargetImage::new(
+                        image,
+                        vk::ImageLayout::UNDEFINED,
+                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                    )
+                    .unwrap(),
+                    depth: None,
+                };
+                let plan = renderer.record(&s, &mut cmd, &target).unwrap();
+                assert!(plan.depth, "the floor is two-sided: ambit's depth image is used");
+                cbs.push(cb);
+                let retired = renderer.resource_stats().retired;
+                if j == 0 {
+                    // The previous batch completed and was declared so: nothing waits.
+                    assert_eq!(retired, 0, "batch {batch}");
+                } else {
+                    // The meshes of this batch's earlier scenes (dropped, evicted) wait for
+                    // the command buffers that drew them.
+                    assert!(retired >= 2 * j, "batch {batch}, frame {j}: {retired} retired");
+                }
+            }
+            host.submit_and_wait(&cbs).unwrap();
+            // SAFETY: the host waited for the submission that carried every recording so far.
+            unsafe { gpu.recordings_completed(gpu.recordings()) };
+            live.push(gpu.live_objects());
+        }
+        let early = &live[..6];
+        for (batch, l) in live.iter().enumerate() {
+            let max = |f: fn(&LiveObjects) -> u64| early.iter().map(f).max().unwrap();
+            assert!(l.buffers <= max(|l| l.buffers), "batch {batch}: {l:?}");
+            assert!(l.images <= max(|l| l.images), "batch {batch}: {l:?}");
+            assert!(l.descriptor_sets <= max(|l| l.descriptor_sets), "batch {batch}: {l:?}");
+        }
+        eprintln!("recorded: after 6 batches {:?}, after 60 {:?}", live[5], live[59]);
+    }
+    for image in images {
+        host.destroy_image(image);
+    }
+    host.finish().unwrap();
+}
