@@ -5,8 +5,8 @@ use std::mem::{offset_of, size_of};
 
 use ambit::render::gpu_layout::{DrawPush, FrameUniforms, GpuLight, GpuMaterial};
 use ambit::render::shaders::generated;
-use ambit::vk::shader::{BindingKind, BlockLayout};
 use ambit::scene::MAX_LIGHTS;
+use ambit::vk::shader::{BindingKind, BlockLayout};
 
 fn frame_members() -> Vec<(&'static str, usize)> {
     vec![

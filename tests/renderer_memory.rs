@@ -129,7 +129,11 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
 
         // Phase 1: each scene dropped after its frame (what `ambit regress` does).
         let snaps = run(&mut renderer, gpu, 1..1001, &mut kept, false);
-        for (label, k) in [("10 scenes", 10), ("100 scenes", 100), ("1000 scenes", 1000)] {
+        for (label, k) in [
+            ("10 scenes", 10),
+            ("100 scenes", 100),
+            ("1000 scenes", 1000),
+        ] {
             print(label, &snaps[k - 1]);
         }
         // One scene's worth: what the first frame added to the allocator (its targets, its
@@ -156,7 +160,11 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
             assert!(s.stats.pipelines <= 4, "scene {k}: {:?}", s.stats);
             assert!(s.live.buffers <= buffers, "scene {k}: {:?}", s.live);
             assert!(s.live.images <= images, "scene {k}: {:?}", s.live);
-            assert!(s.live.descriptor_sets <= sets + 1, "scene {k}: {:?}", s.live);
+            assert!(
+                s.live.descriptor_sets <= sets + 1,
+                "scene {k}: {:?}",
+                s.live
+            );
             assert!(
                 s.memory.allocated_bytes <= bound(&|s| s.memory.allocated_bytes) + one_scene,
                 "scene {k}: {} bytes allocated, {} after the first 50 scenes at most",
@@ -169,7 +177,12 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
         let (at50, at1000) = (&snaps[49 - 1], &snaps[999 - 1]);
         assert_eq!(at50.live.buffers, at1000.live.buffers);
         assert_eq!(at50.live.images, at1000.live.images);
-        assert!(at50.memory.allocated_bytes.abs_diff(at1000.memory.allocated_bytes) <= one_scene);
+        assert!(
+            at50.memory
+                .allocated_bytes
+                .abs_diff(at1000.memory.allocated_bytes)
+                <= one_scene
+        );
 
         // Phase 2: the host keeps every scene alive; the cache limits bound what stays.
         let limits = CacheLimits {
@@ -181,7 +194,11 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
         print("200 kept", snaps.last().unwrap());
         for (i, s) in snaps.iter().enumerate() {
             // The limits, plus what the latest frame itself drew.
-            assert!(s.stats.meshes <= limits.meshes + 2, "kept {i}: {:?}", s.stats);
+            assert!(
+                s.stats.meshes <= limits.meshes + 2,
+                "kept {i}: {:?}",
+                s.stats
+            );
             assert!(s.stats.cubes <= limits.cubes + 1, "kept {i}: {:?}", s.stats);
             assert!(s.stats.descriptor_sets <= s.stats.pipelines * (limits.cubes + 2));
         }
@@ -191,7 +208,11 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
         // Kept scenes drawn again hit the cache: the latest ones are still resident.
         let again = snapshot(&renderer, gpu).live;
         renderer.render(kept.last().unwrap()).unwrap();
-        assert_eq!(gpu.live_objects(), again, "a resident scene was uploaded again");
+        assert_eq!(
+            gpu.live_objects(),
+            again,
+            "a resident scene was uploaded again"
+        );
         // Dropping them leaves only what the next frame draws.
         kept.clear();
         renderer.render(&scene(3)).unwrap();
@@ -219,9 +240,9 @@ fn recorded_frames_free_what_they_used_once_declared_complete() {
         let gpu = Gpu::from_raw(host.raw_gpu()).unwrap();
         let mut renderer = Renderer::new(&gpu).unwrap();
         // SAFETY: the host's images and views, alive until after every submission completes.
-        let targets = images.each_ref().map(|i| unsafe {
-            ExternalImage::new_2d(i.image, i.view, format, i.width, i.height)
-        });
+        let targets = images
+            .each_ref()
+            .map(|i| unsafe { ExternalImage::new_2d(i.image, i.view, format, i.width, i.height) });
         let mut live = Vec::new();
         let mut k = 0;
         for batch in 0..60 {
@@ -245,7 +266,10 @@ fn recorded_frames_free_what_they_used_once_declared_complete() {
                     depth: None,
                 };
                 let plan = renderer.record(&s, &mut cmd, &target).unwrap();
-                assert!(plan.depth, "the floor is two-sided: ambit's depth image is used");
+                assert!(
+                    plan.depth,
+                    "the floor is two-sided: ambit's depth image is used"
+                );
                 cbs.push(cb);
                 let retired = renderer.resource_stats().retired;
                 if j == 0 {
@@ -254,7 +278,10 @@ fn recorded_frames_free_what_they_used_once_declared_complete() {
                 } else {
                     // The meshes of this batch's earlier scenes (dropped, evicted) wait for
                     // the command buffers that drew them.
-                    assert!(retired >= 2 * j, "batch {batch}, frame {j}: {retired} retired");
+                    assert!(
+                        retired >= 2 * j,
+                        "batch {batch}, frame {j}: {retired} retired"
+                    );
                 }
             }
             host.submit_and_wait(&cbs).unwrap();
@@ -262,14 +289,19 @@ fn recorded_frames_free_what_they_used_once_declared_complete() {
             unsafe { gpu.recordings_completed(gpu.recordings()) };
             live.push(gpu.live_objects());
         }
-        let early = &live[..6];
+        // The first ten batches hold every kind of scene (one with a cube: scene 25).
+        let early = &live[..10];
         for (batch, l) in live.iter().enumerate() {
             let max = |f: fn(&LiveObjects) -> u64| early.iter().map(f).max().unwrap();
             assert!(l.buffers <= max(|l| l.buffers), "batch {batch}: {l:?}");
             assert!(l.images <= max(|l| l.images), "batch {batch}: {l:?}");
-            assert!(l.descriptor_sets <= max(|l| l.descriptor_sets), "batch {batch}: {l:?}");
+            assert!(
+                l.descriptor_sets <= max(|l| l.descriptor_sets),
+                "batch {batch}: {l:?}"
+            );
         }
-        eprintln!("recorded: after 6 batches {:?}, after 60 {:?}", live[5], live[59]);
+        eprintln!("recorded: after 10 batches {:?}", live[9]);
+        eprintln!("recorded: after 60 batches {:?}", live[59]);
     }
     for image in images {
         host.destroy_image(image);

@@ -12,8 +12,8 @@ use std::fmt;
 
 use crate::lighting::AmbientKind;
 use crate::render::shaders;
-use crate::vk::shader::ShaderModuleInfo;
 use crate::scene::{Ambient, Light, Projection, Scene};
+use crate::vk::shader::ShaderModuleInfo;
 
 /// The forward pass's fragment shader file.
 pub const FORWARD_FRAGMENT: &str = "forward.frag";

@@ -135,7 +135,9 @@ impl CubeSource {
     /// The cube `ambient` samples, if any.
     fn of(ambient: &Ambient) -> Option<CubeSource> {
         match ambient {
-            Ambient::Model(AmbientModel::Cubemap(map)) => Some(CubeSource::Map(Arc::downgrade(map))),
+            Ambient::Model(AmbientModel::Cubemap(map)) => {
+                Some(CubeSource::Map(Arc::downgrade(map)))
+            }
             Ambient::Model(_) => None,
             Ambient::FilteredCubemap {
                 environment,

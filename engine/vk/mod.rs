@@ -32,9 +32,9 @@ mod pipeline;
 mod query;
 mod resources;
 pub mod shader;
-mod timeline;
 pub mod spirv_cost;
 pub mod sync;
+mod timeline;
 
 pub use ash::vk as raw;
 pub use command::{Attachment, Recorder, RowPitch};
@@ -48,7 +48,7 @@ pub use external::{ExternalCommandBuffer, ExternalImage, ExternalState};
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};
 pub use query::TimestampPool;
-pub use timeline::UsePoint;
 pub use resources::{
     texel_size, Buffer, BufferDesc, Image, ImageDesc, ImageKind, MemoryLocation, Sampler,
 };
+pub use timeline::UsePoint;
