@@ -11,8 +11,9 @@
 use std::fmt;
 
 use crate::lighting::AmbientKind;
-use crate::render::shaders::{self, ShaderModuleInfo};
+use crate::render::shaders;
 use crate::scene::{Ambient, Light, Projection, Scene};
+use crate::vk::shader::ShaderModuleInfo;
 
 /// The forward pass's fragment shader file.
 pub const FORWARD_FRAGMENT: &str = "forward.frag";
