@@ -44,7 +44,7 @@ use std::path::Path;
 use glam::Vec4;
 use serde::Serialize;
 
-use crate::frame::{linear_to_srgb, quantize_u8, write_atomically, Frame, FrameError};
+use crate::frame::{linear_to_srgb, quantize_u8, Frame, FrameError};
 
 /// Slack, in codes, when comparing an error in whole codes against a float tolerance.
 const CODE_SLACK: f64 = 1e-3;
@@ -597,10 +597,10 @@ pub fn diff_heatmap(actual: &Frame, expected: &Frame) -> image::RgbImage {
 /// Writes [`diff_heatmap`] as a PNG, atomically.
 pub fn write_diff_png(path: &Path, actual: &Frame, expected: &Frame) -> Result<(), FrameError> {
     let img = diff_heatmap(actual, expected);
-    write_atomically(path, |tmp| {
+    Ok(crate::atomic::write_with(path, |tmp| {
         img.save_with_format(tmp, image::ImageFormat::Png)
             .map_err(|e| e.to_string())
-    })
+    })?)
 }
 
 /// Writes `<name>.actual.png`, `<name>.expected.png` and `<name>.diff.png` into `dir`

@@ -1,6 +1,6 @@
 //! Linear float RGBA frames and their output as PNG (8-bit sRGB, clamped) and OpenEXR
-//! (32-bit float, linear, unclamped). Files are written atomically: to a temporary file in the
-//! destination folder, then renamed, so a failure never leaves a partial file behind.
+//! (32-bit float, linear, unclamped). Files are written atomically ([`crate::atomic`]), so a
+//! failure never leaves a partial file behind.
 #![forbid(unsafe_code)]
 
 use std::path::{Path, PathBuf};
@@ -163,9 +163,7 @@ impl DisplayImage {
                 path: path.to_owned(),
                 reason,
             })?;
-        write_atomically(path, |tmp| {
-            std::fs::write(tmp, &bytes).map_err(|e| e.to_string())
-        })
+        Ok(crate::atomic::write(path, &bytes)?)
     }
 }
 
@@ -213,11 +211,11 @@ impl Frame {
         let data: Vec<f32> = self.pixels.iter().flat_map(|p| p.to_array()).collect();
         let img = image::Rgba32FImage::from_raw(self.width, self.height, data)
             .expect("buffer size matches the frame");
-        write_atomically(path, |tmp| {
+        Ok(crate::atomic::write_with(path, |tmp| {
             image::DynamicImage::ImageRgba32F(img)
                 .save_with_format(tmp, image::ImageFormat::OpenExr)
                 .map_err(|e| e.to_string())
-        })
+        })?)
     }
 
     /// Reads a PNG (decoded from sRGB to linear) or an EXR (linear) back into a frame.
@@ -260,32 +258,6 @@ fn extension(path: &Path) -> Option<String> {
     path.extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
-}
-
-/// Writes through `write` into a temporary sibling of `path`, then renames it into place.
-/// On any failure the temporary file is removed and `path` is left untouched.
-pub fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), FrameError> {
-    let fail = |reason: String| FrameError::Write {
-        path: path.to_owned(),
-        reason,
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| fail("not a file name".into()))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    // Probe writability first so the error names the real cause rather than the encoder's.
-    std::fs::File::create(&tmp).map_err(|e| fail(e.to_string()))?;
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(fail)
 }
 
 #[cfg(test)]

@@ -8,15 +8,26 @@
 //! - [`scene`], [`lighting`]: pure data and math (no `ash`, no `unsafe`).
 //! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
-//! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output.
+//! - [`compare`], [`frame`]: metrics, difference images, PNG/EXR output; [`atomic`]: the one
+//!   way files are written (temporary sibling, flushed, renamed).
 //! - [`mod@bench`], [`stats`]: interleaved frame benchmarks and their statistics.
-//! - [`regress`]: regression suites, their goldens, policy and reports (no GPU code).
-//! - [`testdata`]: where tests find the shared data; [`timings`]: phase timings
-//!   (`AMBIT_TIMINGS=1`).
+//! - [`regress`]: regression suites, their goldens, policy and reports, and
+//!   [`regress::run_suite`], the whole `ambit regress` run for embedders.
+//! - [`mod@study`]: accuracy against cost of every ambient setting (the chart needs the
+//!   `study` feature).
+//! - [`timings`]: phase timings (`AMBIT_TIMINGS=1`).
+//!
+//! Cargo features: `cli` (default) builds the `ambit` command line and pulls its
+//! dependencies (clap, indicatif, ctrlc, env_logger, anyhow); `study` (default) draws the
+//! study's chart and the probe strips with plotters; `test-support` exposes test hooks
+//! (`testdata`, `Gpu::inject_validation_message`, `Gpu::provoke_validation_error`), on in
+//! `cargo test` through the crate's dev-dependency on itself. The library alone is
+//! `cargo build --lib --no-default-features`.
 //!
 //! Conventions (axes, units, mappings) follow `conventions.md` and are restated in the README.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod atomic;
 pub mod bench;
 pub mod compare;
 pub mod frame;
@@ -27,6 +38,7 @@ pub mod render;
 pub mod scene;
 pub mod stats;
 pub mod study;
+#[cfg(feature = "test-support")]
 pub mod testdata;
 pub mod timings;
 pub mod vk;

@@ -4,34 +4,33 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 
-use anyhow::{bail, Result};
-use clap::Subcommand;
+use anyhow::{anyhow, bail, Result};
+use clap::{Subcommand, ValueEnum};
 
-use ambit::frame::Frame;
 use ambit::lighting::auto::{self, CostTable};
 use ambit::lighting::environment::Environment;
-use ambit::lighting::equirect::Equirect;
 use ambit::lighting::fit::{fit, CubemapMethod, FitOptions, FitReport, FitResult};
 use ambit::lighting::sh::Window;
+use ambit::lighting::window_spec::WindowSpec;
 use ambit::lighting::AmbientKind;
-use ambit::render::irradiance::IrradianceFilter;
+#[cfg(feature = "study")]
 use ambit::render::probe::AmbientProbe;
-use ambit::scene::Ambient;
+use ambit::render::probe_env::{self, ProbeSubject};
 use ambit::vk::{Gpu, GpuOptions};
 
+use crate::args::{EnvArgs, FitModel, ProbeModel, ResolutionArgs};
 use crate::{check_output, progress};
 
 #[derive(Subcommand)]
 pub enum AmbientCommand {
     /// Fit a model to an environment; print its parameters (scene-file keys) and fit error.
     Fit {
-        /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
-        #[arg(long)]
-        env: PathBuf,
-        /// constant, hemispheric, sh4, sh9, cubemap, six_direction, or auto (the cheapest
-        /// setting whose relative RMSE is within --max-error).
-        #[arg(long)]
-        model: String,
+        #[command(flatten)]
+        env: EnvArgs,
+        /// The model, or auto (the cheapest setting whose relative RMSE is within
+        /// --max-error).
+        #[arg(long, value_enum)]
+        model: FitModel,
         /// Budget of `--model auto`: largest relative RMSE against the exact E/π.
         #[arg(long)]
         max_error: Option<f64>,
@@ -39,9 +38,8 @@ pub enum AmbientCommand {
         /// (else by static cost).
         #[arg(long)]
         costs: Option<PathBuf>,
-        /// Face size of the cubemap model.
-        #[arg(long, default_value_t = 16)]
-        resolution: u32,
+        #[command(flatten)]
+        resolution: ResolutionArgs,
         /// SH windowing (off by default): `hanning:W`, `sinc4:W`, `cmgen` (sinc⁴ with the
         /// cutoff Filament's cmgen picks automatically for this environment) or
         /// `bands:B0,B1,B2` (explicit per-band factors).
@@ -58,19 +56,18 @@ pub enum AmbientCommand {
     /// Labelled strips of l_A(n) over the sphere (equirect, zenith on top): the exact E/π,
     /// then the cubemap, SH9, SH4, six-direction and hemispheric fits, each under a bar
     /// naming it and its relative RMSE.
+    #[cfg(feature = "study")]
     Strips {
-        /// Environment: equirect .hdr/.exr or a .ktx/.ktx2 cubemap.
-        #[arg(long)]
-        env: PathBuf,
+        #[command(flatten)]
+        env: EnvArgs,
         /// Output PNG.
         #[arg(long)]
         out: PathBuf,
         /// Strip width; each strip is half as high.
         #[arg(long, default_value_t = 256)]
         width: u32,
-        /// Face size of the cubemap model.
-        #[arg(long, default_value_t = 16)]
-        resolution: u32,
+        #[command(flatten)]
+        resolution: ResolutionArgs,
     },
     /// Render l_A(n) on the GPU over a W x W/2 equirect image of directions.
     Probe {
@@ -80,17 +77,16 @@ pub enum AmbientCommand {
         /// Fit `--model` to this environment.
         #[arg(long, requires = "model")]
         env: Option<PathBuf>,
-        #[arg(long, requires = "env")]
-        model: Option<String>,
+        #[arg(long, value_enum, requires = "env")]
+        model: Option<ProbeModel>,
         /// Output image (.exr float, or .png display).
         #[arg(long)]
         out: PathBuf,
         /// Image width; the height is half of it.
         #[arg(long, default_value_t = 256)]
         width: u32,
-        /// Face size of the irradiance cubemap (cubemap model).
-        #[arg(long, default_value_t = 16)]
-        resolution: u32,
+        #[command(flatten)]
+        resolution: ResolutionArgs,
         /// Render the exact E/π (brute-force quadrature) instead of the model.
         #[arg(long, conflicts_with = "error")]
         exact: bool,
@@ -108,47 +104,43 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
             model,
             max_error,
             costs,
-            json,
-            ..
-        } if model == "auto" => ambient_fit_auto(env, *max_error, costs.as_deref(), *json),
-        AmbientCommand::Fit {
-            env,
-            model,
-            max_error,
-            costs,
-            ..
-        } if max_error.is_some() || costs.is_some() => {
-            bail!("--model {model}: --max-error and --costs only apply to --model auto")
-        }
-        AmbientCommand::Fit {
-            env,
-            model,
             resolution,
             window,
             from_sh9,
             json,
-            ..
-        } => ambient_fit(
-            env,
-            model,
-            &FitOptions {
-                cubemap_resolution: *resolution,
-                cubemap_method: if *from_sh9 {
-                    CubemapMethod::FromSh9
-                } else {
-                    CubemapMethod::Exact
+        } => match model.kind() {
+            None => ambient_fit_auto(&env.env, *max_error, costs.as_deref(), *json),
+            Some(_) if max_error.is_some() || costs.is_some() => {
+                let name = model.to_possible_value().expect("not skipped");
+                bail!(
+                    "--model {}: --max-error and --costs only apply to --model auto",
+                    name.get_name()
+                )
+            }
+            Some(kind) => ambient_fit(
+                &env.env,
+                kind,
+                &FitOptions {
+                    cubemap_resolution: resolution.resolution,
+                    cubemap_method: if *from_sh9 {
+                        CubemapMethod::FromSh9
+                    } else {
+                        CubemapMethod::Exact
+                    },
+                    ..Default::default()
                 },
-                ..Default::default()
-            },
-            window.as_deref(),
-            *json,
-        ),
+                *resolution,
+                window.as_deref(),
+                *json,
+            ),
+        },
+        #[cfg(feature = "study")]
         AmbientCommand::Strips {
             env,
             out,
             width,
             resolution,
-        } => ambient_strips(gpu, env, out, *width, *resolution),
+        } => ambient_strips(gpu, &env.env, out, *width, *resolution),
         AmbientCommand::Probe {
             scene,
             env,
@@ -162,8 +154,7 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
             gpu,
             &ProbeRequest {
                 scene: scene.as_deref(),
-                env: env.as_deref(),
-                model: model.as_deref(),
+                fit: env.as_deref().zip(model.map(AmbientKind::from)),
                 out,
                 width: *width,
                 resolution: *resolution,
@@ -174,71 +165,29 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
     }
 }
 
-fn parse_model(name: &str) -> Result<AmbientKind> {
-    match AmbientKind::from_name(name) {
-        Some(AmbientKind::None) | None => bail!(
-            "--model {name}: expected constant, hemispheric, sh4, sh9, cubemap or six_direction"
-        ),
-        Some(k) => Ok(k),
-    }
-}
-
 fn load_environment(path: &Path) -> Result<Environment> {
     Ok(ambit::lighting::environment::load(path)?.into_environment())
 }
 
-fn check_resolution(resolution: u32) -> Result<()> {
-    if !(1..=256).contains(&resolution) {
-        bail!("--resolution {resolution}: must be in 1..=256");
-    }
-    Ok(())
-}
-
-/// Parses `--window`: `hanning:W`, `sinc4:W` or `bands:B0,B1,B2`.
-fn parse_window(text: &str) -> Result<Window> {
-    let bad =
-        || anyhow::anyhow!("--window {text}: expected hanning:W, sinc4:W, cmgen or bands:B0,B1,B2");
-    let (name, value) = text.split_once(':').ok_or_else(bad)?;
-    let numbers: Vec<f64> = value
-        .split(',')
-        .map(|v| v.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| bad())?;
-    if numbers.iter().any(|v| !v.is_finite() || *v < 0.0) {
-        return Err(bad());
-    }
-    Ok(match (name, &numbers[..]) {
-        ("hanning", &[w]) if w > 0.0 => Window::Hanning { w },
-        ("sinc4", &[w]) if w > 0.0 => Window::Sinc4 { w },
-        ("bands", &[b0, b1, b2]) => Window::BandScale([b0, b1, b2]),
-        _ => return Err(bad()),
-    })
-}
-
 fn ambient_fit(
     env: &Path,
-    model: &str,
+    kind: AmbientKind,
     options: &FitOptions,
+    resolution: ResolutionArgs,
     window: Option<&str>,
     json: bool,
 ) -> Result<ExitCode> {
-    let kind = parse_model(model)?;
-    check_resolution(options.cubemap_resolution)?;
-    let cmgen = window == Some("cmgen");
-    let window = match window {
-        Some("cmgen") | None => Window::None,
-        Some(w) => parse_window(w)?,
-    };
+    resolution.check()?;
+    let window = window
+        .map(str::parse::<WindowSpec>)
+        .transpose()
+        .map_err(|e| anyhow!("--window {e}"))?;
     let bar = progress();
     bar.set_message(format!("loading {}", env.display()));
     let t = ambit::timings::phase("load environment");
     let environment = load_environment(env)?;
     t.end();
-    let window = if cmgen {
-        ambit::lighting::sh::cmgen_window(&ambit::lighting::sh::project(&environment))
-    } else {
-        window
-    };
+    let window = window.map_or(Window::None, |w| w.resolve(&environment));
     let options = FitOptions { window, ..*options };
     bar.set_message(format!(
         "fitting {} to {} samples",
@@ -352,18 +301,22 @@ fn ambient_fit_auto(
 }
 
 /// `ambient strips`: each model's probe under a label with its fit error.
+#[cfg(feature = "study")]
 fn ambient_strips(
     gpu_options: &GpuOptions,
     env: &Path,
     out: &Path,
     width: u32,
-    resolution: u32,
+    resolution: ResolutionArgs,
 ) -> Result<ExitCode> {
+    use ambit::frame::DisplayImage;
+
     check_output(out, "png", "--out")?;
     if !(2..=4096).contains(&width) {
         bail!("--width {width}: must be in 2..=4096");
     }
-    check_resolution(resolution)?;
+    resolution.check()?;
+    let resolution = resolution.resolution;
     let bar = progress();
     bar.set_message(format!("loading {}", env.display()));
     let environment = load_environment(env)?;
@@ -373,18 +326,8 @@ fn ambient_strips(
         cubemap_resolution: resolution,
         ..FitOptions::default()
     };
-    let exact =
-        ambit::lighting::irradiance::exact_irradiance_many(&environment, &equirect_dirs(width));
-    let height = (width / 2).max(1);
-    let exact_frame = Frame {
-        width,
-        height,
-        pixels: exact.iter().map(|e| e.as_vec3().extend(1.0)).collect(),
-    };
-    let mut strips = vec![(
-        "exact E/π".to_string(),
-        ambit::frame::DisplayImage::from_frame(&exact_frame),
-    )];
+    let exact = probe_env::exact_frame(&environment, width);
+    let mut strips = vec![("exact E/π".to_string(), DisplayImage::from_frame(&exact))];
     for kind in [
         AmbientKind::Cubemap,
         AmbientKind::Sh9,
@@ -401,35 +344,25 @@ fn ambient_strips(
         };
         strips.push((
             format!("{name}: relative RMSE {:.4}", result.report.relative_rmse),
-            ambit::frame::DisplayImage::from_frame(&frame),
+            DisplayImage::from_frame(&frame),
         ));
     }
     let image = ambit::study::strips::compose(&strips).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
-    let tmp = out.with_extension("tmp.png");
-    image.save_png(&tmp, ambit::frame::PngCompression::Best)?;
-    std::fs::rename(&tmp, out)?;
+    image.save_png(out, ambit::frame::PngCompression::Best)?;
     println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
 
 struct ProbeRequest<'a> {
     scene: Option<&'a Path>,
-    env: Option<&'a Path>,
-    model: Option<&'a str>,
+    /// `--env` with `--model`.
+    fit: Option<(&'a Path, AmbientKind)>,
     out: &'a Path,
     width: u32,
-    resolution: u32,
+    resolution: ResolutionArgs,
     exact: bool,
     error: bool,
-}
-
-/// Unit directions of a `width × width/2` equirect image, row by row (conventions.md).
-fn equirect_dirs(width: u32) -> Vec<glam::DVec3> {
-    let height = (width / 2).max(1);
-    (0..height)
-        .flat_map(|j| (0..width).map(move |i| Equirect::pixel_dir_of(width, height, i, j)))
-        .collect()
 }
 
 fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<ExitCode> {
@@ -445,80 +378,37 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
     if req.width < 2 || req.width > 16384 {
         bail!("--width {}: must be in 2..=16384", req.width);
     }
-    check_resolution(req.resolution)?;
+    req.resolution.check()?;
     let bar = progress();
     bar.set_message("loading");
-    // The ambient term to probe, and the environment it came from when there is one.
-    let (ambient, environment): (Ambient, Option<Arc<Environment>>) =
-        match (req.scene, req.env, req.model) {
-            (Some(path), _, _) => {
-                let scene = ambit::scene::file::load_scene(path)?;
-                let env = match &scene.ambient {
-                    Ambient::FilteredCubemap { environment, .. } => Some(environment.clone()),
-                    Ambient::Model(_) => None,
-                };
-                (scene.ambient, env)
-            }
-            (None, Some(env_path), Some(model)) => {
-                let kind = parse_model(model)?;
-                let env = Arc::new(load_environment(env_path)?);
-                let ambient = if kind == AmbientKind::Cubemap {
-                    Ambient::FilteredCubemap {
-                        environment: env.clone(),
-                        resolution: req.resolution,
-                    }
-                } else {
-                    Ambient::Model(ambit::lighting::fit::fit_model(
-                        &env,
-                        kind,
-                        &FitOptions::default(),
-                    )?)
-                };
-                (ambient, Some(env))
-            }
-            _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
-        };
+    let subject = match (req.scene, req.fit) {
+        (Some(path), _) => ProbeSubject::of_ambient(ambit::scene::file::load_scene(path)?.ambient),
+        (None, Some((env_path, kind))) => ProbeSubject::fitted(
+            Arc::new(load_environment(env_path)?),
+            kind,
+            req.resolution.resolution,
+        )?,
+        _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
+    };
     bar.set_message("probing");
     let exact = if req.exact || req.error {
-        let Some(env) = &environment else {
+        let Some(env) = &subject.environment else {
             bail!("--exact/--error need an environment (--env, or a scene whose ambient has one)");
         };
-        let dirs = equirect_dirs(req.width);
-        Some(ambit::lighting::irradiance::exact_irradiance_many(
-            env, &dirs,
-        ))
+        Some(probe_env::exact_frame(env, req.width))
     } else {
         None
     };
-    let mut frame = if req.exact {
-        let height = (req.width / 2).max(1);
-        Frame::filled(req.width, height, glam::Vec4::ONE)
-    } else {
-        let gpu = Gpu::new(gpu_options)?;
-        let probe = AmbientProbe::new(&gpu)?;
-        match &ambient {
-            Ambient::Model(m) => probe.render(&gpu, m, req.width)?,
-            Ambient::FilteredCubemap {
-                environment,
-                resolution,
-            } => {
-                let filter = IrradianceFilter::new(&gpu)?;
-                let cube = filter.run(&gpu, environment, *resolution)?;
-                probe.render_cube(&gpu, &cube, req.width)?
+    let frame = match exact {
+        Some(exact) if req.exact => exact,
+        exact => {
+            let frame = subject.render(&Gpu::new(gpu_options)?, req.width)?;
+            match exact {
+                Some(exact) => probe_env::minus(&frame, &exact),
+                None => frame,
             }
         }
     };
-    if let Some(values) = exact {
-        for (p, e) in frame.pixels.iter_mut().zip(values) {
-            let e = e.as_vec3();
-            let v = if req.exact {
-                e
-            } else {
-                glam::Vec3::new(p.x, p.y, p.z) - e
-            };
-            *p = v.extend(1.0);
-        }
-    }
     frame.save(req.out)?;
     bar.finish_and_clear();
     println!("wrote {}", req.out.display());

@@ -1,37 +1,21 @@
-//! `ambit regress SUITE`: renders every scene of a suite on one device (one [`Renderer`], so
-//! pipelines, meshes and filtered cubes are built once and reused), judges each frame
-//! against its golden, and writes the report, JUnit XML and JSON asked for.
-//!
-//! Work is a three-stage pipeline: `--jobs` threads load scene files (meshes and
-//! environments are interned so equal ones are uploaded once), the main thread renders on the
-//! GPU, and `--jobs` threads read goldens, compare, render the CPU reference (`--reference`)
-//! and write images. Exit status: 0 all pass, 1 any fails, 2 the suite itself is broken
-//! (unreadable suite, a scene that does not load or render), 130 interrupted.
-//!
-//! SIGINT (Ctrl-C) stops the run between files: no new scene starts, the file being written
-//! is finished (each write is a temporary file renamed into place), and no report is
-//! written, so the suite is left exactly as it was, or with some goldens fully updated.
+//! `ambit regress SUITE`: parses the flags, runs [`ambit::regress::run_suite`] with a
+//! progress bar and SIGINT (Ctrl-C) as its stop, and prints the outcome. Exit status: 0 all
+//! pass, 1 any fails, 2 the suite itself is broken (unreadable suite, a scene that does not
+//! load or render), 130 interrupted.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{channel, sync_channel};
-use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use ambit::frame::Frame;
-use ambit::reference::ReferenceOptions;
-use ambit::regress::intern::Interner;
-use ambit::regress::report::{self, image_path, Run};
-use ambit::regress::suite::{self, Entry, Suite};
-use ambit::regress::{self as rg, SceneResult, Status};
-use ambit::render::Renderer;
-use ambit::scene::Scene;
-use ambit::vk::{Gpu, GpuOptions};
+use ambit::regress::report::Run;
+use ambit::regress::suite::Shard;
+use ambit::regress::{run_suite, Observer, Outcome, RunOptions, SceneResult};
+use ambit::vk::GpuOptions;
 
 /// Arguments of `ambit regress`.
 #[derive(Args)]
@@ -71,7 +55,7 @@ const INTERRUPTED: u8 = 130;
 
 /// Runs `ambit regress`; errors that stop the run before it starts are "suite broken" (2).
 pub fn run(args: &RegressArgs, options: &GpuOptions) -> ExitCode {
-    match run_suite(args, options) {
+    match run_and_print(args, options) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {}", crate::one_line(&e));
@@ -80,153 +64,37 @@ pub fn run(args: &RegressArgs, options: &GpuOptions) -> ExitCode {
     }
 }
 
-/// A file the run will write must be creatable: its folder exists.
-pub fn check_parent(path: &Path, flag: &str) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        bail!(
-            "{flag} {}: folder {} does not exist (create it first)",
-            path.display(),
-            dir.display()
-        );
+/// The progress bar, the log lines of finished scenes, and SIGINT as the stop.
+struct Terminal {
+    progress: ProgressBar,
+    interrupted: Arc<AtomicBool>,
+}
+
+impl Observer for Terminal {
+    fn started(&self, scenes: usize) {
+        self.progress.set_length(scenes as u64);
     }
-    if path.is_dir() {
-        bail!(
-            "{flag} {}: is a folder, expected a file name",
-            path.display()
-        );
+
+    fn rendering(&self, name: &str) {
+        self.progress.set_message(name.to_string());
     }
-    Ok(())
-}
 
-/// One rendered scene on its way to the judges.
-struct Rendered {
-    entry: usize,
-    scene: Scene,
-    frame: Frame,
-    render_ms: f64,
-}
-
-/// What every judge thread shares.
-struct Judging<'a> {
-    suite: &'a Suite,
-    entries: &'a [&'a Entry],
-    update: bool,
-    reference: Option<ReferenceOptions>,
-    report_dir: Option<&'a Path>,
-    interrupted: &'a AtomicBool,
-    progress: &'a ProgressBar,
-}
-
-impl Judging<'_> {
-    fn log(&self, line: String) {
+    fn finished(&self, result: &SceneResult) {
+        let line = result.summary_line();
         if self.progress.is_hidden() {
             println!("{line}");
         } else {
             self.progress.println(line);
         }
+        self.progress.inc(1);
     }
 
-    /// Compares one frame, writes its report images and (with `--update`) its goldens.
-    fn judge(&self, r: Rendered) -> SceneResult {
-        let entry = self.entries[r.entry];
-        let goldens = rg::read_goldens(self.suite, entry);
-        let reference = match &self.reference {
-            None => None,
-            Some(opts) => match ambit::reference::render(&r.scene, opts) {
-                Ok(f) => Some(f),
-                Err(e) => {
-                    return SceneResult::error(
-                        entry,
-                        format!("{}: CPU reference: {e}", entry.scene.display()),
-                    )
-                }
-            },
-        };
-        let mut result = rg::judge(
-            self.suite,
-            entry,
-            &r.frame,
-            &goldens,
-            reference
-                .as_ref()
-                .map(|f| (&f.frame, f.edge_mask.as_slice())),
-            r.render_ms,
-        );
-        if self.interrupted.load(Ordering::SeqCst) {
-            return result;
-        }
-        if let Some(dir) = self.report_dir {
-            if let Err(e) = self.write_images(
-                dir,
-                entry,
-                &r.frame,
-                &goldens,
-                reference.as_ref().map(|f| &f.frame),
-                &mut result,
-            ) {
-                result.messages.push(format!("report: {e}"));
-                result.status = Status::Error;
-            }
-        }
-        if self.update && !self.interrupted.load(Ordering::SeqCst) {
-            if let Err(e) = rg::write_goldens(self.suite, entry, &r.frame, &mut result) {
-                result.messages.push(format!("--update: {e}"));
-                result.status = Status::Error;
-            }
-        }
-        result
-    }
-
-    fn write_images(
-        &self,
-        dir: &Path,
-        entry: &Entry,
-        frame: &Frame,
-        goldens: &rg::Goldens,
-        reference: Option<&Frame>,
-        result: &mut SceneResult,
-    ) -> Result<(), ambit::frame::FrameError> {
-        let name = &entry.name;
-        let new = image_path(name, "new");
-        frame.save_png(&dir.join(&new))?;
-        result.images.new = Some(new);
-        if let Some(g) = &goldens.png {
-            let golden = image_path(name, "golden");
-            rg::copy_atomically(&self.suite.golden_png(entry), &dir.join(&golden))?;
-            let diff = image_path(name, "diff");
-            ambit::compare::write_diff_png(&dir.join(&diff), frame, g)?;
-            result.images.golden = Some(golden);
-            result.images.diff = Some(diff);
-        }
-        if let Some(rf) = reference {
-            let (rp, rd) = (
-                image_path(name, "reference"),
-                image_path(name, "reference-diff"),
-            );
-            rf.save_png(&dir.join(&rp))?;
-            ambit::compare::write_diff_png(&dir.join(&rd), frame, rf)?;
-            result.images.reference = Some(rp);
-            result.images.reference_diff = Some(rd);
-        }
-        Ok(())
+    fn stop_requested(&self) -> bool {
+        self.interrupted.load(Ordering::SeqCst)
     }
 }
 
-/// Loads one entry's scene with the suite's size overrides, its meshes interned.
-fn load(entry: &Entry, interner: &Interner) -> Result<Scene, String> {
-    let mut scene = ambit::scene::file::load_scene(&entry.scene).map_err(|e| e.to_string())?;
-    scene.width = entry.width.unwrap_or(scene.width);
-    scene.height = entry.height.unwrap_or(scene.height);
-    interner.intern(&mut scene);
-    Ok(scene)
-}
-
-fn run_suite(args: &RegressArgs, options: &GpuOptions) -> Result<ExitCode> {
-    let start = Instant::now();
+fn run_and_print(args: &RegressArgs, gpu: &GpuOptions) -> Result<ExitCode> {
     let interrupted = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupted.clone();
@@ -236,172 +104,49 @@ fn run_suite(args: &RegressArgs, options: &GpuOptions) -> Result<ExitCode> {
     let shard = args
         .shard
         .as_deref()
-        .map(suite::parse_shard)
+        .map(str::parse::<Shard>)
         .transpose()
-        .map_err(anyhow::Error::msg)?;
-    if args.jobs == Some(0) {
-        bail!("--jobs must be at least 1");
-    }
-    for (path, flag) in [(&args.junit, "--junit"), (&args.json, "--json")] {
-        if let Some(p) = path {
-            check_parent(p, flag)?;
-        }
-    }
-    let suite = suite::load_suite(&args.suite)?;
-    let entries = suite::select(&suite.entries, args.filter.as_deref(), shard);
-    if entries.is_empty() && shard.is_none() {
-        bail!(
-            "{}: no scene matches --filter {}",
-            args.suite.display(),
-            args.filter.as_deref().unwrap_or("")
-        );
-    }
-    if let Some(dir) = &args.report {
-        std::fs::create_dir_all(dir.join("images"))
-            .with_context(|| format!("--report {}: cannot create the folder", dir.display()))?;
-    }
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let jobs = args.jobs.unwrap_or(cores).min(entries.len().max(1));
-    let gpu = Gpu::new(options)?;
-    let device = gpu.info().name.clone();
-    let limit = gpu.info().max_image_dimension_2d;
-    let mut renderer = Renderer::new(&gpu)?;
-
-    let progress = ProgressBar::new(entries.len() as u64);
+        .map_err(|e| anyhow::anyhow!("--shard {e}"))?;
+    let options = RunOptions {
+        suite: args.suite.clone(),
+        update: args.update,
+        jobs: args.jobs,
+        shard,
+        report: args.report.clone(),
+        junit: args.junit.clone(),
+        json: args.json.clone(),
+        filter: args.filter.clone(),
+        reference: args.reference,
+    };
+    let progress = ProgressBar::new(0);
     progress.set_style(
         ProgressStyle::with_template("{bar:32.cyan/blue} {pos}/{len} scenes [{elapsed}] {msg}")
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let interner = Interner::default();
-    let judging = Judging {
-        suite: &suite,
-        entries: &entries,
-        update: args.update,
-        reference: args.reference.then(|| ReferenceOptions {
-            threads: (cores / jobs).max(1),
-            ..ReferenceOptions::default()
-        }),
-        report_dir: args.report.as_deref(),
-        interrupted: &interrupted,
-        progress: &progress,
+    let terminal = Terminal {
+        progress,
+        interrupted,
     };
-    let (done_tx, done_rx) = channel::<SceneResult>();
-    let next = AtomicUsize::new(0);
-    let (work_tx, work_rx) = sync_channel::<Rendered>(jobs);
-    let work_rx = Mutex::new(work_rx);
-    std::thread::scope(|s| {
-        let (load_tx, load_rx) = sync_channel::<(usize, Result<Scene, String>)>(jobs);
-        for _ in 0..jobs {
-            let (tx, next, entries, interner, interrupted) =
-                (load_tx.clone(), &next, &entries, &interner, &*interrupted);
-            s.spawn(move || loop {
-                if interrupted.load(Ordering::SeqCst) {
-                    break;
-                }
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(entry) = entries.get(k) else { break };
-                if tx.send((k, load(entry, interner))).is_err() {
-                    break;
-                }
-            });
+    let outcome = run_suite(&options, gpu, &terminal);
+    terminal.progress.finish_and_clear();
+    match outcome? {
+        Outcome::Interrupted {
+            done,
+            total,
+            goldens_written,
+        } => {
+            eprintln!(
+                "interrupted after {done} of {total} scenes: {goldens_written} goldens written in full, the rest of the suite is as it was; no report written"
+            );
+            Ok(ExitCode::from(INTERRUPTED))
         }
-        drop(load_tx);
-        for _ in 0..jobs {
-            let (rx, tx, judging) = (&work_rx, done_tx.clone(), &judging);
-            s.spawn(move || loop {
-                let next = rx.lock().unwrap_or_else(|p| p.into_inner()).recv();
-                let Ok(work) = next else { break };
-                let result = judging.judge(work);
-                judging.log(result.summary_line());
-                judging.progress.inc(1);
-                if tx.send(result).is_err() {
-                    break;
-                }
-            });
-        }
-        let fail = |k: usize, message: String| {
-            let result = SceneResult::error(entries[k], message);
-            judging.log(result.summary_line());
-            progress.inc(1);
-            let _ = done_tx.send(result);
-        };
-        while let Ok((k, loaded)) = load_rx.recv() {
-            if interrupted.load(Ordering::SeqCst) {
-                break;
-            }
-            let scene = match loaded {
-                Ok(scene) => scene,
-                Err(e) => {
-                    fail(k, e);
-                    continue;
-                }
-            };
-            if scene.width > limit || scene.height > limit {
-                fail(
-                    k,
-                    format!(
-                        "{}: {}x{} exceeds the device's largest image ({limit}x{limit})",
-                        entries[k].scene.display(),
-                        scene.width,
-                        scene.height
-                    ),
-                );
-                continue;
-            }
-            progress.set_message(entries[k].name.clone());
-            let t = Instant::now();
-            match renderer.render(&scene) {
-                Ok(frame) => {
-                    let work = Rendered {
-                        entry: k,
-                        scene,
-                        frame,
-                        render_ms: t.elapsed().as_secs_f64() * 1e3,
-                    };
-                    if work_tx.send(work).is_err() {
-                        break;
-                    }
-                }
-                Err(e) => fail(k, format!("{}: rendering: {e}", entries[k].scene.display())),
-            }
-        }
-        drop(load_rx);
-        drop(work_tx);
-    });
-    drop(done_tx);
-    progress.finish_and_clear();
-    let results: Vec<SceneResult> = done_rx.into_iter().collect();
+        Outcome::Finished(run) => Ok(print_finished(args, &run)),
+    }
+}
 
-    if interrupted.load(Ordering::SeqCst) {
-        let written = results.iter().filter(|r| r.update.is_some()).count();
-        eprintln!(
-            "interrupted after {} of {} scenes: {written} goldens written in full, the rest of the suite is as it was; no report written",
-            results.len(),
-            entries.len()
-        );
-        return Ok(ExitCode::from(INTERRUPTED));
-    }
-
-    let run = Run::new(
-        args.suite.clone(),
-        device,
-        args.filter.clone(),
-        args.shard.clone(),
-        args.update,
-        args.reference,
-        start.elapsed().as_secs_f64(),
-        results,
-    );
-    if let Some(dir) = &args.report {
-        report::write_html(dir, &run)?;
-    }
-    if let Some(path) = &args.junit {
-        report::write_text(path, &report::junit(&run))?;
-    }
-    if let Some(path) = &args.json {
-        report::write_text(path, &run.to_json())?;
-    }
+/// What `--update` changed, the counts, where the report is; the exit status.
+fn print_finished(args: &RegressArgs, run: &Run) -> ExitCode {
     let s = run.summary;
     if args.update {
         let changed: Vec<&str> = run
@@ -428,11 +173,11 @@ fn run_suite(args: &RegressArgs, options: &GpuOptions) -> Result<ExitCode> {
     if let Some(dir) = &args.report {
         println!("report: {}", dir.join("index.html").display());
     }
-    Ok(ExitCode::from(if s.errors > 0 {
+    ExitCode::from(if s.errors > 0 {
         BROKEN
     } else if s.failed > 0 {
         1
     } else {
         0
-    }))
+    })
 }

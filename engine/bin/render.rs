@@ -1,140 +1,88 @@
 //! `ambit render`: one scene to PNG (and EXR) on the GPU or with the CPU reference, with
 //! `--explain` to show what the frame simulates and what it skips.
 
-use std::path::Path;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use clap::Args;
 
 use ambit::frame::{DisplayImage, PngCompression};
-use ambit::render::{
-    FrameOptions, FramePlan, OutputNeeds, Renderer, ShaderSelection, TargetFormat,
-};
+use ambit::render::{FrameOptions, OutputNeeds, Renderer, TargetFormat};
 use ambit::timings::phase;
 use ambit::vk::{Gpu, GpuOptions};
 
-/// The parsed `render` arguments.
-pub struct RenderArgs<'a> {
-    pub scene: Option<&'a Path>,
-    pub out: &'a Path,
-    pub exr: Option<&'a Path>,
-    pub width: Option<u32>,
-    pub height: Option<u32>,
-    pub reference: bool,
-    pub explain: bool,
-    pub png_compression: &'a str,
-    pub format: &'a str,
-    pub variant: &'a str,
+use crate::args::{Format, PngArgs, RenderVariant, SizeArgs};
+
+/// Arguments of `ambit render`.
+#[derive(Args)]
+pub struct RenderArgs {
+    /// Scene file (TOML). Without it, the built-in default scene is rendered.
+    scene: Option<PathBuf>,
+    /// Output PNG (8-bit sRGB, clamped).
+    #[arg(long, default_value = "frame.png")]
+    out: PathBuf,
+    /// Also write a 32-bit float OpenEXR (linear, unclamped).
+    #[arg(long)]
+    exr: Option<PathBuf>,
+    #[command(flatten)]
+    size: SizeArgs,
+    /// Render with the CPU reference renderer instead of the GPU.
+    #[arg(long)]
+    reference: bool,
+    /// Print the scene's feature set, the shader variant chosen and why, the target format
+    /// and what the frame skips, then render.
+    #[arg(long)]
+    explain: bool,
+    #[command(flatten)]
+    png: PngArgs,
+    /// Colour target (auto: rgba16f for a PNG alone, rgba32f with --exr).
+    #[arg(long, value_enum, default_value_t = Format::Auto)]
+    format: Format,
+    /// Fragment shader.
+    #[arg(long, value_enum, default_value_t = RenderVariant::Specialised)]
+    variant: RenderVariant,
 }
 
-fn frame_options(args: &RenderArgs<'_>) -> Result<FrameOptions> {
+fn frame_options(args: &RenderArgs) -> Result<FrameOptions> {
     let needs = OutputNeeds {
         display: true,
         float: args.exr.is_some(),
     };
     let mut options = FrameOptions::for_outputs(needs);
-    if args.format != "auto" {
-        options.format = TargetFormat::parse(args.format).with_context(|| {
-            format!(
-                "--format {}: expected auto, rgba8, rgba16f or rgba32f",
-                args.format
-            )
-        })?;
-        if args.exr.is_some() && options.format != TargetFormat::Rgba32F {
+    if let Some(format) = args.format.target() {
+        options.format = format;
+        if args.exr.is_some() && format != TargetFormat::Rgba32F {
             bail!(
                 "--format {} cannot produce --exr (the EXR holds 32-bit floats: use rgba32f or auto)",
-                args.format
+                format.name()
             );
         }
     }
-    options.selection = match args.variant {
-        "specialized" => ShaderSelection::Specialized,
-        "uber" => ShaderSelection::Uber,
-        other => bail!("--variant {other}: expected specialized or uber"),
-    };
+    options.selection = args.variant.into();
     Ok(options)
 }
 
-/// Prints the feature set, the variant and why, the target, and what is skipped.
-fn explain(plan: &FramePlan) {
-    println!("feature set:");
-    for line in plan.features.to_string().lines() {
-        println!("  {line}");
-    }
-    println!(
-        "fragment variant: {} ({})",
-        plan.variant.module.variant,
-        plan.variant.selection.name()
-    );
-    for r in &plan.variant.reasons {
-        println!("  - {r}");
-    }
-    println!("colour target: {}", target_reason(plan));
-    if plan.depth {
-        println!("depth: D32_SFLOAT, cleared, tested and never stored");
-    } else {
-        println!(
-            "depth: none (every object is one-sided and convex, and their screen rectangles \
-             are disjoint: no pixel is covered twice)"
-        );
-    }
-    println!(
-        "back faces culled on {} of {} objects",
-        plan.features.one_sided_objects,
-        plan.features.one_sided_objects + plan.features.two_sided_objects
-    );
-    if plan.variant.skipped.is_empty() {
-        println!("skipped: nothing");
-    } else {
-        println!("skipped:");
-        for s in &plan.variant.skipped {
-            println!("  - {s}");
-        }
-    }
-}
-
-fn target_reason(plan: &FramePlan) -> String {
-    match plan.format {
-        TargetFormat::Rgba8Srgb => "rgba8 (R8G8B8A8_SRGB), as requested".into(),
-        TargetFormat::Rgba16F => "rgba16f (R16G16B16A16_SFLOAT): PNG only, half floats \
-                                  encoded to sRGB through a table on readback (faster on \
-                                  lavapipe than sRGB on write)"
-            .into(),
-        TargetFormat::Rgba32F if plan.features.outputs.float => {
-            "rgba32f (R32G32B32A32_SFLOAT): the EXR keeps linear, unclamped f32 values".into()
-        }
-        TargetFormat::Rgba32F => "rgba32f (R32G32B32A32_SFLOAT), as requested".into(),
-    }
-}
-
 /// Renders one scene.
-pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
-    crate::check_output(args.out, "png", "--out")?;
-    if let Some(e) = args.exr {
+pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
+    let (out, exr) = (args.out.as_path(), args.exr.as_deref());
+    crate::check_output(out, "png", "--out")?;
+    if let Some(e) = exr {
         crate::check_output(e, "exr", "--exr")?;
     }
-    let png = PngCompression::parse(args.png_compression).with_context(|| {
-        format!(
-            "--png-compression {}: expected fast, default or best",
-            args.png_compression
-        )
-    })?;
+    let png = PngCompression::from(args.png.png_compression);
     let frame_options = frame_options(args)?;
     let bar = crate::progress();
     bar.set_message("loading the scene");
     let t = phase("load scene");
-    let mut scene = crate::load_scene(args.scene)?;
+    let mut scene = crate::load_scene(args.scene.as_deref())?;
     t.end();
-    for (flag, v) in [("--width", args.width), ("--height", args.height)] {
-        if v == Some(0) {
-            bail!("{flag} must be at least 1");
-        }
-    }
-    scene.width = args.width.unwrap_or(scene.width);
-    scene.height = args.height.unwrap_or(scene.height);
+    args.size.check()?;
+    args.size.apply(&mut scene);
     let name = args
         .scene
+        .as_deref()
         .map_or("the built-in default scene".to_string(), |p| {
             p.display().to_string()
         });
@@ -162,9 +110,9 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
             let mut plan = Renderer::plan(&scene, &frame_options);
             plan.features.outputs = OutputNeeds {
                 display: true,
-                float: args.exr.is_some(),
+                float: exr.is_some(),
             };
-            explain(&plan);
+            print!("{}", plan.explain());
         }
     }
 
@@ -202,7 +150,7 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
             log::info!("gpu pass {pass}: {ms:.3} ms");
         }
         let _t = phase("read back");
-        if args.exr.is_some() {
+        if exr.is_some() {
             let frame = renderer.frame()?;
             (DisplayImage::from_frame(&frame), Some(frame))
         } else {
@@ -213,13 +161,13 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
     let t = Instant::now();
     bar.set_message("writing");
     let p = phase("write PNG");
-    display.save_png(args.out, png).context("writing the PNG")?;
+    display.save_png(out, png).context("writing the PNG")?;
     log::info!(
         "PNG encoded and written in {:.1} ms",
         t.elapsed().as_secs_f64() * 1e3
     );
     p.end();
-    if let Some(e) = args.exr {
+    if let Some(e) = exr {
         let _t = phase("write EXR");
         float
             .as_ref()
@@ -239,8 +187,8 @@ pub fn render(options: &GpuOptions, args: &RenderArgs<'_>) -> Result<ExitCode> {
         },
         elapsed.as_secs_f64() * 1e3
     );
-    println!("wrote {}", args.out.display());
-    if let Some(e) = args.exr {
+    println!("wrote {}", out.display());
+    if let Some(e) = exr {
         println!("wrote {}", e.display());
     }
     Ok(ExitCode::SUCCESS)

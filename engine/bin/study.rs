@@ -1,12 +1,13 @@
 //! `ambit study`: accuracy and cost of every ambient setting on every environment, in one run
 //! on one device; writes `study.json`, `study.md` and `pareto.png`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 
+use ambit::atomic;
 use ambit::render::Renderer;
 use ambit::study::{self, chart, environments, report, StudyConfig, StudyEnvironment};
 use ambit::vk::{Gpu, GpuOptions};
@@ -80,14 +81,6 @@ fn environments(args: &StudyArgs) -> Result<Vec<StudyEnvironment>> {
     Ok(envs)
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
-}
-
 /// Runs the study and writes its outputs.
 pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
     if args.out.exists() && !args.out.is_dir() {
@@ -133,17 +126,16 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
     drop(renderer);
     let json = serde_json::to_string_pretty(&report::json(&result))?;
-    write_atomic(&args.out.join("study.json"), json.as_bytes())?;
-    write_atomic(
+    atomic::write(&args.out.join("study.json"), json.as_bytes())?;
+    atomic::write(
         &args.out.join("study.md"),
         report::markdown(&result).as_bytes(),
     )?;
-    let png = args.out.join("pareto.png");
-    let tmp = args.out.join("pareto.tmp.png");
-    chart::draw(&result, &tmp).map_err(anyhow::Error::msg)?;
-    std::fs::rename(&tmp, &png)?;
+    atomic::write_with(&args.out.join("pareto.png"), |tmp| {
+        chart::draw(&result, tmp)
+    })?;
     if let Some(j) = &args.json {
-        write_atomic(j, json.as_bytes())?;
+        atomic::write(j, json.as_bytes())?;
     }
     println!(
         "studied {} settings on {} environments ({} rows) on {}",

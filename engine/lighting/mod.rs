@@ -26,6 +26,7 @@ pub mod nnls;
 pub mod pyramid;
 pub mod rgbe;
 pub mod sh;
+pub mod window_spec;
 
 pub use ambient::{AmbientKind, AmbientModel};
 pub use environment::{Environment, EnvironmentError, Procedural};

@@ -1,29 +1,32 @@
 //! Offscreen regression rendering: suites of scenes with approved ("golden") images, the
 //! policy that judges a new frame against its golden, and the reports people and CI read.
 //!
-//! The `ambit regress` command (`engine/bin/regress.rs`) drives these pieces: it loads a
+//! [`run_suite`] (what the `ambit regress` command calls) drives these pieces: it loads a
 //! [`suite::Suite`], renders each selected scene on one GPU renderer, calls [`judge`] with
-//! the frame and the goldens, and writes what [`report`] makes. Nothing here touches the GPU,
-//! so everything can be tested without one.
+//! the frame and the goldens, and writes what [`report`] makes. Everything but
+//! [`run_suite`] is GPU-free, so it can be tested without a device.
 //!
 //! Invariants:
 //! - Nothing in this module writes into a suite except [`write_goldens`] (for `--update`),
-//!   and every file it writes goes through [`crate::frame::write_atomically`] (temporary
-//!   sibling, then rename), so an interrupted run leaves each file either as it was or
+//!   and every file it writes goes through [`crate::atomic`] (temporary sibling, flushed, then
+//!   renamed), so an interrupted run leaves each file either as it was or
 //!   fully written.
 //! - A missing golden is a failure, never a pass.
 #![forbid(unsafe_code)]
 
 pub mod intern;
 pub mod report;
+mod run;
 pub mod suite;
+
+pub use run::{run_suite, Observer, Outcome, RunError, RunOptions};
 
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use crate::compare::{compare, Report};
-use crate::frame::{write_atomically, Frame, FrameError};
+use crate::frame::{Frame, FrameError};
 use suite::{Entry, Suite};
 
 /// How a scene came out.
@@ -280,9 +283,9 @@ pub fn write_goldens(
 
 /// Copies `src` to `dst` atomically (a golden into a report folder, bytes unchanged).
 pub fn copy_atomically(src: &Path, dst: &Path) -> Result<(), FrameError> {
-    write_atomically(dst, |tmp| {
+    Ok(crate::atomic::write_with(dst, |tmp| {
         std::fs::copy(src, tmp)
             .map(|_| ())
             .map_err(|e| format!("copying {}: {e}", src.display()))
-    })
+    })?)
 }

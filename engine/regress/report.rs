@@ -1,7 +1,7 @@
 //! What a regression run leaves for people and machines: the HTML report (`index.html`,
 //! golden / new / difference heat-map side by side, failures first), JUnit XML and JSON.
 //!
-//! Every file is written atomically (temporary sibling, then rename). The HTML report refers
+//! Every file is written atomically ([`crate::atomic`]). The HTML report refers
 //! to its images by relative paths (`images/NAME.new.png`) and needs no server: open
 //! `index.html` from the file system. A small script in the page checks, once it has loaded,
 //! that every image decoded (`naturalWidth > 0`) and says so at the top of the page; its
@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::{metrics_line, SceneResult, Status, Update};
+use crate::atomic::WriteError;
 use crate::compare::Report;
-use crate::frame::{write_atomically, FrameError};
 
 /// Counts of one run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -90,13 +90,6 @@ impl Run {
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("the run serializes")
     }
-}
-
-/// Writes `text` to `path` atomically.
-pub fn write_text(path: &Path, text: &str) -> Result<(), FrameError> {
-    write_atomically(path, |tmp| {
-        std::fs::write(tmp, text).map_err(|e| e.to_string())
-    })
 }
 
 /// Escapes text for HTML and XML (attributes too), dropping characters XML 1.0 forbids.
@@ -314,8 +307,8 @@ pub fn html(run: &Run) -> String {
 }
 
 /// Writes `DIR/index.html` (the images must already be in `DIR/images/`).
-pub fn write_html(dir: &Path, run: &Run) -> Result<(), FrameError> {
-    write_text(&dir.join("index.html"), &html(run))
+pub fn write_html(dir: &Path, run: &Run) -> Result<(), WriteError> {
+    crate::atomic::write(&dir.join("index.html"), html(run).as_bytes())
 }
 
 /// The JUnit XML text (`--junit`): one `testcase` per scene; failures as `<failure>`,

@@ -404,18 +404,49 @@ pub fn parse_suite(text: &str, file: &Path) -> Result<Suite, SceneError> {
     })
 }
 
-/// `--shard I/N` → `(I − 1, N)`, with `1 ≤ I ≤ N`.
-pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--shard {text}: expected I/N with 1 <= I <= N (e.g. 2/4)");
-    let (i, n) = text.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if n == 0 || i == 0 || i > n {
-        return Err(bad());
+/// One shard of a suite: `I/N` (1-based `I`, `1 ≤ I ≤ N`) on the command line, parsed with
+/// [`std::str::FromStr`] and written back with [`std::fmt::Display`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// 0-based index of the shard (`I − 1`).
+    pub index: usize,
+    /// How many shards the suite is dealt into (`N ≥ 1`).
+    pub count: usize,
+}
+
+/// A shard that does not parse; the message names the text and the expected form.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{text}: expected I/N with 1 <= I <= N (e.g. 2/4)")]
+pub struct ShardError {
+    /// The text that did not parse.
+    pub text: String,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = ShardError;
+
+    fn from_str(text: &str) -> Result<Shard, ShardError> {
+        let bad = || ShardError { text: text.into() };
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let (i, n): (usize, usize) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if n == 0 || i == 0 || i > n {
+            return Err(bad());
+        }
+        Ok(Shard {
+            index: i - 1,
+            count: n,
+        })
     }
-    Ok((i - 1, n))
+}
+
+impl std::fmt::Display for Shard {
+    /// `I/N`, 1-based, as [`Shard::from_str`](std::str::FromStr::from_str) reads it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index + 1, self.count)
+    }
 }
 
 /// Whether `name` matches `pattern`: a glob (`*` any run, `?` one character) when the
@@ -446,12 +477,11 @@ pub fn matches(pattern: &str, name: &str) -> bool {
     p[pi..].iter().all(|&c| c == '*')
 }
 
-/// The entries a run covers: those matching `filter`, then shard `shard = (i, n)` of them
-/// (0-based `i`), in name order.
+/// The entries a run covers: those matching `filter`, then `shard` of them, in name order.
 pub fn select<'a>(
     entries: &'a [Entry],
     filter: Option<&str>,
-    shard: Option<(usize, usize)>,
+    shard: Option<Shard>,
 ) -> Vec<&'a Entry> {
     let mut kept: Vec<&Entry> = entries
         .iter()
@@ -460,10 +490,10 @@ pub fn select<'a>(
     kept.sort_by(|a, b| a.name.cmp(&b.name));
     match shard {
         None => kept,
-        Some((i, n)) => kept
+        Some(Shard { index, count }) => kept
             .into_iter()
             .enumerate()
-            .filter(|(k, _)| k % n == i)
+            .filter(|(k, _)| k % count == index)
             .map(|(_, e)| e)
             .collect(),
     }
@@ -499,7 +529,7 @@ mod tests {
             .collect();
         for n in 1..5 {
             let mut all: Vec<&str> = (0..n)
-                .flat_map(|i| select(&entries, None, Some((i, n))))
+                .flat_map(|index| select(&entries, None, Some(Shard { index, count: n })))
                 .map(|e| e.name.as_str())
                 .collect();
             all.sort();
@@ -509,9 +539,15 @@ mod tests {
                 .collect();
             assert_eq!(all, whole);
         }
-        assert_eq!(parse_shard("2/3"), Ok((1, 3)));
-        for bad in ["0/3", "4/3", "1/0", "x/2", "3"] {
-            assert!(parse_shard(bad).is_err(), "{bad}");
+        let two_of_three = Shard { index: 1, count: 3 };
+        assert_eq!("2/3".parse::<Shard>(), Ok(two_of_three));
+        assert_eq!(" 2 / 3".parse::<Shard>(), Ok(two_of_three));
+        assert_eq!(two_of_three.to_string(), "2/3");
+        for bad in ["0/3", "4/3", "1/0", "x/2", "3", "-1/2"] {
+            assert_eq!(
+                bad.parse::<Shard>().unwrap_err().to_string(),
+                format!("{bad}: expected I/N with 1 <= I <= N (e.g. 2/4)")
+            );
         }
     }
 

@@ -2,10 +2,12 @@
 //! renderer.
 #![warn(missing_docs)]
 
+mod explain;
 pub mod features;
 pub mod gpu_layout;
 pub mod irradiance;
 pub mod probe;
+pub mod probe_env;
 pub mod readback;
 pub mod renderer;
 pub mod shaders;

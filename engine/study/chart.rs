@@ -1,11 +1,15 @@
 //! `pareto.png`: error (log) against GPU frame time, one panel per environment, one point per
 //! setting with its 95% interval, and the Pareto front (the settings no other beats on both
-//! time and error). Drawn with `plotters`; text needs a TrueType font ([`font`]).
+//! time and error). Drawn with `plotters` (feature `study`; the points and the front are
+//! computed without it); text needs a TrueType font (`font`).
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "study")]
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "study")]
 use plotters::prelude::*;
+#[cfg(feature = "study")]
 use plotters::style::{register_font, FontStyle};
 
 use super::StudyResult;
@@ -13,12 +17,14 @@ use crate::lighting::auto::Setting;
 use crate::render::TargetFormat;
 
 /// Where [`font`] looks for a font, after `$AMBIT_FONT`.
+#[cfg(feature = "study")]
 pub const FONT_PATHS: [&str; 2] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",
 ];
 
 /// Registers a TrueType font as plotters' `sans-serif` (once per process).
+#[cfg(feature = "study")]
 pub fn font() -> Result<(), String> {
     static REGISTERED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
     REGISTERED
@@ -96,6 +102,7 @@ pub fn points(study: &StudyResult, env: usize) -> Vec<Point> {
         .collect()
 }
 
+#[cfg(feature = "study")]
 fn colour(i: usize) -> RGBColor {
     const PALETTE: [RGBColor; 13] = [
         RGBColor(0, 0, 0),
@@ -116,6 +123,7 @@ fn colour(i: usize) -> RGBColor {
 }
 
 /// Draws the chart to `path` (PNG).
+#[cfg(feature = "study")]
 pub fn draw(study: &StudyResult, path: &Path) -> Result<(), String> {
     font()?;
     let panels = study.environments.len() + 1; // + the legend

@@ -15,11 +15,15 @@
 //! Shading cost does not depend on the environment's values (the same shader and texture
 //! size), so frame times are measured once per setting, on the first environment's fits, and
 //! shared by every environment's rows.
+//!
+//! Drawing (`chart::draw`, `strips`) needs the `study` feature (plotters); measuring and
+//! the reports do not.
 #![forbid(unsafe_code)]
 
 pub mod chart;
 pub mod environments;
 pub mod report;
+#[cfg(feature = "study")]
 pub mod strips;
 
 use std::path::Path;

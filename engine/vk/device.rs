@@ -701,7 +701,9 @@ impl Gpu {
         self.shared.instance.validation
     }
 
-    /// Reports a message through the debug messenger as a layer would (test support).
+    /// Reports a message through the debug messenger as a layer would (test support, feature
+    /// `test-support`).
+    #[cfg(feature = "test-support")]
     pub fn inject_validation_message(&self, error: bool, text: &CStr) -> bool {
         let severity = if error {
             vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
@@ -713,7 +715,8 @@ impl Gpu {
 
     /// Provokes one real, harmless validation error: creates (and destroys) a buffer with
     /// no usage flags (VUID-VkBufferCreateInfo-usage-requiredbitmask). Test support for
-    /// proving that the layer's messages are counted.
+    /// proving that the layer's messages are counted (feature `test-support`).
+    #[cfg(feature = "test-support")]
     pub fn provoke_validation_error(&self) -> Result<(), VkError> {
         let info = vk::BufferCreateInfo::default()
             .size(16)

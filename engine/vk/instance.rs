@@ -300,6 +300,7 @@ impl Instance {
 
     /// Sends a message through the messenger as if a layer had reported it (test support:
     /// proves that the counter sees what the layer reports). Returns false without debug-utils.
+    #[cfg(feature = "test-support")]
     pub fn inject_message(
         &self,
         severity: vk::DebugUtilsMessageSeverityFlagsEXT,

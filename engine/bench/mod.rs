@@ -2,8 +2,11 @@
 //! renderer, warmed up, then measured **interleaved round by round** so that the machine's
 //! drift hits all cases alike. Each measured frame is one forward pass, submitted and waited
 //! for (no readback), timed on the CPU and by GPU timestamps; readback and PNG encoding are
-//! timed separately afterwards.
+//! timed separately afterwards. [`report`] turns the results into the table and the JSON
+//! document of `ambit bench`.
 #![forbid(unsafe_code)]
+
+pub mod report;
 
 use std::time::Instant;
 

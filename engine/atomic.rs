@@ -1,0 +1,247 @@
+//! Atomic file writes: every file ambit writes (images, reports, goldens, JSON, charts) goes
+//! through [`write_with`] or [`write`].
+//!
+//! The bytes go to a temporary file in the destination's own folder (so the final rename
+//! never crosses a file system), which is flushed to disk (`fsync`) and then renamed over the
+//! destination. A reader, an interrupted run or a failed encoder therefore sees the old file
+//! or the whole new one, never a part; on failure the temporary file is removed and the
+//! destination is left as it was.
+//!
+//! [`check_destination`] tells before long work whether a destination can be written at all.
+//!
+//! The temporary file is `.ambit-PID-N.NAME` beside `NAME`: hidden, unique per process and
+//! call, and ending in the destination's own extension, for writers that pick the format
+//! from the file name (plotters, `image::save`).
+#![forbid(unsafe_code)]
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Writing a file failed; nothing was written to [`WriteError::path`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{}: cannot write: {cause} (check that the folder exists and is writable)", path.display())]
+pub struct WriteError {
+    /// The destination.
+    pub path: PathBuf,
+    /// What failed: the operating system's or the encoder's message.
+    pub cause: String,
+}
+
+/// Why a file cannot be written where asked: checked before long work starts, so that a run
+/// does not fail at its end.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DestinationError {
+    /// The folder that would hold the file does not exist.
+    #[error("{}: folder {} does not exist (create it first)", path.display(), folder.display())]
+    NoFolder {
+        /// The destination.
+        path: PathBuf,
+        /// Its folder.
+        folder: PathBuf,
+    },
+    /// The destination is a folder.
+    #[error("{}: is a folder, expected a file name", path.display())]
+    IsFolder {
+        /// The destination.
+        path: PathBuf,
+    },
+}
+
+/// Whether a file can be created at `path`: its folder exists and `path` is not a folder.
+pub fn check_destination(path: &Path) -> Result<(), DestinationError> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !folder.is_dir() {
+        return Err(DestinationError::NoFolder {
+            path: path.to_owned(),
+            folder: folder.to_owned(),
+        });
+    }
+    if path.is_dir() {
+        return Err(DestinationError::IsFolder {
+            path: path.to_owned(),
+        });
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    write_with(path, |tmp| {
+        std::fs::write(tmp, bytes).map_err(|e| e.to_string())
+    })
+}
+
+/// Lets `write` fill a temporary sibling of `path` (it receives the temporary path, which
+/// ends in `path`'s extension), then flushes it to disk and renames it into place.
+pub fn write_with(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), WriteError> {
+    let fail = |cause: String| WriteError {
+        path: path.to_owned(),
+        cause,
+    };
+    let tmp = temporary_sibling(path).ok_or_else(|| fail("not a file name".into()))?;
+    // Probe writability first, so that the error names the real cause (a missing folder, a
+    // read-only one) rather than whatever the encoder makes of it.
+    std::fs::File::create(&tmp).map_err(|e| fail(e.to_string()))?;
+    let result = write(&tmp)
+        .and_then(|()| sync(&tmp).map_err(|e| format!("flushing to disk: {e}")))
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(fail)?;
+    // The rename itself is durable once the folder is flushed; a folder that cannot be
+    // opened for that (some file systems) still holds the complete file.
+    if let Some(dir) = path.parent() {
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    Ok(())
+}
+
+/// `.ambit-PID-N.NAME` beside `path`, or `None` when `path` has no file name.
+fn temporary_sibling(path: &Path) -> Option<PathBuf> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let name = path.file_name()?;
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let mut tmp = OsString::from(format!(".ambit-{}-{n}.", std::process::id()));
+    tmp.push(name);
+    Some(path.with_file_name(tmp))
+}
+
+fn sync(path: &Path) -> std::io::Result<()> {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)?
+        .sync_all()
+}
+
+impl From<WriteError> for crate::frame::FrameError {
+    fn from(e: WriteError) -> Self {
+        crate::frame::FrameError::Write {
+            path: e.path,
+            reason: e.cause,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("ambit-atomic-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn writes_replace_the_file_whole_and_leave_nothing_beside_it() {
+        let dir = temp_dir("replace");
+        let path = dir.join("out.json");
+        write(&path, b"first").unwrap();
+        write(&path, b"second, longer").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"second, longer");
+        assert_eq!(names(&dir), ["out.json"]);
+    }
+
+    #[test]
+    fn a_failed_writer_leaves_the_old_file_and_no_temporary() {
+        let dir = temp_dir("fail");
+        let path = dir.join("report.txt");
+        write(&path, b"old").unwrap();
+        let err = write_with(&path, |tmp| {
+            std::fs::write(tmp, b"half").unwrap();
+            Err("encoder gave up".into())
+        })
+        .unwrap_err();
+        assert_eq!(err.path, path);
+        assert_eq!(err.cause, "encoder gave up");
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(names(&dir), ["report.txt"]);
+    }
+
+    #[test]
+    fn the_temporary_keeps_the_extension_and_lives_in_the_same_folder() {
+        let dir = temp_dir("ext");
+        let path = dir.join("pareto.png");
+        let mut seen = None;
+        write_with(&path, |tmp| {
+            seen = Some(tmp.to_owned());
+            std::fs::write(tmp, b"x").map_err(|e| e.to_string())
+        })
+        .unwrap();
+        let tmp = seen.unwrap();
+        assert_eq!(tmp.parent(), Some(dir.as_path()));
+        assert_eq!(tmp.extension().unwrap(), "png");
+        assert!(tmp
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .starts_with(".ambit-"));
+        assert!(!tmp.exists());
+    }
+
+    #[test]
+    fn a_missing_folder_is_named_with_the_cause() {
+        let dir = temp_dir("missing");
+        let path = dir.join("no/such/folder/f.png");
+        let err = write(&path, b"x").unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.starts_with(&format!("{}: cannot write: ", path.display())),
+            "{text}"
+        );
+        assert!(text.contains("No such file or directory"), "{text}");
+        assert_eq!(names(&dir), Vec::<String>::new());
+    }
+
+    #[test]
+    fn destinations_are_checked_before_writing() {
+        let dir = temp_dir("dest");
+        assert_eq!(check_destination(&dir.join("f.json")), Ok(()));
+        assert_eq!(check_destination(Path::new("relative.json")), Ok(()));
+        let deep = dir.join("missing/f.json");
+        let e = check_destination(&deep).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}: folder {} does not exist (create it first)",
+                deep.display(),
+                dir.join("missing").display()
+            )
+        );
+        assert_eq!(
+            check_destination(&dir),
+            Err(DestinationError::IsFolder { path: dir.clone() })
+        );
+    }
+
+    #[test]
+    fn a_path_without_a_file_name_is_refused() {
+        let err = write(Path::new("/"), b"x").unwrap_err();
+        assert_eq!(err.cause, "not a file name");
+    }
+}
