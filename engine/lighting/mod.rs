@@ -52,6 +52,7 @@ mod procedural;
 pub mod pyramid;
 pub mod sh;
 pub mod util;
+pub mod window_spec;
 
 pub use environment::{Environment, Sample, SampleIter};
 pub use model::{AmbientKind, AmbientModel, UnknownAmbientKind, SH_KEYS, SIX_DIRECTION_KEYS};

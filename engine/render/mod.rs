@@ -24,12 +24,14 @@
 
 mod deletion;
 mod error;
+mod explain;
 mod features;
 mod forward;
 pub mod gpu_layout;
 pub mod irradiance;
 mod plan;
 pub mod probe;
+pub mod probe_env;
 pub mod readback;
 mod render_target;
 mod renderer;
