@@ -9,7 +9,9 @@ fuzz_target!(|data: &[u8]| {
     };
     let file = Path::new("fuzz.toml");
     // Relative mesh/environment paths resolve into an empty folder: nothing is read.
-    if let Err(e) = ambit::scene::parse_scene(text, file, Path::new("/nonexistent-fuzz-dir")).and_then(|d| d.resolve()) {
+    if let Err(e) = ambit::scene::parse_scene(text, file, Path::new("/nonexistent-fuzz-dir"))
+        .and_then(|d| d.resolve())
+    {
         let msg = e.to_string();
         assert!(msg.starts_with("fuzz.toml"), "{msg}");
         assert!(!msg.contains('\n'), "{msg}");
