@@ -134,3 +134,95 @@ impl Visitor<'_> for KeySeed {
             .ok_or_else(|| E::unknown_field(v, &NAMES))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::scene::deserialize_toml;
+
+    /// The `[ambient]` struct as serde derives it: the table of before, the oracle of the
+    /// messages.
+    #[allow(dead_code)]
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct AmbientSpec {
+        model: String,
+        color: Option<[f32; 3]>,
+        sky: Option<[f32; 3]>,
+        ground: Option<[f32; 3]>,
+        direction: Option<[f32; 3]>,
+        coefficients: Option<Vec<[f32; 3]>>,
+        positive_x: Option<[f32; 3]>,
+        negative_x: Option<[f32; 3]>,
+        positive_y: Option<[f32; 3]>,
+        negative_y: Option<[f32; 3]>,
+        positive_z: Option<[f32; 3]>,
+        negative_z: Option<[f32; 3]>,
+        preset: Option<String>,
+        environment: Option<String>,
+        resolution: Option<i64>,
+        max_error: Option<f64>,
+        costs: Option<String>,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Derived {
+        #[allow(dead_code)]
+        ambient: Option<AmbientSpec>,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct ByKeys {
+        ambient: Option<AmbientTable>,
+    }
+
+    /// Every kind of bad table gives the derived struct's error (field path, line, column,
+    /// message), and good tables read their values.
+    #[test]
+    fn errors_are_the_derived_struct_s() {
+        let bad = [
+            "[ambient]\nmodel = \"sh9\"\ncolour = [1.0, 1.0, 1.0]\n",
+            "[ambient]\ncolor = [1.0, 1.0, 1.0]\n",
+            "[ambient]\nmodel = 3\n",
+            "[ambient]\nmodel = \"x\"\npositive_x = \"red\"\n",
+            "[ambient]\nmodel = \"x\"\nnegative_z = [1.0, 2.0]\n",
+            "[ambient]\nmodel = \"x\"\nresolution = 1.5\n",
+            "[ambient]\nmodel = \"x\"\ncoefficients = [[1.0, 2.0]]\n",
+            "[ambient]\nmodel = \"x\"\nenvironment = 3\n",
+            "[ambient]\nmodel = \"x\"\ncosts = [\"a\"]\n",
+            "[ambient]\nmodel = \"x\"\nmax_error = \"big\"\n",
+            "ambient = 3\n",
+            "ambient = []\n",
+            "ambient = [\"none\"]\n",
+            "ambient = { model = \"none\", sky = \"x\" }\n",
+            "ambient = { sky = [1.0, 1.0, 1.0] }\n",
+        ];
+        let file = Path::new("a.toml");
+        for text in bad {
+            let derived = deserialize_toml::<Derived>(text, file)
+                .map(|_| ())
+                .unwrap_err();
+            let by_keys = deserialize_toml::<ByKeys>(text, file)
+                .map(|_| ())
+                .unwrap_err();
+            assert_eq!(by_keys, derived, "{text}");
+        }
+
+        let text = "[ambient]\nmodel = \"six_direction\"\nnegative_y = [0.5, 0.25, 1.0]\nenvironment = \"e/sky.hdr\"\ncosts = \"s.json\"\nresolution = 9\nmax_error = 0.5\n";
+        let t = deserialize_toml::<ByKeys>(text, file)
+            .unwrap()
+            .ambient
+            .unwrap();
+        assert_eq!(t.model, "six_direction");
+        assert_eq!(t.six[3], Some([0.5, 0.25, 1.0]));
+        assert_eq!(t.six.iter().flatten().count(), 1);
+        assert_eq!(t.environment, Some(PathBuf::from("e/sky.hdr")));
+        assert_eq!(t.costs, Some(PathBuf::from("s.json")));
+        assert_eq!((t.resolution, t.max_error), (Some(9), Some(0.5)));
+        assert_eq!((t.color, t.preset), (None, None));
+    }
+}
