@@ -25,7 +25,7 @@ pub enum CubemapMethod {
     FromSh9,
 }
 
-/// Options of [`fit`].
+/// Options of [`super::fit`] and [`fit_model`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitOptions {
     /// Window applied to SH4, SH9 and cubemap-from-SH9 (not to the hemispheric fit).
@@ -69,9 +69,8 @@ pub enum FitError {
 /// Fits model `kind` to `env` without a report.
 ///
 /// ```
-/// use ambit::lighting::environment::Procedural;
 /// use ambit::lighting::fit::{fit_model, FitOptions};
-/// use ambit::lighting::AmbientKind;
+/// use ambit::lighting::{AmbientKind, Procedural};
 /// use ambit::render::gpu_layout::pack_ambient;
 /// use glam::Vec3;
 ///
