@@ -35,7 +35,9 @@
 //! - layer 8: `model`, `fit/nnls`
 //! - layer 9: `fit/models`
 //! - layer 10: `fit/report`
-//! - layer 11: `auto`
+//! - layer 11: `auto/setting`
+//! - layer 12: `auto/costs`
+//! - layer 13: `auto/choose`
 //!
 //! Outside `lighting`, files here use only [`crate::color`], [`crate::timings`] and
 //! [`crate::stats`].
