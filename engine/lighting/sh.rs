@@ -1,5 +1,7 @@
 //! Real spherical harmonics up to l = 2: projection of an environment's radiance, windowing,
 //! and conversion to the lecture's irradiance coefficients (conventions.md).
+//! Coefficients only: the models made of them are
+//! [`crate::lighting::AmbientModel::sh9_from_radiance`] and `sh4_from_radiance`.
 //!
 //! Basis: the standard orthonormal real SH (Ramamoorthi & Hanrahan 2001, Sloan's "Stupid SH
 //! tricks"), indexed `k = l(l+1) + m`, with `x, y, z` the **world** components of the unit

@@ -191,7 +191,7 @@ pub fn hemispheric(radiance_sh: &sh::ShCoeffs) -> AmbientModel {
     }
 }
 
-/// Minimises `3(a − a*)² + (b − b*)²` subject to `|b| ≤ a`.
+/// Minimizes `3(a − a*)² + (b − b*)²` subject to `|b| ≤ a`.
 fn constrained_ab(a_star: f64, b_star: f64) -> (f64, f64) {
     if b_star.abs() <= a_star {
         return (a_star, b_star);
