@@ -25,7 +25,7 @@ pub enum CubemapMethod {
     FromSh9,
 }
 
-/// Options of [`fit`].
+/// Options of [`super::fit`] and [`fit_model`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitOptions {
     /// Window applied to SH4, SH9 and cubemap-from-SH9 (not to the hemispheric fit).
@@ -69,9 +69,8 @@ pub enum FitError {
 /// Fits model `kind` to `env` without a report.
 ///
 /// ```
-/// use ambit::lighting::environment::Procedural;
 /// use ambit::lighting::fit::{fit_model, FitOptions};
-/// use ambit::lighting::AmbientKind;
+/// use ambit::lighting::{AmbientKind, Procedural};
 /// use ambit::render::gpu_layout::pack_ambient;
 /// use glam::Vec3;
 ///
@@ -192,7 +191,7 @@ pub fn hemispheric(radiance_sh: &sh::ShCoeffs) -> AmbientModel {
     }
 }
 
-/// Minimises `3(a − a*)² + (b − b*)²` subject to `|b| ≤ a`.
+/// Minimizes `3(a − a*)² + (b − b*)²` subject to `|b| ≤ a`.
 fn constrained_ab(a_star: f64, b_star: f64) -> (f64, f64) {
     if b_star.abs() <= a_star {
         return (a_star, b_star);
