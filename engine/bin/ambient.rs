@@ -27,8 +27,7 @@ pub enum AmbientCommand {
     Fit {
         #[command(flatten)]
         env: EnvArgs,
-        /// The model, or auto (the cheapest setting whose relative RMSE is within
-        /// --max-error).
+        /// The model to fit.
         #[arg(long, value_enum)]
         model: FitModel,
         /// Budget of `--model auto`: largest relative RMSE against the exact E/π.

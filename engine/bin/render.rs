@@ -37,7 +37,7 @@ pub struct RenderArgs {
     explain: bool,
     #[command(flatten)]
     png: PngArgs,
-    /// Colour target (auto: rgba16f for a PNG alone, rgba32f with --exr).
+    /// Colour target.
     #[arg(long, value_enum, default_value_t = Format::Auto)]
     format: Format,
     /// Fragment shader.
