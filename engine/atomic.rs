@@ -1,5 +1,5 @@
 //! Atomic file writes: every file ambit writes (images, reports, goldens, JSON, charts) goes
-//! through [`write_with`] or [`write`].
+//! through [`write_with`] or [`write()`].
 //!
 //! The bytes go to a temporary file in the destination's own folder (so the final rename
 //! never crosses a file system), which is flushed to disk (`fsync`) and then renamed over the
