@@ -29,6 +29,15 @@ pub enum FrameError {
     Extension { path: PathBuf },
 }
 
+impl From<crate::atomic::WriteError> for FrameError {
+    fn from(e: crate::atomic::WriteError) -> Self {
+        FrameError::Write {
+            path: e.path,
+            reason: e.cause,
+        }
+    }
+}
+
 /// PNG compression effort.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PngCompression {

@@ -16,8 +16,8 @@ mod common;
 use std::sync::Arc;
 
 use ambit::lighting::image::cubemap::Cubemap;
-use ambit::lighting::Environment;
 use ambit::lighting::AmbientModel;
+use ambit::lighting::Environment;
 use ambit::render::{CacheLimits, RenderTarget, Renderer, ResourceStats, TargetImage};
 use ambit::scene::{Ambient, Mesh, Scene};
 use ambit::vk::raw as vk;

@@ -381,7 +381,9 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
     let bar = progress();
     bar.set_message("loading");
     let subject = match (req.scene, req.fit) {
-        (Some(path), _) => ProbeSubject::of_ambient(ambit::scene::read_scene(path)?.resolve()?.ambient),
+        (Some(path), _) => {
+            ProbeSubject::of_ambient(ambit::scene::read_scene(path)?.resolve()?.ambient)
+        }
         (None, Some((env_path, kind))) => ProbeSubject::fitted(
             Arc::new(load_environment(env_path)?),
             kind,

@@ -13,11 +13,11 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use crate::frame::Frame;
-use crate::lighting::Environment;
-use crate::lighting::image::equirect::Equirect;
 use crate::lighting::fit::{fit_model, FitError, FitOptions};
+use crate::lighting::image::equirect::Equirect;
 use crate::lighting::irradiance::exact_irradiance_many;
 use crate::lighting::AmbientKind;
+use crate::lighting::Environment;
 use crate::render::irradiance::IrradianceFilter;
 use crate::render::probe::AmbientProbe;
 use crate::scene::Ambient;

@@ -23,8 +23,8 @@ use glam::Vec3;
 
 use super::check::{color, only_fields, required, unit, vec3, Ctx};
 use super::{AmbientDesc, SceneError};
-use crate::lighting::{SH_KEYS, SIX_DIRECTION_KEYS};
 use crate::lighting::AmbientKind;
+use crate::lighting::{SH_KEYS, SIX_DIRECTION_KEYS};
 
 mod read;
 
