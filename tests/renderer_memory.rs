@@ -58,6 +58,24 @@ fn scene(k: usize) -> Scene {
     s
 }
 
+/// Bytes of the GPU copies of `scene`'s distinct meshes (24-byte vertices, 4-byte indices)
+/// and of its irradiance cube (RGBA32F), counted from the scene itself.
+fn gpu_bytes(scene: &Scene) -> u64 {
+    let mut meshes: Vec<&Arc<Mesh>> = scene.objects.iter().map(|o| &o.mesh).collect();
+    meshes.sort_by_key(|m| Arc::as_ptr(m));
+    meshes.dedup_by_key(|m| Arc::as_ptr(m));
+    let mesh_bytes: u64 = meshes
+        .iter()
+        .map(|m| m.positions.len() as u64 * 24 + m.indices.len() as u64 * 4)
+        .sum();
+    let cube = match &scene.ambient {
+        Ambient::Model(AmbientModel::Cubemap(map)) => map.size as u64,
+        Ambient::FilteredCubemap { resolution, .. } => *resolution as u64,
+        Ambient::Model(_) => 0,
+    };
+    mesh_bytes + 6 * cube * cube * 16
+}
+
 /// Everything watched after a scene.
 #[derive(Clone, Copy, Debug)]
 struct Snapshot {
@@ -76,10 +94,11 @@ fn snapshot(renderer: &Renderer, gpu: &Gpu) -> Snapshot {
 
 fn print(label: &str, s: &Snapshot) {
     eprintln!(
-        "{label:>12}: meshes {:3} cubes {} sets {} pipelines {} retired {} | live buffers {:3} \
-         images {} sets {} pipelines {} | allocated {:8} B in {:3} allocations, reserved {:9} B",
+        "{label:>12}: meshes {:3} cubes {} ({:6} B) sets {} pipelines {} retired {} | live buffers \
+         {:3} images {} sets {} pipelines {} | allocated {:8} B in {:3} allocations, reserved {:9} B",
         s.stats.meshes,
         s.stats.cubes,
+        s.stats.resident_bytes,
         s.stats.descriptor_sets,
         s.stats.pipelines,
         s.stats.retired,
@@ -154,6 +173,7 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
             // holds the latest scene's two meshes and at most its cube.
             assert_eq!(s.stats.meshes, 2, "scene {k}: {:?}", s.stats);
             assert!(s.stats.cubes <= 1, "scene {k}: {:?}", s.stats);
+            assert_eq!(s.stats.resident_bytes, gpu_bytes(&scene(k)), "scene {k}");
             // Only ambit's own (waited-for) submissions ran: nothing waits for deletion.
             assert_eq!(s.stats.retired, 0, "scene {k}");
             assert_eq!(s.stats.frames, k as u64);
@@ -188,6 +208,7 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
         let limits = CacheLimits {
             meshes: 8,
             cubes: 2,
+            ..CacheLimits::default()
         };
         renderer.set_cache_limits(limits);
         let snaps = run(&mut renderer, gpu, 1001..1201, &mut kept, true);
@@ -205,6 +226,22 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
         let (a, b) = (&snaps[49], &snaps[199]);
         assert_eq!(a.stats.meshes, b.stats.meshes);
         assert!(b.live.buffers <= a.live.buffers + 2 && b.live.images <= a.live.images + 1);
+        // Phase 3: a byte budget instead: what stays is within it, plus the latest scene.
+        let budget = 64 << 10;
+        renderer.set_cache_limits(CacheLimits {
+            meshes: usize::MAX,
+            cubes: usize::MAX,
+            bytes: budget,
+        });
+        let snaps = run(&mut renderer, gpu, 1201..1301, &mut kept, true);
+        print("100 budget", snaps.last().unwrap());
+        for (s, k) in snaps.iter().zip(1201..) {
+            let bytes = s.stats.resident_bytes;
+            assert!(
+                bytes <= budget + gpu_bytes(&scene(k)),
+                "scene {k}: {bytes} bytes"
+            );
+        }
         // Kept scenes drawn again hit the cache: the latest ones are still resident.
         let again = snapshot(&renderer, gpu).live;
         renderer.render(kept.last().unwrap()).unwrap();

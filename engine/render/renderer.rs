@@ -52,6 +52,8 @@ pub struct ResourceStats {
     pub meshes: usize,
     /// Irradiance cubes, uploaded or filtered (the empty cube not counted).
     pub cubes: usize,
+    /// Bytes of the meshes' buffers and the cubes' images.
+    pub resident_bytes: u64,
     /// Forward pipelines (one per fragment variant and attachment formats used).
     pub pipelines: usize,
     /// Descriptor sets of the forward pass (one per pipeline and cube used).
@@ -150,6 +152,7 @@ impl Renderer {
         ResourceStats {
             meshes: self.resident.meshes(),
             cubes: self.resident.cubes(),
+            resident_bytes: self.resident.bytes(),
             pipelines: self.forward.pipelines(),
             descriptor_sets: self.forward.descriptor_sets(),
             retired: self.deletions.len(),
@@ -157,8 +160,8 @@ impl Renderer {
         }
     }
 
-    /// How many meshes and cubes of scenes still alive stay on the GPU between frames
-    /// (applied after the next frame).
+    /// How many meshes and cubes (and bytes of them) of scenes still alive stay on the GPU
+    /// between frames (applied after the next frame).
     pub fn set_cache_limits(&mut self, limits: CacheLimits) {
         self.resident.set_limits(limits);
     }

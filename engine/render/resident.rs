@@ -34,22 +34,26 @@ use crate::vk::sync::ImageState;
 use crate::vk::{Buffer, DeviceType, Gpu, Image, ImageDesc, RowPitch, UsePoint, VkError};
 
 /// How much the renderer keeps on the GPU for scenes it may draw again: at most this many
-/// meshes and irradiance cubes whose scenes are still alive (those of dropped scenes go at
-/// once). The latest frame's own are always kept, so one frame may exceed the limits.
+/// meshes and irradiance cubes, and this many bytes of them together, whose scenes are still
+/// alive (those of dropped scenes go at once); beyond, the least recently drawn go. The
+/// latest frame's own are always kept, so one frame may exceed the limits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CacheLimits {
     /// Meshes (each a vertex and an index buffer).
     pub meshes: usize,
     /// Irradiance cubes, uploaded or filtered (each an image).
     pub cubes: usize,
+    /// Bytes of the meshes' buffers and the cubes' images together.
+    pub bytes: u64,
 }
 
 impl Default for CacheLimits {
-    /// 256 meshes, 16 cubes: room for a benchmark's cases drawn in turn.
+    /// 256 meshes, 16 cubes, 64 MiB: room for a benchmark's cases drawn in turn.
     fn default() -> Self {
         CacheLimits {
             meshes: 256,
             cubes: 16,
+            bytes: 64 << 20,
         }
     }
 }
@@ -188,6 +192,8 @@ impl Hash for CubeSource {
 struct Usage {
     frame: u64,
     point: UsePoint,
+    /// Bytes of its GPU objects.
+    bytes: u64,
 }
 
 struct ResidentMesh {
@@ -296,6 +302,7 @@ impl ResidentScene {
             count: mesh.indices.len() as u32,
             convex: is_convex(mesh),
         };
+        let bytes = gpu_mesh.vertices.size() + gpu_mesh.indices.size();
         self.meshes.insert(
             Arc::as_ptr(mesh),
             ResidentMesh {
@@ -304,6 +311,7 @@ impl ResidentScene {
                 usage: Usage {
                     frame,
                     point: UsePoint::NONE,
+                    bytes,
                 },
             },
         );
@@ -346,6 +354,8 @@ impl ResidentScene {
             }
         };
         self.next_cube += 1;
+        let side = image.width() as u64;
+        let bytes = 6 * side * side * 16;
         self.cubes.insert(
             source.clone(),
             ResidentCube {
@@ -355,6 +365,7 @@ impl ResidentScene {
                 usage: Usage {
                     frame,
                     point: UsePoint::NONE,
+                    bytes,
                 },
             },
         );
@@ -398,33 +409,37 @@ impl ResidentScene {
         }
     }
 
+    /// Bytes of the meshes and cubes on the GPU.
+    pub fn bytes(&self) -> u64 {
+        let meshes: u64 = self.meshes.values().map(|m| m.usage.bytes).sum();
+        meshes + self.cubes.values().map(|c| c.usage.bytes).sum::<u64>()
+    }
+
     /// Evicts what no scene holds any more and, beyond the limits, the least recently
     /// needed entries not needed by frame `frame` (the latest); their GPU objects go to
     /// `deletions`. Returns the evicted cubes, whose descriptor sets must go too.
     pub fn evict(&mut self, frame: u64, deletions: &mut DeletionQueue) -> Vec<CubeId> {
-        let meshes = victims(
-            &self.meshes,
-            self.limits.meshes,
-            frame,
-            |m| m.source.strong_count() > 0,
-            |m| m.usage.frame,
-        );
-        for key in meshes {
-            if let Some(entry) = self.meshes.remove(&key) {
-                deletions.retire(entry.usage.point, entry.mesh.vertices);
-                deletions.retire(entry.usage.point, entry.mesh.indices);
-            }
-        }
-        let cubes = victims(
-            &self.cubes,
-            self.limits.cubes,
-            frame,
-            |c| c.source.alive(),
-            |c| c.usage.frame,
-        );
-        let mut evicted = Vec::with_capacity(cubes.len());
-        for key in cubes {
-            if let Some(cube) = self.cubes.remove(&key) {
+        let mesh_keys: Vec<*const Mesh> = self.meshes.keys().copied().collect();
+        let cube_keys: Vec<CubeSource> = self.cubes.keys().cloned().collect();
+        let entries: Vec<Entry> = mesh_keys
+            .iter()
+            .map(|k| {
+                let m = &self.meshes[k];
+                Entry::new(false, m.source.strong_count() > 0, m.usage)
+            })
+            .chain(cube_keys.iter().map(|k| {
+                let c = &self.cubes[k];
+                Entry::new(true, c.source.alive(), c.usage)
+            }))
+            .collect();
+        let mut evicted = Vec::new();
+        for i in victims(&entries, &self.limits, frame) {
+            if let Some(key) = mesh_keys.get(i) {
+                if let Some(entry) = self.meshes.remove(key) {
+                    deletions.retire(entry.usage.point, entry.mesh.vertices);
+                    deletions.retire(entry.usage.point, entry.mesh.indices);
+                }
+            } else if let Some(cube) = self.cubes.remove(&cube_keys[i - mesh_keys.len()]) {
                 evicted.push(cube.id);
                 deletions.retire(cube.usage.point, cube.image);
             }
@@ -433,35 +448,57 @@ impl ResidentScene {
     }
 }
 
-/// The keys to evict from `map`: every entry not `alive`, then, while more than `limit`
-/// remain, the least recently needed ones (by `needed`) that frame `frame` did not need.
-fn victims<K: Clone + Eq + Hash, V>(
-    map: &HashMap<K, V>,
-    limit: usize,
-    frame: u64,
-    alive: impl Fn(&V) -> bool,
-    needed: impl Fn(&V) -> u64,
-) -> Vec<K> {
-    let mut out: Vec<K> = Vec::new();
-    let mut candidates: Vec<(u64, &K)> = Vec::new();
-    for (k, v) in map {
-        if !alive(v) {
-            out.push(k.clone());
-        } else if needed(v) < frame {
-            candidates.push((needed(v), k));
+/// What eviction looks at in an entry.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    cube: bool,
+    alive: bool,
+    /// The latest frame that needed it.
+    needed: u64,
+    bytes: u64,
+}
+
+impl Entry {
+    fn new(cube: bool, alive: bool, usage: Usage) -> Entry {
+        Entry {
+            cube,
+            alive,
+            needed: usage.frame,
+            bytes: usage.bytes,
         }
     }
-    let remaining = map.len() - out.len();
-    if remaining > limit {
-        candidates.sort_by_key(|(f, _)| *f);
-        out.extend(
-            candidates
-                .into_iter()
-                .take(remaining - limit)
-                .map(|(_, k)| k.clone()),
-        );
+}
+
+/// The entries to evict (indices into `entries`, ascending): every one not `alive`, then,
+/// least recently needed first, each not needed by frame `frame` while its kind holds more
+/// than its count limit or all together more than the byte limit.
+fn victims(entries: &[Entry], limits: &CacheLimits, frame: u64) -> Vec<usize> {
+    let mut evict: Vec<bool> = entries.iter().map(|e| !e.alive).collect();
+    let kept = entries.iter().zip(&evict).filter(|(_, &gone)| !gone);
+    let (mut meshes, mut cubes, mut bytes) = (0usize, 0usize, 0u64);
+    for (e, _) in kept {
+        if e.cube {
+            cubes += 1;
+        } else {
+            meshes += 1;
+        }
+        bytes += e.bytes;
     }
-    out
+    let mut lru: Vec<usize> = (0..entries.len())
+        .filter(|&i| !evict[i] && entries[i].needed < frame)
+        .collect();
+    lru.sort_by_key(|&i| entries[i].needed);
+    for i in lru {
+        let e = &entries[i];
+        let count = if e.cube { &mut cubes } else { &mut meshes };
+        let limit = if e.cube { limits.cubes } else { limits.meshes };
+        if *count > limit || bytes > limits.bytes {
+            evict[i] = true;
+            *count -= 1;
+            bytes -= e.bytes;
+        }
+    }
+    (0..entries.len()).filter(|&i| evict[i]).collect()
 }
 
 #[cfg(test)]
@@ -469,31 +506,45 @@ mod tests {
     use super::*;
 
     #[test]
-    fn victims_are_the_dead_then_the_least_recently_needed_beyond_the_limit() {
-        // (alive, last needed) by key.
-        let map: HashMap<u32, (bool, u64)> = [
-            (1, (true, 5)),
-            (2, (false, 9)),
-            (3, (true, 2)),
-            (4, (true, 9)),
-            (5, (true, 7)),
-            (6, (true, 3)),
-        ]
-        .into_iter()
-        .collect();
-        let evict = |limit, frame| {
-            let mut v = victims(&map, limit, frame, |e| e.0, |e| e.1);
-            v.sort();
-            v
+    fn victims_are_the_dead_then_the_least_recently_needed_beyond_the_limits() {
+        // (cube, alive, last needed, bytes) at indices 0..7.
+        let table = [
+            (false, true, 5, 10),
+            (false, false, 9, 10),
+            (false, true, 2, 10),
+            (false, true, 9, 10),
+            (false, true, 7, 10),
+            (true, true, 3, 100),
+            (true, true, 4, 100),
+        ];
+        let entries: Vec<Entry> = table
+            .iter()
+            .map(|&(cube, alive, needed, bytes)| Entry {
+                cube,
+                alive,
+                needed,
+                bytes,
+            })
+            .collect();
+        let limits = |meshes, cubes, bytes| CacheLimits {
+            meshes,
+            cubes,
+            bytes,
         };
+        let evict = |l: CacheLimits, frame| victims(&entries, &l, frame);
         // Only the dead one while the living fit.
-        assert_eq!(evict(5, 9), vec![2]);
-        assert_eq!(evict(100, 9), vec![2]);
-        // Two over the limit: the two needed longest ago (frames 2 and 3).
-        assert_eq!(evict(3, 9), vec![2, 3, 6]);
-        // Never what the latest frame needed, even when that leaves more than the limit.
-        assert_eq!(evict(0, 9), vec![1, 2, 3, 5, 6]);
+        assert_eq!(evict(limits(4, 2, 1000), 9), vec![1]);
+        // Two meshes over their limit: the two needed longest ago (frames 2 and 5); the
+        // cubes are counted on their own.
+        assert_eq!(evict(limits(2, 2, 1000), 9), vec![0, 1, 2]);
+        assert_eq!(evict(limits(4, 1, 1000), 9), vec![1, 5]);
+        // Over the byte limit (240 kept): oldest first, whatever the kind, until it fits:
+        // frame 2 (10 bytes), frame 3 (a 100-byte cube) leaves 130.
+        assert_eq!(evict(limits(10, 10, 130), 9), vec![1, 2, 5]);
+        assert_eq!(evict(limits(10, 10, 129), 9), vec![1, 2, 5, 6]);
+        // Never what the latest frame needed, even when that leaves more than the limits.
+        assert_eq!(evict(limits(0, 0, 0), 9), vec![0, 1, 2, 4, 5, 6]);
         // Needed by frame 5 or later counts as the latest frame's at frame 5.
-        assert_eq!(evict(0, 5), vec![2, 3, 6]);
+        assert_eq!(evict(limits(0, 0, 0), 5), vec![1, 2, 5, 6]);
     }
 }
