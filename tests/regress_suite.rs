@@ -683,3 +683,122 @@ fn html_report_loads_in_headless_chromium() {
     let img = image::open(&shot).expect("screenshot decodes");
     assert_eq!((img.width(), img.height()), (1400, 1000));
 }
+
+/// What an embedder's observer saw of a run.
+#[derive(Default)]
+struct Seen {
+    started: std::sync::Mutex<Vec<usize>>,
+    rendered: std::sync::Mutex<Vec<String>>,
+    finished: std::sync::Mutex<Vec<(String, ambit::regress::Status)>>,
+    stop: bool,
+}
+
+impl ambit::regress::Observer for Seen {
+    fn started(&self, scenes: usize) {
+        self.started.lock().unwrap().push(scenes);
+    }
+    fn rendering(&self, name: &str) {
+        self.rendered.lock().unwrap().push(name.to_string());
+    }
+    fn finished(&self, result: &ambit::regress::SceneResult) {
+        let mut f = self.finished.lock().unwrap();
+        f.push((result.name.clone(), result.status));
+    }
+    fn stop_requested(&self) -> bool {
+        self.stop
+    }
+}
+
+#[test]
+fn run_suite_is_callable_by_an_embedder() {
+    use ambit::regress::{run_suite, Outcome, RunError, RunOptions, Status};
+    let gpu = ambit::vk::GpuOptions {
+        validation: ambit::vk::ValidationMode::Require,
+        device_name: None,
+    };
+    let suite = synthetic_suite("embedder", 3, 32, 24);
+    let json_path = suite.join("run.json");
+    let options = RunOptions {
+        suite: suite.clone(),
+        update: true,
+        jobs: Some(2),
+        json: Some(json_path.clone()),
+        ..RunOptions::default()
+    };
+    // No goldens: --update writes all three, and every scene then passes.
+    let seen = Seen::default();
+    let Outcome::Finished(run) = run_suite(&options, &gpu, &seen).unwrap() else {
+        panic!("not interrupted");
+    };
+    assert_eq!(
+        (run.summary.total, run.summary.added, run.summary.passed),
+        (3, 3, 3)
+    );
+    assert_eq!(*seen.started.lock().unwrap(), [3]);
+    let mut rendered = seen.rendered.lock().unwrap().clone();
+    rendered.sort();
+    assert_eq!(rendered, ["s00", "s01", "s02"]);
+    let mut finished = seen.finished.lock().unwrap().clone();
+    finished.sort_by(|a, b| a.0.cmp(&b.0));
+    assert_eq!(
+        finished,
+        ["s00", "s01", "s02"].map(|n| (n.to_string(), Status::Pass))
+    );
+    for k in 0..3 {
+        assert!(suite.join(format!("s{k:02}.png")).is_file());
+    }
+    // The JSON written is the run returned.
+    assert_eq!(summary(&json(&json_path)), (3, 3, 0, 0));
+    no_temp_files(&suite);
+
+    // A stop asked for before the first scene: nothing rendered, nothing written.
+    let before = snapshot(&suite);
+    let stopped = Seen {
+        stop: true,
+        ..Seen::default()
+    };
+    let outcome = run_suite(
+        &RunOptions {
+            json: Some(suite.join("again.json")),
+            ..options.clone()
+        },
+        &gpu,
+        &stopped,
+    )
+    .unwrap();
+    assert_eq!(
+        outcome,
+        Outcome::Interrupted {
+            done: 0,
+            total: 3,
+            goldens_written: 0
+        }
+    );
+    assert!(stopped.rendered.lock().unwrap().is_empty());
+    assert_eq!(snapshot(&suite), before);
+
+    // Bad options fail before any device opens, naming the option.
+    let e = run_suite(
+        &RunOptions {
+            jobs: Some(0),
+            ..options.clone()
+        },
+        &gpu,
+        &(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, RunError::NoJobs), "{e}");
+    let e = run_suite(
+        &RunOptions {
+            filter: Some("zzz".into()),
+            ..options
+        },
+        &gpu,
+        &(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("{}: no scene matches --filter zzz", suite.display())
+    );
+}
