@@ -128,15 +128,6 @@ fn sync(path: &Path) -> std::io::Result<()> {
         .sync_all()
 }
 
-impl From<WriteError> for crate::frame::FrameError {
-    fn from(e: WriteError) -> Self {
-        crate::frame::FrameError::Write {
-            path: e.path,
-            reason: e.cause,
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,6 +27,15 @@ pub enum FrameError {
     Extension { path: PathBuf },
 }
 
+impl From<crate::atomic::WriteError> for FrameError {
+    fn from(e: crate::atomic::WriteError) -> Self {
+        FrameError::Write {
+            path: e.path,
+            reason: e.cause,
+        }
+    }
+}
+
 /// The sRGB transfer function (IEC 61966-2-1) of a linear value clamped to [0, 1].
 pub fn linear_to_srgb(v: f32) -> f32 {
     let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
