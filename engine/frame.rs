@@ -51,18 +51,6 @@ pub enum PngCompression {
     Best,
 }
 
-impl PngCompression {
-    /// Parses `fast`, `default` or `best`.
-    pub fn parse(name: &str) -> Option<PngCompression> {
-        match name {
-            "fast" => Some(PngCompression::Fast),
-            "default" => Some(PngCompression::Default),
-            "best" => Some(PngCompression::Best),
-            _ => None,
-        }
-    }
-}
-
 /// A display image: clamped, sRGB-encoded, 8-bit RGB, row-major, row 0 at the top.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DisplayImage {

@@ -3,7 +3,7 @@
 // write; float targets keep HDR values). Alpha = 1 marks covered pixels. Two-sided meshes are
 // shaded with the normal turned toward the viewer on back faces (one-sided ones are culled).
 //
-// `default` is the uber variant (everything decided at run time). The specialised variants
+// `default` is the uber variant (everything decided at run time). The specialized variants
 // fix the ambient model, the light set, the specular and emission terms and the projection
 // (see include/features.glsl); engine/render/features.rs picks one from the scene and falls
 // back to the uber variant for a light set not listed here. `floor` writes a constant: the

@@ -1,5 +1,5 @@
 //! The fast-frame paths against the uber variant and the CPU reference (validation on):
-//! every specialised variant and target format on every sample scene, back-face culling and
+//! every specialized variant and target format on every sample scene, back-face culling and
 //! two-sided shading seen from both sides, the floor variant's constant, and the sphere-grid
 //! frame against the wgpu peer's PNG.
 
@@ -91,7 +91,7 @@ fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
             let e = max_rel(&spec32, &uber);
             assert!(
                 e <= 2e-6,
-                "{name}: specialised vs uber (rgba32f) differ by {e:e}"
+                "{name}: specialized vs uber (rgba32f) differ by {e:e}"
             );
             // Half floats keep 11 significant bits; Vulkan lets the conversion round to nearest
             // or toward zero (llvmpipe truncates), so the error is under one unit in the last

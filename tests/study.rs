@@ -474,7 +474,7 @@ fn study_refuses_bad_arguments_cleanly() {
 #[test]
 fn baked_model_costs_equal_the_shaders_reachable_instructions() {
     // build.rs bakes MODEL_STATIC_COST from the reference variants; recount them from the
-    // compiled table with the same analysis, and check the specialised SPIR-V holds only
+    // compiled table with the same analysis, and check the specialized SPIR-V holds only
     // its model's sampling (the cube alone samples an image).
     use ambit::render::shaders::find_by_defines;
     use ambit::vk::spirv_cost::static_cost;

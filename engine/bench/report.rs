@@ -18,8 +18,8 @@ use crate::render::{ShaderSelection, TargetFormat};
 use crate::stats::Summary;
 use crate::vk::DeviceInfo;
 
-/// The variant pairs compared per scene and format: specialised over floor, uber over
-/// specialised, uber over floor.
+/// The variant pairs compared per scene and format: specialized over floor, uber over
+/// specialized, uber over floor.
 pub const RATIO_PAIRS: [(ShaderSelection, ShaderSelection); 3] = [
     (ShaderSelection::Specialized, ShaderSelection::Floor),
     (ShaderSelection::Uber, ShaderSelection::Specialized),
@@ -346,7 +346,7 @@ mod tests {
             case("b", ShaderSelection::Uber, vec![5.0, 5.0, 5.0]),
         ];
         let r = ratios(&results);
-        // Only scene a has a pair; b's uber has neither specialised nor floor beside it.
+        // Only scene a has a pair; b's uber has neither specialized nor floor beside it.
         assert_eq!(r.len(), 1);
         assert_eq!(r[0].label(), "a rgba8: specialized / floor");
         // Per round: 2/1, 4/1, 6/2 = 2, 4, 3; the median is 3.

@@ -81,9 +81,9 @@ impl Format {
 /// `render --variant`: the fragment shaders an image may be rendered with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum RenderVariant {
-    /// The variant specialised for the scene's features.
+    /// The variant specialized for the scene's features.
     #[value(name = "specialized")]
-    Specialised,
+    Specialized,
     /// Everything decided at run time.
     Uber,
 }
@@ -91,7 +91,7 @@ pub enum RenderVariant {
 impl From<RenderVariant> for ShaderSelection {
     fn from(v: RenderVariant) -> ShaderSelection {
         match v {
-            RenderVariant::Specialised => ShaderSelection::Specialized,
+            RenderVariant::Specialized => ShaderSelection::Specialized,
             RenderVariant::Uber => ShaderSelection::Uber,
         }
     }
@@ -100,9 +100,9 @@ impl From<RenderVariant> for ShaderSelection {
 /// `bench --variant`: the render variants and the floor.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BenchVariant {
-    /// The variant specialised for the scene's features.
+    /// The variant specialized for the scene's features.
     #[value(name = "specialized")]
-    Specialised,
+    Specialized,
     /// Everything decided at run time.
     Uber,
     /// A constant colour: the price of rasterization alone.
@@ -112,7 +112,7 @@ pub enum BenchVariant {
 impl From<BenchVariant> for ShaderSelection {
     fn from(v: BenchVariant) -> ShaderSelection {
         match v {
-            BenchVariant::Specialised => ShaderSelection::Specialized,
+            BenchVariant::Specialized => ShaderSelection::Specialized,
             BenchVariant::Uber => ShaderSelection::Uber,
             BenchVariant::Floor => ShaderSelection::Floor,
         }

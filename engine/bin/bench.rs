@@ -30,7 +30,7 @@ pub struct BenchArgs {
     warmup: usize,
     /// Variants to measure (repeat or comma-separate).
     #[arg(long, value_enum, value_delimiter = ',',
-          default_values_t = [BenchVariant::Specialised, BenchVariant::Uber, BenchVariant::Floor])]
+          default_values_t = [BenchVariant::Specialized, BenchVariant::Uber, BenchVariant::Floor])]
     variant: Vec<BenchVariant>,
     /// Colour targets to measure (repeat or comma-separate; auto: rgba16f, what `render` picks
     /// for a PNG).

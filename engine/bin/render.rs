@@ -41,7 +41,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value_t = Format::Auto)]
     format: Format,
     /// Fragment shader.
-    #[arg(long, value_enum, default_value_t = RenderVariant::Specialised)]
+    #[arg(long, value_enum, default_value_t = RenderVariant::Specialized)]
     variant: RenderVariant,
 }
 

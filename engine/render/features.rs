@@ -4,7 +4,7 @@
 //! compute: lights by kind, whether any material has a specular or emission term, the ambient
 //! model, the projection, one- and two-sided meshes. [`choose_variant`] maps it onto the
 //! fragment shader permutations that `build.rs` compiled (`// @variants` in
-//! `shaders/forward.frag`), falling back to the uber variant where no specialised one exists,
+//! `shaders/forward.frag`), falling back to the uber variant where no specialized one exists,
 //! and [`TargetFormat::for_outputs`] picks the colour target. Everything here is pure.
 #![forbid(unsafe_code)]
 
@@ -81,11 +81,6 @@ impl TargetFormat {
         }
     }
 
-    /// Parses [`TargetFormat::name`].
-    pub fn parse(name: &str) -> Option<TargetFormat> {
-        TargetFormat::ALL.into_iter().find(|f| f.name() == name)
-    }
-
     /// Whether the format keeps linear, unclamped values.
     pub fn is_float(self) -> bool {
         !matches!(self, TargetFormat::Rgba8Srgb)
@@ -95,7 +90,7 @@ impl TargetFormat {
 /// How the forward pass picks its fragment shader.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ShaderSelection {
-    /// The specialised variant for the scene's feature set (uber where none exists).
+    /// The specialized variant for the scene's feature set (uber where none exists).
     Specialized,
     /// The uber variant: everything decided at run time from the uniform block.
     Uber,
@@ -120,12 +115,48 @@ impl ShaderSelection {
             ShaderSelection::Floor => "floor",
         }
     }
-
-    /// Parses [`ShaderSelection::name`].
-    pub fn parse(name: &str) -> Option<ShaderSelection> {
-        ShaderSelection::ALL.into_iter().find(|s| s.name() == name)
-    }
 }
+
+/// A name that is none of a closed set's ([`TargetFormat`], [`ShaderSelection`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} \"{name}\" (expected {expected})")]
+pub struct UnknownName {
+    /// What was named (`target format`, `shader selection`).
+    pub what: &'static str,
+    /// The name given.
+    pub name: String,
+    /// The names there are, comma-separated.
+    pub expected: String,
+}
+
+macro_rules! named {
+    ($t:ty, $what:literal) => {
+        impl std::str::FromStr for $t {
+            type Err = UnknownName;
+
+            /// Parses [`Self::name`].
+            fn from_str(name: &str) -> Result<Self, UnknownName> {
+                <$t>::ALL
+                    .into_iter()
+                    .find(|v| v.name() == name)
+                    .ok_or_else(|| UnknownName {
+                        what: $what,
+                        name: name.to_owned(),
+                        expected: <$t>::ALL.map(|v| v.name()).join(", "),
+                    })
+            }
+        }
+
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
+}
+
+named!(TargetFormat, "target format");
+named!(ShaderSelection, "shader selection");
 
 /// What a scene's frame must compute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -400,7 +431,7 @@ fn sphere_ndc_bounds(
 /// The fragment shader chosen for a frame, and why.
 #[derive(Clone, Debug)]
 pub struct VariantChoice {
-    /// Specialised or uber, as asked.
+    /// Specialized or uber, as asked.
     pub selection: ShaderSelection,
     /// The fragment module.
     pub module: &'static ShaderModuleInfo,
@@ -410,9 +441,9 @@ pub struct VariantChoice {
     pub skipped: Vec<String>,
 }
 
-/// The defines of the specialised variant that fits `f` exactly (`LIGHT_SET` omitted when
+/// The defines of the specialized variant that fits `f` exactly (`LIGHT_SET` omitted when
 /// `light_set` is false).
-pub fn specialised_defines(f: &FeatureSet, light_set: bool) -> Vec<(&'static str, String)> {
+pub fn specialized_defines(f: &FeatureSet, light_set: bool) -> Vec<(&'static str, String)> {
     let bit = |b: bool| if b { "1" } else { "0" }.to_string();
     let mut d = vec![("AMBIENT_MODEL", (f.ambient as u32).to_string())];
     if let (true, Some(code)) = (light_set, f.light_set()) {
@@ -447,7 +478,7 @@ pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoi
         },
         ShaderSelection::Specialized => {
             let mut reasons = Vec::new();
-            let exact = lookup(&specialised_defines(f, true));
+            let exact = lookup(&specialized_defines(f, true));
             let module = match exact {
                 Some(m) => {
                     reasons.push(format!(
@@ -462,11 +493,11 @@ pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoi
                          (variants exist for at most 2 lights): generic light loop",
                         f.directional_lights, f.point_lights, f.spot_lights
                     ));
-                    lookup(&specialised_defines(f, false))
+                    lookup(&specialized_defines(f, false))
                 }
             };
             let Some(module) = module else {
-                reasons.push("no specialised variant for this feature set: uber variant".into());
+                reasons.push("no specialized variant for this feature set: uber variant".into());
                 return VariantChoice {
                     selection,
                     module: uber(),
@@ -620,7 +651,7 @@ mod tests {
             );
             let v = choose_variant(&f, ShaderSelection::Specialized);
             assert_eq!(v.module.define("LIGHT_SET").is_some(), unrolled, "{kinds}");
-            // Still specialised on everything else.
+            // Still specialized on everything else.
             assert_eq!(v.module.define("AMBIENT_MODEL"), Some("0"), "{kinds}");
             assert_eq!(v.module.file, FORWARD_FRAGMENT);
         }
@@ -722,7 +753,25 @@ mod tests {
             TargetFormat::Rgba32F
         );
         for f in TargetFormat::ALL {
-            assert_eq!(TargetFormat::parse(f.name()), Some(f));
+            assert_eq!(f.to_string().parse::<TargetFormat>(), Ok(f));
         }
+    }
+
+    #[test]
+    fn names_round_trip_and_unknown_names_list_the_known_ones() {
+        for s in ShaderSelection::ALL {
+            assert_eq!(s.name().parse::<ShaderSelection>(), Ok(s));
+        }
+        assert_eq!(
+            "specialised"
+                .parse::<ShaderSelection>()
+                .unwrap_err()
+                .to_string(),
+            "unknown shader selection \"specialised\" (expected specialized, uber, floor)"
+        );
+        assert_eq!(
+            "rgba8srgb".parse::<TargetFormat>().unwrap_err().to_string(),
+            "unknown target format \"rgba8srgb\" (expected rgba8, rgba16f, rgba32f)"
+        );
     }
 }

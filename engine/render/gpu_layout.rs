@@ -281,7 +281,7 @@ impl FrameUniforms {
         u.camera_forward = camera.forward().to_array();
         u.light_count = lights.len() as u32;
         // Packed by kind (directional, point, spot; scene order within a kind): the
-        // specialised shaders loop over each kind with a constant count (`LIGHT_SET`).
+        // specialized shaders loop over each kind with a constant count (`LIGHT_SET`).
         let mut packed: Vec<GpuLight> = lights.iter().map(GpuLight::new).collect();
         packed.sort_by_key(|g| g.kind);
         for (slot, g) in u.lights.iter_mut().zip(packed) {

@@ -65,7 +65,9 @@ pub mod test_support;
 pub const AMBIENT_GLSL: &str = include_str!("../../shaders/include/ambient.glsl");
 
 pub use error::RenderError;
-pub use features::{FeatureSet, OutputNeeds, ShaderSelection, TargetFormat, VariantChoice};
+pub use features::{
+    FeatureSet, OutputNeeds, ShaderSelection, TargetFormat, UnknownName, VariantChoice,
+};
 pub use plan::{FrameOptions, FramePlan};
 pub use render_target::{RenderTarget, TargetImage};
 pub use renderer::{PassTimes, Renderer, ResourceStats};

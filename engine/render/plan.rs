@@ -13,14 +13,14 @@ use crate::scene::Scene;
 /// How one frame is rendered: which fragment shader and which colour target.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FrameOptions {
-    /// Specialised variant or the uber shader.
+    /// Specialized variant or the uber shader.
     pub selection: ShaderSelection,
     /// The colour target's format.
     pub format: TargetFormat,
 }
 
 impl FrameOptions {
-    /// The specialised variant into the cheapest target that serves `needs`.
+    /// The specialized variant into the cheapest target that serves `needs`.
     pub fn for_outputs(needs: OutputNeeds) -> FrameOptions {
         FrameOptions {
             selection: ShaderSelection::Specialized,

@@ -115,7 +115,7 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// A renderer on `gpu` using specialised shaders.
+    /// A renderer on `gpu` using specialized shaders.
     pub fn new(gpu: &Gpu) -> Result<Renderer, RenderError> {
         Self::with_selection(gpu, ShaderSelection::Specialized)
     }

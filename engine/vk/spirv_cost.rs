@@ -2,7 +2,7 @@
 //! entry point can reach (its own body and every function it calls, transitively), with the
 //! image-sampling instructions counted apart.
 //!
-//! Dead functions (naga keeps every function of the source) do not count, so a specialised
+//! Dead functions (naga keeps every function of the source) do not count, so a specialized
 //! variant that calls only its model's code costs exactly that code. The same file is
 //! compiled into `build.rs` (to bake the per-model costs) and into the library (to report
 //! the cost of any variant), so there is one implementation.

@@ -104,7 +104,7 @@ vec3 ambient_radiance(uint model, vec3 n) {
 }
 
 #ifdef AMBIENT_MODEL
-// The model fixed at build time (a specialised variant, AMBIENT_MODEL = its AmbientKind id):
+// The model fixed at build time (a specialized variant, AMBIENT_MODEL = its AmbientKind id):
 // only that model's code is in the SPIR-V, so its instruction count is the model's own.
 vec3 ambient_fixed(vec3 n) {
 #if AMBIENT_MODEL == 1
