@@ -10,7 +10,7 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::error::{Check, VkError};
 use super::instance::{Instance, ValidationLog, ValidationMode};
-use super::timeline::Timeline;
+use super::timeline::{Timeline, UsePoint};
 
 /// How to open the GPU.
 #[derive(Clone, Debug)]
@@ -785,6 +785,34 @@ impl Gpu {
             allocated_bytes: report.total_allocated_bytes,
             reserved_bytes: report.total_capacity_bytes,
         }
+    }
+
+    /// Whether the GPU is past `point`: its submission has completed and the caller has
+    /// declared its recording complete ([`Gpu::recordings_completed`]). See
+    /// [`UsePoint`] for the two timelines.
+    pub fn is_complete(&self, point: UsePoint) -> bool {
+        self.shared.timeline.is_complete(point)
+    }
+
+    /// How many recordings into callers' command buffers were made on this device so far:
+    /// the number of the latest one (what to pass to [`Gpu::recordings_completed`] once the
+    /// command buffers recorded up to now have completed).
+    pub fn recordings(&self) -> u64 {
+        self.shared.timeline.recordings()
+    }
+
+    /// Declares recordings `1..=through` complete (values past [`Gpu::recordings`] count as
+    /// [`Gpu::recordings`]): what they used may now be destroyed, e.g. what a
+    /// `Renderer` evicted from its caches after a frame recorded into the caller's command
+    /// buffer. Until this is called, such objects are kept until their owner is dropped.
+    ///
+    /// # Safety
+    /// Every command buffer that ambit recorded into with one of these recordings
+    /// ([`Gpu::record_into`], `Renderer::record`) has completed execution or was reset, and
+    /// will not be submitted again: e.g. the host waited for the fence of the submission that
+    /// carried the last of them.
+    pub unsafe fn recordings_completed(&self, through: u64) {
+        self.shared.timeline.declare_recordings_complete(through);
     }
 
     /// The selected device and its limits.

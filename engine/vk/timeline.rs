@@ -14,14 +14,24 @@
 //! A [`UsePoint`] is the latest submission and the latest recording that used a resource
 //! ([`super::Recorder::use_point`] inside the recording, [`UsePoint::merge`] over several);
 //! [`Gpu::is_complete`] says whether both are complete, i.e. whether the resource may be
-//! destroyed now.
+//! destroyed now. (The `Gpu` methods live in `device.rs`, over the [`Timeline`] here.)
+//!
+//! [`Gpu::submit`]: super::Gpu::submit
+//! [`Gpu::record_into`]: super::Gpu::record_into
+//! [`Gpu::recordings_completed`]: super::Gpu::recordings_completed
+//! [`Gpu::is_complete`]: super::Gpu::is_complete
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use super::device::Gpu;
-
 /// The latest submission and the latest recording into a caller's command buffer that used
-/// something (`0`: none of that timeline). Ordered per timeline; see the module docs.
+/// something (`0`: none of that timeline): what deferred deletion waits for.
+///
+/// ambit numbers its own submissions ([`Gpu::submit`](super::Gpu::submit), complete once their fence signalled,
+/// before `submit` returns) and its recordings into callers' command buffers
+/// ([`Gpu::record_into`](super::Gpu::record_into), complete only once the caller declares so with
+/// [`Gpu::recordings_completed`](super::Gpu::recordings_completed): ambit cannot see when the caller submits them).
+/// [`super::Recorder::use_point`] gives the point of the recording in progress;
+/// [`Gpu::is_complete`](super::Gpu::is_complete) whether the GPU is past a point.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct UsePoint {
     submission: u64,
@@ -93,41 +103,22 @@ impl Timeline {
     pub fn begin_recording(&self) -> u64 {
         self.recorded.fetch_add(1, Ordering::AcqRel) + 1
     }
-}
 
-impl Gpu {
-    fn timeline(&self) -> &Timeline {
-        &self.shared.timeline
-    }
-
-    /// Whether the GPU is past `point`: its submission has completed and the caller has
-    /// declared its recording complete ([`Gpu::recordings_completed`]).
+    /// Whether `point`'s submission has completed and its recording was declared complete.
     pub fn is_complete(&self, point: UsePoint) -> bool {
-        let t = self.timeline();
-        t.completed.load(Ordering::Acquire) >= point.submission
-            && t.recordings_done.load(Ordering::Acquire) >= point.recording
+        self.completed.load(Ordering::Acquire) >= point.submission
+            && self.recordings_done.load(Ordering::Acquire) >= point.recording
     }
 
-    /// How many recordings into callers' command buffers were made on this device so far:
-    /// the number of the latest one (what to pass to [`Gpu::recordings_completed`] once the
-    /// command buffers recorded up to now have completed).
+    /// Recordings numbered so far.
     pub fn recordings(&self) -> u64 {
-        self.timeline().recorded.load(Ordering::Acquire)
+        self.recorded.load(Ordering::Acquire)
     }
 
-    /// Declares recordings `1..=through` complete (values past [`Gpu::recordings`] count as
-    /// [`Gpu::recordings`]): what they used may now be destroyed, e.g. what a
-    /// `Renderer` evicted from its caches after a frame recorded into the caller's command
-    /// buffer. Until this is called, such objects are kept until their owner is dropped.
-    ///
-    /// # Safety
-    /// Every command buffer that ambit recorded into with one of these recordings
-    /// ([`Gpu::record_into`], `Renderer::record`) has completed execution or was reset, and
-    /// will not be submitted again: e.g. the host waited for the fence of the submission that
-    /// carried the last of them.
-    pub unsafe fn recordings_completed(&self, through: u64) {
-        let t = self.timeline();
-        let through = through.min(t.recorded.load(Ordering::Acquire));
-        t.recordings_done.fetch_max(through, Ordering::AcqRel);
+    /// Records the caller's declaration that recordings `1..=through` are complete (capped
+    /// at the recordings numbered so far).
+    pub fn declare_recordings_complete(&self, through: u64) {
+        let through = through.min(self.recordings());
+        self.recordings_done.fetch_max(through, Ordering::AcqRel);
     }
 }
