@@ -10,6 +10,7 @@
 //!   in [`image::resample`].
 //! - [`io`]: loading environment images from files ([`io::load`]), the KTX and RGBE decoders.
 //! - [`sh`]: real SH l ≤ 2, projection, windows, the lecture's coefficients.
+//! - [`window_spec`]: a window choice as users write it (fixed, or cmgen's for the environment).
 //! - [`pyramid`]: the environment's energy-preserving downsampling pyramid, its exact and
 //!   bounded walks, and the bounded-error cut the GPU filter sums.
 //! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference).
@@ -29,7 +30,7 @@
 //! - layer 2: `image/resample`, `io/ktx`
 //! - layer 3: `environment`, `io/error`
 //! - layer 4: `io/load`, `procedural`, `sh`, `pyramid/build`
-//! - layer 5: `pyramid/cut`
+//! - layer 5: `pyramid/cut`, `window_spec`
 //! - layer 6: `pyramid/walk`
 //! - layer 7: `irradiance`
 //! - layer 8: `model`, `fit/nnls`
