@@ -4,4 +4,4 @@
 # GPU and with --reference, and their comparison. Release build; each process must take <= 2 s.
 set -e
 cd "$(dirname "$0")/.."
-cargo test --release --test environment_scale -- --ignored --nocapture real_size_whole_process_timings
+cargo test --release --test gpu -- --ignored --nocapture environment_scale::real_size_whole_process_timings

@@ -1,11 +1,20 @@
 #!/usr/bin/env bash
-# Installs the system packages ambit needs at run time and in tests, when they are missing:
-# the Vulkan loader, lavapipe (Mesa's CPU Vulkan driver) and the Khronos validation layer,
-# chromium, in which tests/regress_suite.rs opens the HTML report of `ambit regress`, and
-# fonts-dejavu-core, the font of the `ambit study` chart and of the probe strips' labels.
+# Installs the system packages ambit needs, when they are missing, for one of two jobs:
+#   scripts/install-deps.sh render   rendering (scripts/render-default.sh): the Vulkan loader
+#                                    and lavapipe, Mesa's CPU Vulkan driver
+#   scripts/install-deps.sh test     the test suite (scripts/test.sh, the default): those plus
+#                                    the Khronos validation layer (the tests require it),
+#                                    chromium, in which the regress tests open the HTML report
+#                                    of `ambit regress`, and fonts-dejavu-core, the font of the
+#                                    `ambit study` chart and of the probe strips' labels
 # Run as root to install; otherwise it only reports what is missing.
 set -euo pipefail
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers chromium fonts-dejavu-core)
+job="${1:-test}"
+case "$job" in
+  render) packages=(libvulkan1 mesa-vulkan-drivers) ;;
+  test) packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers chromium fonts-dejavu-core) ;;
+  *) echo "usage: scripts/install-deps.sh [render|test] (got '$job')" >&2; exit 2 ;;
+esac
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

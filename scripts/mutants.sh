@@ -12,11 +12,11 @@
 # --iterate     re-test only what a previous run in mutants.out/ did not catch.
 # --in-place    mutate and build this tree itself (no scratch copy; use on a throw-away copy).
 # --tests ARGS  cargo test target arguments to use instead of each module's own list
-#               (e.g. "--test lighting_closed_form" to measure the suite without a file).
+#               (e.g. "--lib --test cpu" to measure the suite without a binary).
 # --timeout S   seconds one mutant's tests may run before it counts as a timeout (default 300).
-# Two passes per module: every mutant runs the module's fast test binaries; only the mutants
-# they miss are re-tested with the slow ones as well (tests/environment_scale.rs and
-# tests/study.rs take ~30 s each and would triple the run), so the result equals running all.
+# Every mutant runs the test binaries that exercise its module (tests/cpu, tests/gpu, tests/cli
+# hold one kind of test each; the slow files, tests/gpu/environment_scale.rs and
+# tests/cli/study.rs, ~30 s each, share their binaries with the rest, so one pass runs all).
 # Results: mutants.out/<module>/mutants.out/{outcomes.json,missed.txt,caught.txt,...}, the
 # second pass in mutants.out/<module>-slow/.
 # Mutants found equivalent are to be excluded in .cargo/mutants.toml (exclude_re), each with a one-line reason.
@@ -69,19 +69,17 @@ tests_of() {
     # --lib: the modules' own unit tests are the closest checks (without it, cargo-mutants
     # measured 5 of 19 lighting mutants missed that unit tests catch).
     case "$1" in
-        lighting) echo "--lib --test lighting_closed_form --test lighting_external --test independent_checks --test ambient_gpu --test cli_ambient --test stress --test bad_input --test properties" ;;
-        reference) echo "--lib --test reference_closed_form --test gpu_vs_reference --test stress" ;;
-        compare) echo "--lib --test compare_metrics --test gpu_vs_reference" ;;
-        scene) echo "--lib --test scene_file --test gltf_import --test gltf_accessors --test bad_input --test properties --test cli_errors" ;;
+        lighting) echo "--lib --test cpu --test gpu --test cli" ;;
+        reference) echo "--lib --test cpu --test gpu" ;;
+        compare) echo "--lib --test cpu --test gpu" ;;
+        scene) echo "--lib --test cpu --test cli" ;;
     esac
 }
 
-# The slow test binaries, run only on what the fast ones miss (see above).
+# Test binaries run only on what the first pass misses: none since the slow files share the
+# binaries above (kept for a future slow binary of its own).
 slow_tests_of() {
-    if [[ -n "$tests_override" ]]; then return; fi
-    case "$1" in
-        lighting) echo "--test environment_scale --test study" ;;
-    esac
+    :
 }
 
 # One cargo-mutants pass over module $1 into output $2 with tests $3 and timeout $4.

@@ -3,5 +3,5 @@
 # to frame.png (and frame.exr). Extra arguments go to `ambit render`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
+scripts/install-deps.sh render
 cargo run --release --quiet -- render --out frame.png --exr frame.exr "$@"

@@ -1,7 +1,7 @@
 //! The build script's shader compiler: includes resolve with a line map back to the original
 //! files, `// @variant` lines make permutations with defines, and errors name file:line:column.
 
-#[path = "../build/shader_compiler.rs"]
+#[path = "../../build/shader_compiler.rs"]
 #[allow(dead_code)]
 mod shader_compiler;
 

@@ -3,7 +3,7 @@
 //! two-sided shading seen from both sides, the floor variant's constant, and the sphere-grid
 //! frame against the wgpu peer's PNG.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

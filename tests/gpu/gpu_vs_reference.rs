@@ -4,7 +4,7 @@
 //! may differ by coverage but at most a small fraction of them. Failures write
 //! actual/expected/diff images to `target/test-failures/`.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

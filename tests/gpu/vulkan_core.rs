@@ -1,7 +1,7 @@
 //! The Vulkan core: exact pixels of a known frame, upload/readback round trips, the
 //! validation counter, and the error paths users hit.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 

@@ -5,7 +5,7 @@
 //! 65,536, a 2048×1024 equirect and a 512²-face KTX 2 cube, checked against the CPU filter and
 //! against closed forms (constant sky, sky/ground, a disc sun).
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 use std::path::PathBuf;

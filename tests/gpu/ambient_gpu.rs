@@ -3,7 +3,7 @@
 //! irradiance cubemap against its CPU reference; a frame lit by a filtered cubemap against
 //! the CPU reference renderer.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 

@@ -4,7 +4,7 @@
 //! and the solid angles of a cube's faces, closed form), on the CPU and through the GPU
 //! filter and probe (validation required).
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -139,8 +139,10 @@ pub fn axis_irradiance(f: usize) -> DVec3 {
     e
 }
 
-fn face_dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ambit-six-faces-{}", std::process::id()));
+/// Writes the six face files into a folder of the calling test's own (`test`): the tests run
+/// in parallel threads of one process, and each removes its folder when done.
+fn face_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ambit-six-faces-{test}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for (name, c) in FACES {
         let data: Vec<f32> = (0..32 * 32).flat_map(|_| c).collect();
@@ -154,7 +156,7 @@ fn face_dir() -> PathBuf {
 #[test]
 fn six_face_files_are_seen_at_their_axes() {
     assert!((own_face_weight() - 0.554_126).abs() < 1e-6);
-    let dir = face_dir();
+    let dir = face_dir("cpu");
     let cube = environment::load_face_folder(Path::new(&dir)).unwrap();
     let env = Environment::from_cubemap(&cube);
     let axes = [
@@ -186,7 +188,7 @@ fn six_face_files_are_seen_at_their_axes() {
 fn six_face_files_are_seen_at_their_axes_on_the_gpu() {
     use ambit::render::irradiance::{read_cube, IrradianceFilter};
     use ambit::render::probe::AmbientProbe;
-    let dir = face_dir();
+    let dir = face_dir("gpu");
     let env = Environment::from_cubemap(&environment::load_face_folder(&dir).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
     let (width, height) = (130u32, 65u32);

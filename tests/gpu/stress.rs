@@ -9,7 +9,7 @@
 //! `x = ((2(i+½)/W − 1)·hw, 0, (2(j+½)/H − 1)·hh)` and for a directional light
 //! `ω_r·r = d_y`: the closed forms below need nothing else.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 use std::sync::Arc;

@@ -4,7 +4,7 @@
 //! (negative determinant), whose front faces glTF defines as clockwise; the roots of a file
 //! without scenes, and the message of a sparse index past the end.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

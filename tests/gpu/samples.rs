@@ -8,26 +8,26 @@
 // so this binary holds one copy per sample: separate modules, no shared state.
 #![allow(clippy::duplicate_mod)]
 
-#[path = "../samples/host/mod.rs"]
+#[path = "../../samples/host/mod.rs"]
 mod host;
 
-#[path = "../samples/ambient_only.rs"]
+#[path = "../../samples/ambient_only.rs"]
 #[allow(dead_code)]
 mod ambient_only;
-#[path = "../samples/embed.rs"]
+#[path = "../../samples/embed.rs"]
 #[allow(dead_code)]
 mod embed;
-#[path = "../samples/profile.rs"]
+#[path = "../../samples/profile.rs"]
 #[allow(dead_code)]
 mod profile;
-#[path = "../samples/regression.rs"]
+#[path = "../../samples/regression.rs"]
 #[allow(dead_code)]
 mod regression;
-#[path = "../samples/scene_in_code.rs"]
+#[path = "../../samples/scene_in_code.rs"]
 #[allow(dead_code)]
 mod scene_in_code;
 
-mod common;
+use crate::common;
 
 use ambit::render::renderer::upload_cubemap;
 use ambit::vk::sync::ImageState;

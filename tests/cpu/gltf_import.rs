@@ -3,7 +3,7 @@
 //! cameras, bad data), and the broken-input corpora (never a panic, every error names the
 //! file).
 
-mod common;
+use crate::common;
 
 use std::f32::consts::PI;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,16 @@
+//! The command-line integration tests, one binary (the crate links once for all of them):
+//! each test runs the `ambit` executable (`env!("CARGO_BIN_EXE_ambit")`) in its own temporary
+//! folder and checks its exit status, output and files: `ambient`, `bench`, `render
+//! --explain`, `regress`, `study` and the failure modes.
+//!
+//! Adding a file: put it in this folder and declare it below (`mod name;`); it shares
+//! [`common`] through `use crate::common;`.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod cli_ambient;
+mod cli_bench;
+mod cli_errors;
+mod regress_suite;
+mod study;
