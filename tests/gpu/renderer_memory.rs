@@ -8,10 +8,8 @@
 //! Run with `AMBIT_VALIDATION=require` (as CI does); prints the figures after 10, 100 and
 //! 1,000 scenes.
 
-#[path = "../samples/host/mod.rs"]
-mod host;
-
-mod common;
+use crate::common;
+use crate::samples::host;
 
 use std::sync::Arc;
 
