@@ -3,12 +3,12 @@
 
 #[path = "../../build/shader_compiler.rs"]
 #[allow(dead_code)]
-mod shader_compiler;
+mod compiler;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use shader_compiler::{compile, expand, variants};
+use compiler::{compile, expand, variants};
 
 fn tree(name: &str, files: &[(&str, &str)]) -> PathBuf {
     let root = std::env::temp_dir().join(format!("ambit-shaders-{name}-{}", std::process::id()));
