@@ -9,7 +9,6 @@ if [ "${CI:-}" = "true" ]; then
   export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 fi
 cargo test --all-targets "$@"
-# Doctests (not part of --all-targets) and the API docs, warnings as errors: every public
-# item of the embedding API is documented (measured: ~3 s and ~57 s on a clean doc build).
+# Doctests (not part of --all-targets). The API docs are built by scripts/lint.sh, with fmt
+# and clippy: a clean `cargo doc` checks every dependency again (~2.5 min).
 cargo test --doc
-RUSTDOCFLAGS="${RUSTDOCFLAGS:-} -D warnings" cargo doc --no-deps

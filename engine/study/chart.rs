@@ -141,8 +141,11 @@ pub fn draw(study: &StudyResult, path: &Path) -> Result<(), String> {
         .first()
         .map_or((0, 0), |t| (t.width, t.height));
     let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    // Drawn into memory and encoded by the crate's own PNG writer (plotters' encoder would
+    // build a second, older `image`).
+    let mut rgb = vec![0u8; 3 * size.0 as usize * size.1 as usize];
     {
-        let root = BitMapBackend::new(path, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let cells = root.split_evenly((rows, columns));
         for (env_index, cell) in cells.iter().enumerate().take(study.environments.len()) {
@@ -227,7 +230,15 @@ pub fn draw(study: &StudyResult, path: &Path) -> Result<(), String> {
         }
         root.present().map_err(err)?;
     }
-    Ok(())
+    let image = crate::frame::DisplayImage {
+        width: size.0,
+        height: size.1,
+        rgb,
+    };
+    let png = image
+        .encode_png(crate::frame::PngCompression::Default)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    std::fs::write(path, png).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]
