@@ -8,7 +8,7 @@ export AMBIT_VALIDATION=require
 if [ "${CI:-}" = "true" ]; then
   export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 fi
-cargo test --all-targets "$@"
+cargo test --all-targets --features test-support "$@"
 # Doctests (not part of --all-targets). The API docs are built by scripts/lint.sh, with fmt
 # and clippy: a clean `cargo doc` checks every dependency again (~2.5 min).
-cargo test --doc
+cargo test --doc --features test-support
