@@ -27,6 +27,7 @@ mod check;
 mod default;
 mod desc;
 mod error;
+mod exact;
 pub mod gltf_import;
 mod mesh;
 mod parse;

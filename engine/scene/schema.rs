@@ -39,6 +39,7 @@
 use serde::Deserialize;
 
 use super::ambient_table::AmbientTable;
+use super::exact;
 
 #[derive(Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -57,6 +58,7 @@ pub(super) struct SceneSpec {
 pub(super) struct OutputSpec {
     pub(super) width: Option<i64>,
     pub(super) height: Option<i64>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) background: Option<[f32; 3]>,
 }
 
@@ -64,8 +66,11 @@ pub(super) struct OutputSpec {
 #[serde(deny_unknown_fields)]
 pub(super) struct CameraSpec {
     pub(super) projection: String,
+    #[serde(deserialize_with = "exact::array")]
     pub(super) position: [f32; 3],
+    #[serde(deserialize_with = "exact::array")]
     pub(super) target: [f32; 3],
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) up: Option<[f32; 3]>,
     pub(super) fov_y_degrees: Option<f32>,
     pub(super) half_height: Option<f32>,
@@ -80,7 +85,9 @@ pub(super) struct ObjectSpec {
     pub(super) mesh: String,
     pub(super) segments: Option<i64>,
     pub(super) rings: Option<i64>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) translation: Option<[f32; 3]>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) rotation_degrees: Option<[f32; 3]>,
     pub(super) scale: Option<ScaleSpec>,
     pub(super) two_sided: Option<bool>,
@@ -91,16 +98,20 @@ pub(super) struct ObjectSpec {
 #[serde(untagged, expecting = "a number or an array of 3 numbers")]
 pub(super) enum ScaleSpec {
     Uniform(f32),
-    Vector([f32; 3]),
+    Vector(#[serde(deserialize_with = "exact::array")] [f32; 3]),
 }
 
 #[derive(Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct MaterialSpec {
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) diffuse: Option<[f32; 3]>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) specular: Option<[f32; 3]>,
     pub(super) shininess: Option<f32>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) emission: Option<[f32; 3]>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) ambient: Option<[f32; 3]>,
 }
 
@@ -109,8 +120,11 @@ pub(super) struct MaterialSpec {
 pub(super) struct LightSpec {
     #[serde(rename = "type")]
     pub(super) kind: String,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) color: Option<[f32; 3]>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) direction: Option<[f32; 3]>,
+    #[serde(default, deserialize_with = "exact::option")]
     pub(super) position: Option<[f32; 3]>,
     pub(super) distance: Option<f32>,
     pub(super) decay: Option<f32>,

@@ -13,6 +13,7 @@ mod common;
 
 mod bad_input;
 mod compare_metrics;
+mod fixed_arrays;
 mod gltf_accessors;
 mod gltf_import;
 mod gpu_layout;

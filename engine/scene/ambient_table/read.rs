@@ -11,6 +11,7 @@ use serde::de::{self, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visit
 use serde::Deserialize;
 
 use super::{AmbientTable, Key, KEYS, NAMES};
+use crate::scene::exact::Exact;
 
 /// One value of the table, from a map (by key) or a sequence (in key order).
 trait ValueSource<'de> {
@@ -43,16 +44,24 @@ impl AmbientTable {
         fn put<T>(slot: &mut T, v: Option<T>) -> bool {
             v.map(|v| *slot = v).is_some()
         }
+        // RGB triples and directions are read as exactly three numbers.
+        fn exact3(v: Option<Option<Exact<3>>>) -> Option<Option<[f32; 3]>> {
+            v.map(|v| v.map(|e| e.0))
+        }
         // Paths are read as strings (the messages of a string field), kept as paths.
         let path = |v: Option<Option<String>>| v.map(|p| p.map(PathBuf::from));
         Ok(match key {
             Key::Model => put(&mut self.model, src.value()?),
-            Key::Color => put(&mut self.color, src.value()?),
-            Key::Sky => put(&mut self.sky, src.value()?),
-            Key::Ground => put(&mut self.ground, src.value()?),
-            Key::Direction => put(&mut self.direction, src.value()?),
-            Key::Coefficients => put(&mut self.coefficients, src.value()?),
-            Key::Six(i) => put(&mut self.six[i], src.value()?),
+            Key::Color => put(&mut self.color, exact3(src.value()?)),
+            Key::Sky => put(&mut self.sky, exact3(src.value()?)),
+            Key::Ground => put(&mut self.ground, exact3(src.value()?)),
+            Key::Direction => put(&mut self.direction, exact3(src.value()?)),
+            Key::Coefficients => put(
+                &mut self.coefficients,
+                src.value::<Option<Vec<Exact<3>>>>()?
+                    .map(|v| v.map(|v| v.into_iter().map(|e| e.0).collect())),
+            ),
+            Key::Six(i) => put(&mut self.six[i], exact3(src.value()?)),
             Key::Preset => put(&mut self.preset, src.value()?),
             Key::Environment => put(&mut self.environment, path(src.value()?)),
             Key::Resolution => put(&mut self.resolution, src.value()?),
