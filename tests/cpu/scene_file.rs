@@ -529,3 +529,55 @@ fn a_scene_holds_exactly_max_lights_and_no_more() {
         )
     );
 }
+
+/// Every sample scene works from a bare clone: every file it names (meshes, environments,
+/// cost tables) lies inside the repository, and it loads (the environments fitted, the glTF
+/// imported) without the shared data. The real-data versions live in tests/regress/scenes/.
+#[test]
+fn samples_need_nothing_outside_the_repository() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .canonicalize()
+        .unwrap();
+    let mut n = 0;
+    for entry in std::fs::read_dir(samples_dir()).expect("samples/scenes") {
+        let path = entry.expect("dir entry").path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let desc = ambit::scene::read_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+        let mut files = Vec::new();
+        for o in &desc.objects {
+            if let ambit::scene::MeshSource::Gltf(p) = &o.mesh {
+                files.push(desc.base_dir.join(p));
+            }
+        }
+        match &desc.ambient {
+            ambit::scene::AmbientDesc::Cubemap { environment, .. }
+            | ambit::scene::AmbientDesc::Fitted { environment, .. } => {
+                files.push(desc.base_dir.join(environment))
+            }
+            ambit::scene::AmbientDesc::Auto {
+                environment, costs, ..
+            } => {
+                files.push(desc.base_dir.join(environment));
+                files.extend(costs.iter().map(|c| desc.base_dir.join(c)));
+            }
+            _ => {}
+        }
+        for f in &files {
+            let c = f
+                .canonicalize()
+                .unwrap_or_else(|e| panic!("{}: {}: {e}", path.display(), f.display()));
+            assert!(
+                c.starts_with(&repo),
+                "{} reads {}",
+                path.display(),
+                c.display()
+            );
+        }
+        let scene = desc.resolve().unwrap_or_else(|e| panic!("{e}"));
+        assert!(!scene.objects.is_empty());
+        n += 1;
+    }
+    assert!(n >= 10, "{n} samples");
+}
