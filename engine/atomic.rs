@@ -7,7 +7,9 @@
 //! or the whole new one, never a part; on failure the temporary file is removed and the
 //! destination is left as it was.
 //!
-//! [`check_destination`] tells before long work whether a destination can be written at all.
+//! Missing folders on the way to the destination are created (every output flag of the
+//! command line creates the folders it needs); [`check_destination`] tells before long work
+//! whether a destination can be written at all.
 //!
 //! The temporary file is `.ambit-PID-N.NAME` beside `NAME`: hidden, unique per process and
 //! call, and ending in the destination's own extension, for writers that pick the format
@@ -17,6 +19,28 @@
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+/// The temporary files being written now, for [`remove_temporaries`].
+static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Removes the temporary files of writes in progress (the command line calls this on SIGINT
+/// before it exits): their destinations stay as they were.
+pub fn remove_temporaries() {
+    let list = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
+    for tmp in list.iter() {
+        let _ = std::fs::remove_file(tmp);
+    }
+}
+
+fn track(tmp: &Path, on: bool) {
+    let mut list = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
+    if on {
+        list.push(tmp.to_owned());
+    } else {
+        list.retain(|t| t != tmp);
+    }
+}
 
 /// Writing a file failed; nothing was written to [`WriteError::path`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -32,12 +56,12 @@ pub struct WriteError {
 /// does not fail at its end.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum DestinationError {
-    /// The folder that would hold the file does not exist.
-    #[error("{}: folder {} does not exist (create it first)", path.display(), folder.display())]
-    NoFolder {
+    /// A file stands where a folder on the way to the destination must be.
+    #[error("{}: {} is a file, not a folder (remove it or choose another path)", path.display(), folder.display())]
+    NotAFolder {
         /// The destination.
         path: PathBuf,
-        /// Its folder.
+        /// The file in the way.
         folder: PathBuf,
     },
     /// The destination is a folder.
@@ -48,14 +72,21 @@ pub enum DestinationError {
     },
 }
 
-/// Whether a file can be created at `path`: its folder exists and `path` is not a folder.
+/// Whether a file can be created at `path`: `path` is not a folder, and its nearest existing
+/// ancestor is a folder (the missing ones are created on writing).
 pub fn check_destination(path: &Path) -> Result<(), DestinationError> {
-    let folder = match path.parent() {
+    let mut folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    if !folder.is_dir() {
-        return Err(DestinationError::NoFolder {
+    while !folder.exists() {
+        match folder.parent() {
+            Some(p) if !p.as_os_str().is_empty() => folder = p,
+            _ => break,
+        }
+    }
+    if folder.exists() && !folder.is_dir() {
+        return Err(DestinationError::NotAFolder {
             path: path.to_owned(),
             folder: folder.to_owned(),
         });
@@ -86,15 +117,21 @@ pub fn write_with(
         cause,
     };
     let tmp = temporary_sibling(path).ok_or_else(|| fail("not a file name".into()))?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| fail(format!("creating the folder: {e}")))?;
+    }
     // Probe writability first, so that the error names the real cause (a missing folder, a
     // read-only one) rather than whatever the encoder makes of it.
-    std::fs::File::create(&tmp).map_err(|e| fail(e.to_string()))?;
-    let result = write(&tmp)
+    track(&tmp, true);
+    let result = std::fs::File::create(&tmp)
+        .map_err(|e| e.to_string())
+        .and_then(|_| write(&tmp))
         .and_then(|()| sync(&tmp).map_err(|e| format!("flushing to disk: {e}")))
         .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    track(&tmp, false);
     result.map_err(fail)?;
     // The rename itself is durable once the folder is flushed; a folder that cannot be
     // opened for that (some file systems) still holds the complete file.
@@ -196,17 +233,20 @@ mod tests {
     }
 
     #[test]
-    fn a_missing_folder_is_named_with_the_cause() {
+    fn missing_folders_are_created_and_a_file_in_the_way_is_named() {
         let dir = temp_dir("missing");
         let path = dir.join("no/such/folder/f.png");
-        let err = write(&path, b"x").unwrap_err();
-        let text = err.to_string();
+        write(&path, b"x").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"x");
+        assert_eq!(names(path.parent().unwrap()), ["f.png"]);
+        std::fs::write(dir.join("file"), b"").unwrap();
+        let blocked = dir.join("file/sub/f.png");
+        let text = write(&blocked, b"x").unwrap_err().to_string();
         assert!(
-            text.starts_with(&format!("{}: cannot write: ", path.display())),
+            text.starts_with(&format!("{}: cannot write: ", blocked.display())),
             "{text}"
         );
-        assert!(text.contains("No such file or directory"), "{text}");
-        assert_eq!(names(&dir), Vec::<String>::new());
+        assert_eq!(names(&dir), ["file", "no"]);
     }
 
     #[test]
@@ -214,14 +254,19 @@ mod tests {
         let dir = temp_dir("dest");
         assert_eq!(check_destination(&dir.join("f.json")), Ok(()));
         assert_eq!(check_destination(Path::new("relative.json")), Ok(()));
-        let deep = dir.join("missing/f.json");
+        assert_eq!(
+            check_destination(&dir.join("missing/deeper/f.json")),
+            Ok(())
+        );
+        std::fs::write(dir.join("file"), b"").unwrap();
+        let deep = dir.join("file/missing/f.json");
         let e = check_destination(&deep).unwrap_err();
         assert_eq!(
             e.to_string(),
             format!(
-                "{}: folder {} does not exist (create it first)",
+                "{}: {} is a file, not a folder (remove it or choose another path)",
                 deep.display(),
-                dir.join("missing").display()
+                dir.join("file").display()
             )
         );
         assert_eq!(

@@ -230,10 +230,14 @@ mod tests {
     #[test]
     fn unwritable_path_leaves_nothing_behind() {
         let dir = std::env::temp_dir().join(format!("ambit-frame-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // Missing folders are created; a file standing where a folder must be is not.
+        std::fs::write(dir.join("blocker"), b"").unwrap();
         let f = Frame::filled(3, 2, Vec4::ONE);
-        let missing = dir.join("no/such/folder/x.png");
-        assert!(matches!(f.save(&missing), Err(FrameError::Write { .. })));
-        assert!(!missing.exists());
+        let blocked = dir.join("blocker/folder/x.png");
+        assert!(matches!(f.save(&blocked), Err(FrameError::Write { .. })));
+        assert!(!blocked.exists());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "nothing left beside it");
     }
 
     #[test]

@@ -15,6 +15,8 @@
 //!   [`regress::run_suite`], the whole `ambit regress` run for embedders.
 //! - [`mod@study`]: accuracy against cost of every ambient setting (the chart needs the
 //!   `study` feature).
+//! - [`cli`]: what every command of the `ambit` command line shares: exit statuses, the
+//!   guard against writing over an input, writes that stop quietly on a closed pipe.
 //! - [`timings`]: phase timings (`AMBIT_TIMINGS=1`).
 //!
 //! Cargo features: `cli` (default) builds the `ambit` command line and pulls its
@@ -29,6 +31,7 @@
 
 pub mod atomic;
 pub mod bench;
+pub mod cli;
 pub mod color;
 pub mod compare;
 pub mod frame;

@@ -311,6 +311,10 @@ fn ambient_strips(
     use ambit::frame::DisplayImage;
 
     check_output(out, "png", "--out")?;
+    ambit::cli::Guard::new()
+        .input("--env", env)
+        .output("--out", out)
+        .check()?;
     if !(2..=4096).contains(&width) {
         bail!("--width {width}: must be in 2..=4096");
     }
@@ -374,16 +378,23 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
         Some("png") => check_output(req.out, "png", "--out")?,
         _ => check_output(req.out, "exr", "--out")?,
     }
+    let desc = req.scene.map(ambit::scene::read_scene).transpose()?;
+    let mut guard = ambit::cli::Guard::new();
+    if let Some(d) = &desc {
+        guard = guard.scene(d);
+    }
+    if let Some((env, _)) = req.fit {
+        guard = guard.input("--env", env);
+    }
+    guard.output("--out", req.out).check()?;
     if req.width < 2 || req.width > 16384 {
         bail!("--width {}: must be in 2..=16384", req.width);
     }
     req.resolution.check()?;
     let bar = progress();
     bar.set_message("loading");
-    let subject = match (req.scene, req.fit) {
-        (Some(path), _) => {
-            ProbeSubject::of_ambient(ambit::scene::read_scene(path)?.resolve()?.ambient)
-        }
+    let subject = match (desc, req.fit) {
+        (Some(desc), _) => ProbeSubject::of_ambient(desc.resolve()?.ambient),
         (None, Some((env_path, kind))) => ProbeSubject::fitted(
             Arc::new(load_environment(env_path)?),
             kind,

@@ -1,6 +1,22 @@
 //! The `ambit` command line: render scenes on the GPU or with the CPU reference, compare
 //! images, fit and probe ambient models, and describe the device.
 
+// Every print of the binary goes through `ambit::cli::say`, which stops quietly when the
+// reader of stdout or stderr has gone away (`ambit info | head -1`) instead of panicking; the
+// command carries on, writes its files and exits with its own status. These shadow the
+// standard macros in every module below (textual scope), so no `println!` can slip past.
+macro_rules! println {
+    () => { ambit::cli::say::out(format_args!("\n")) };
+    ($($t:tt)*) => { ambit::cli::say::out(format_args!("{}\n", format_args!($($t)*))) };
+}
+macro_rules! print {
+    ($($t:tt)*) => { ambit::cli::say::out(format_args!($($t)*)) };
+}
+macro_rules! eprintln {
+    () => { ambit::cli::say::err(format_args!("\n")) };
+    ($($t:tt)*) => { ambit::cli::say::err(format_args!("{}\n", format_args!($($t)*))) };
+}
+
 mod ambient;
 mod args;
 mod bench;
@@ -15,6 +31,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 
+use ambit::cli::Exit;
 use ambit::frame::Frame;
 use ambit::scene::Scene;
 use ambit::vk::{Gpu, GpuOptions};
@@ -59,7 +76,8 @@ enum Command {
     /// Measure frame times of scenes x shader variants x target formats, interleaved round by
     /// round on one device.
     Bench(bench::BenchArgs),
-    /// Compare two images (PNG or EXR): prints metrics, exits non-zero over tolerance.
+    /// Compare two images (PNG or EXR): prints metrics; exit 1 over tolerance, 2 when they
+    /// cannot be compared.
     Compare(CompareArgs),
     /// Fit ambient models to environments and look at them over the sphere.
     #[command(subcommand)]
@@ -97,13 +115,13 @@ struct CompareArgs {
     json: bool,
 }
 
-/// Parses the command line; a rejected value of a closed set is one line and exit status 1,
-/// like every other error.
+/// Parses the command line; a rejected value of a closed set is one line and exit status 2
+/// ("could not answer"), like every other error of the arguments.
 fn parse() -> Result<Cli, ExitCode> {
     Cli::try_parse().map_err(|e| match args::rejected_value(&e) {
         Some(line) => {
             eprintln!("error: {line}");
-            ExitCode::FAILURE
+            Exit::CouldNotAnswer.into()
         }
         None => e.exit(),
     })
@@ -115,12 +133,21 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(code) => return code,
     };
+    if !matches!(cli.command, Command::Regress(_)) {
+        // SIGINT: stop at once with 130, leaving no temporary file behind (every output is
+        // written to a temporary and renamed, so no destination is ever half written).
+        // `regress` installs its own handler: it stops between files.
+        let _ = ctrlc::set_handler(|| {
+            ambit::atomic::remove_temporaries();
+            std::process::exit(i32::from(Exit::Interrupted.code()));
+        });
+    }
     let _t = ambit::timings::phase("whole process");
     match run(&cli) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
-            ExitCode::FAILURE
+            Exit::CouldNotAnswer.into()
         }
     }
 }
@@ -186,9 +213,9 @@ pub(crate) fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
 }
 
 /// A scene file, or the built-in default scene.
-fn load_scene(path: Option<&Path>) -> Result<Scene> {
-    Ok(match path {
-        Some(p) => ambit::scene::read_scene(p)?.resolve()?,
+fn load_scene(desc: Option<ambit::scene::SceneDesc>) -> Result<Scene> {
+    Ok(match desc {
+        Some(d) => d.resolve()?,
         None => ambit::scene::default_scene(),
     })
 }
@@ -198,6 +225,11 @@ fn compare(args: &CompareArgs) -> Result<ExitCode> {
     if let Some(d) = diff {
         check_output(d, "png", "--diff")?;
     }
+    ambit::cli::Guard::new()
+        .input("A", &args.actual)
+        .input("B", &args.expected)
+        .output_opt("--diff", diff)
+        .check()?;
     let a = Frame::load(&args.actual)?;
     let b = Frame::load(&args.expected)?;
     let policy = ambit::compare::Tolerance {
@@ -218,9 +250,5 @@ fn compare(args: &CompareArgs) -> Result<ExitCode> {
             println!("wrote {}", d.display());
         }
     }
-    Ok(if report.passed {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(Exit::answer(report.passed).into())
 }

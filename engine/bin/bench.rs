@@ -54,9 +54,17 @@ pub fn bench(options: &GpuOptions, args: &BenchArgs) -> Result<ExitCode> {
     if let Some(j) = &args.json {
         crate::check_output(j, "json", "--json")?;
     }
-    let mut cases = Vec::new();
+    let mut descs = Vec::new();
+    let mut guard = ambit::cli::Guard::new();
     for path in &args.scenes {
-        let mut scene = ambit::scene::read_scene(path)?.resolve()?;
+        let desc = ambit::scene::read_scene(path)?;
+        guard = guard.scene(&desc);
+        descs.push((path, desc));
+    }
+    guard.output_opt("--json", args.json.as_deref()).check()?;
+    let mut cases = Vec::new();
+    for (path, desc) in descs {
+        let mut scene = desc.resolve()?;
         args.size.apply(&mut scene);
         let name = path.file_name().map_or(path.display().to_string(), |n| {
             n.to_string_lossy().into_owned()

@@ -71,12 +71,25 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
     if let Some(e) = exr {
         crate::check_output(e, "exr", "--exr")?;
     }
+    let desc = args
+        .scene
+        .as_deref()
+        .map(ambit::scene::read_scene)
+        .transpose()?;
+    let mut guard = ambit::cli::Guard::new();
+    if let Some(d) = &desc {
+        guard = guard.scene(d);
+    }
+    guard
+        .output("--out", out)
+        .output_opt("--exr", exr)
+        .check()?;
     let png = PngCompression::from(args.png.png_compression);
     let frame_options = frame_options(args)?;
     let bar = crate::progress();
     bar.set_message("loading the scene");
     let t = phase("load scene");
-    let mut scene = crate::load_scene(args.scene.as_deref())?;
+    let mut scene = crate::load_scene(desc)?;
     t.end();
     args.size.check()?;
     args.size.apply(&mut scene);

@@ -34,6 +34,14 @@ pub struct StudyArgs {
     json: Option<PathBuf>,
 }
 
+/// The files `study` writes into `--out`.
+const OUTPUTS: [&str; 3] = ["study.json", "study.md", "pareto.png"];
+
+/// Whether `--json` names `--out`'s own study.json (written once, not twice).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    ambit::cli::guard::resolve(a) == ambit::cli::guard::resolve(b)
+}
+
 /// Today's date, UTC, `YYYY-MM-DD` (days since the epoch to the civil calendar).
 fn today() -> String {
     let secs = std::time::SystemTime::now()
@@ -89,9 +97,29 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
     if let Some(j) = &args.json {
         crate::check_output(j, "json", "--json")?;
     }
+    let desc = args
+        .scene
+        .as_deref()
+        .map(ambit::scene::read_scene)
+        .transpose()?;
+    let mut guard = ambit::cli::Guard::new();
+    if let Some(d) = &desc {
+        guard = guard.scene(d);
+    }
+    for e in &args.env {
+        guard = guard.input("--env", e);
+    }
+    for name in OUTPUTS {
+        guard = guard.output("--out", &args.out.join(name));
+    }
+    let json_apart = args
+        .json
+        .as_deref()
+        .filter(|j| !same_file(j, &args.out.join(OUTPUTS[0])));
+    guard.output_opt("--json", json_apart).check()?;
     chart::font().map_err(anyhow::Error::msg)?;
-    let scene = match &args.scene {
-        Some(p) => ambit::scene::read_scene(p)?.resolve()?,
+    let scene = match desc {
+        Some(d) => d.resolve()?,
         None => study::standard_scene(),
     };
     let envs = environments(args)?;
@@ -134,7 +162,7 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
     atomic::write_with(&args.out.join("pareto.png"), |tmp| {
         chart::draw(&result, tmp)
     })?;
-    if let Some(j) = &args.json {
+    if let Some(j) = json_apart {
         atomic::write(j, json.as_bytes())?;
     }
     println!(
@@ -144,7 +172,7 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
         report::rows(&result).len(),
         result.device
     );
-    for name in ["study.json", "study.md", "pareto.png"] {
+    for name in OUTPUTS {
         println!("wrote {}", args.out.join(name).display());
     }
     Ok(ExitCode::SUCCESS)

@@ -28,6 +28,7 @@ use super::report::{self, image_path, Run};
 use super::suite::{self, Entry, Shard, Suite};
 use super::{copy_atomically, judge, read_goldens, write_goldens, Goldens, SceneResult, Status};
 use crate::atomic::{check_destination, DestinationError, WriteError};
+use crate::cli::{Clash, Guard};
 use crate::frame::{Frame, FrameError};
 use crate::reference::ReferenceOptions;
 use crate::render::{RenderError, Renderer};
@@ -130,6 +131,9 @@ pub enum RunError {
         /// The operating system's message.
         cause: String,
     },
+    /// An output would write over an input or into the suite.
+    #[error(transparent)]
+    Clash(#[from] Clash),
     /// The device does not open.
     #[error(transparent)]
     Gpu(#[from] VkError),
@@ -158,6 +162,7 @@ pub fn run_suite(
         }
     }
     let suite = suite::load_suite(&options.suite)?;
+    guard(options, &suite)?;
     let entries = suite::select(&suite.entries, options.filter.as_deref(), options.shard);
     if entries.is_empty() && options.shard.is_none() {
         return Err(RunError::NoMatch {
@@ -217,6 +222,22 @@ pub fn run_suite(
         crate::atomic::write(path, run.to_json().as_bytes())?;
     }
     Ok(Outcome::Finished(run))
+}
+
+/// Refuses outputs that would write over a scene file or into the suite (goldens, the suite
+/// file): nothing but `--update` writes there.
+fn guard(options: &RunOptions, suite: &Suite) -> Result<(), Clash> {
+    let mut g = Guard::new().suite("SUITE", &suite.dir);
+    if let Some(f) = &suite.file {
+        g = g.input("SUITE", f);
+    }
+    for e in &suite.entries {
+        g = g.input(&format!("the scene file of {}", e.name), &e.scene);
+    }
+    g.output_opt("--junit", options.junit.as_deref())
+        .output_opt("--json", options.json.as_deref())
+        .output_folder_opt("--report", options.report.as_deref())
+        .check()
 }
 
 /// One rendered scene on its way to the judges.

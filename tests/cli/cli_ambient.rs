@@ -207,7 +207,7 @@ fn non_finite_environment_fails_naming_the_file_and_writes_nothing() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("bad.exr") && !err.contains("panicked"),
         "{err}"
@@ -249,7 +249,7 @@ fn fit_window_scales_sh_bands_as_asked() {
         .arg(&env)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--window cosine:2"));
 }
 
@@ -280,7 +280,7 @@ fn a_folder_of_six_faces_is_an_environment() {
         .arg(&faces)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no nz.hdr, nz.exr or nz.png"));
 }
 

@@ -174,7 +174,7 @@ fn bad_bench_and_render_arguments_fail_cleanly_and_write_nothing() {
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(
             err.starts_with("error: ") && err.trim_end().lines().count() == 1,
             "{err}"
@@ -192,7 +192,7 @@ fn bad_bench_and_render_arguments_fail_cleanly_and_write_nothing() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--format rgba8 cannot produce --exr"), "{err}");
     assert!(!png.exists());
 }

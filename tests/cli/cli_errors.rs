@@ -25,7 +25,7 @@ fn temp_dir(name: &str) -> PathBuf {
 fn assert_clean_failure(o: &Output, needle: &str) {
     let err = stderr(o);
     assert!(!o.status.success(), "expected failure, got success: {err}");
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(err.starts_with("error: "), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
@@ -80,13 +80,14 @@ fn unknown_device_lists_the_available_ones() {
 #[test]
 fn unwritable_output_is_refused_before_rendering() {
     let dir = temp_dir("unwritable");
-    let out = dir.join("missing/sub/f.png");
+    std::fs::write(dir.join("file"), b"").unwrap();
+    let out = dir.join("file/sub/f.png");
     let o = ambit()
         .args(["render", "--out"])
         .arg(&out)
         .output()
         .unwrap();
-    assert_clean_failure(&o, "does not exist");
+    assert_clean_failure(&o, "is a file, not a folder");
     assert!(!out.exists());
 }
 

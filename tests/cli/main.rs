@@ -11,6 +11,7 @@ mod common;
 
 mod cli_ambient;
 mod cli_bench;
+mod cli_contract;
 mod cli_errors;
 mod regress_suite;
 mod study;

@@ -717,7 +717,8 @@ fn run_suite_is_callable_by_an_embedder() {
         device_name: None,
     };
     let suite = synthetic_suite("embedder", 3, 32, 24);
-    let json_path = suite.join("run.json");
+    // Outside the suite: nothing but --update writes into it.
+    let json_path = temp_dir("embedder-out").join("run.json");
     let options = RunOptions {
         suite: suite.clone(),
         update: true,
@@ -759,7 +760,7 @@ fn run_suite_is_callable_by_an_embedder() {
     };
     let outcome = run_suite(
         &RunOptions {
-            json: Some(suite.join("again.json")),
+            json: Some(json_path.with_file_name("again.json")),
             ..options.clone()
         },
         &gpu,
@@ -778,6 +779,16 @@ fn run_suite_is_callable_by_an_embedder() {
     assert_eq!(snapshot(&suite), before);
 
     // Bad options fail before any device opens, naming the option.
+    let e = run_suite(
+        &RunOptions {
+            json: Some(suite.join("m.json")),
+            ..options.clone()
+        },
+        &gpu,
+        &(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, RunError::Clash(_)), "{e}");
     let e = run_suite(
         &RunOptions {
             jobs: Some(0),

@@ -371,7 +371,7 @@ fn scenes_with_broken_environments_name_both_files() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("bad.ktx2"), "{err}");
     assert!(!out.exists());

@@ -1,0 +1,503 @@
+//! The command line's contract, class by class (issue 23), each test covering every command
+//! the class concerns: no output over an input, output folders created, closed pipes, exit
+//! statuses.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+use ambit::frame::Frame;
+use glam::Vec4;
+
+fn ambit() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
+    c.env_remove("AMBIT_DEVICE")
+        .env("AMBIT_VALIDATION", "require");
+    c
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ambit-cli-contract-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn run(c: &mut Command) -> Output {
+    c.output().unwrap()
+}
+
+/// Exit status 2 and one line on stderr holding every needle.
+fn assert_could_not_answer(o: &Output, needles: &[&str]) {
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "missing {n:?} in: {err}");
+    }
+}
+
+/// A 64×32 equirect EXR: sky above the horizon, ground below.
+fn write_sky_ground(path: &Path) {
+    let (w, h) = (64u32, 32u32);
+    let mut f = Frame::filled(w, h, Vec4::ZERO);
+    for j in 0..h {
+        for i in 0..w {
+            f.pixels[(j * w + i) as usize] = if j < h / 2 {
+                Vec4::new(0.8, 0.6, 0.4, 1.0)
+            } else {
+                Vec4::new(0.1, 0.2, 0.3, 1.0)
+            };
+        }
+    }
+    f.save_exr(path).unwrap();
+}
+
+/// A small scene: a sphere on a plane, one light, and `ambient` (a TOML `[ambient]` table or
+/// nothing).
+fn scene_text(ambient: &str) -> String {
+    format!(
+        "[output]\nwidth = 24\nheight = 16\n[camera]\nprojection = \"perspective\"\nposition = [0.0, 1.0, 4.0]\ntarget = [0.0, 0.5, 0.0]\nfov_y_degrees = 40.0\n[[objects]]\nmesh = \"plane\"\n[[objects]]\nmesh = \"sphere\"\nsegments = 12\nrings = 6\ntranslation = [0.0, 0.6, 0.0]\nscale = 0.5\n[[lights]]\ntype = \"directional\"\ncolor = [0.8, 0.8, 0.8]\ndirection = [0.3, 1.0, 0.2]\n{ambient}"
+    )
+}
+
+fn bytes(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap()
+}
+
+/// Class 1: every command refuses, before any work, an output that is one of its inputs
+/// (same path, another spelling, a hard link, a symbolic link) or lies in the suite it reads;
+/// one line naming both, exit 2, the input untouched.
+#[test]
+fn no_command_writes_over_an_input_or_into_its_suite() {
+    let d = temp_dir("guard");
+    let (a, b) = (d.join("a.png"), d.join("b.png"));
+    Frame::filled(4, 4, Vec4::new(0.5, 0.5, 0.5, 1.0))
+        .save_png(&a)
+        .unwrap();
+    Frame::filled(4, 4, Vec4::new(0.2, 0.5, 0.5, 1.0))
+        .save_png(&b)
+        .unwrap();
+    let env = d.join("env.exr");
+    write_sky_ground(&env);
+    let scene = d.join("scene.toml");
+    std::fs::write(
+        &scene,
+        scene_text("[ambient]\nmodel = \"sh9\"\nenvironment = \"env.exr\"\n"),
+    )
+    .unwrap();
+    // A scene file with a .json name, to meet the --json flags' extension check.
+    let scene_json = d.join("scene.json");
+    std::fs::write(&scene_json, scene_text("")).unwrap();
+    std::fs::hard_link(&b, d.join("b-link.png")).unwrap();
+    std::os::unix::fs::symlink(&env, d.join("env-link.exr")).unwrap();
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    let suite = d.join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    std::fs::write(suite.join("s.toml"), scene_text("")).unwrap();
+    let inputs = [&a, &b, &env, &scene, &suite.join("s.toml")].map(|p| (p.clone(), bytes(p)));
+
+    let s = |p: &Path| p.display().to_string();
+    let cases: Vec<(Vec<String>, [&str; 2])> = vec![
+        (
+            vec!["compare".into(), s(&a), s(&b), "--diff".into(), s(&a)],
+            ["--diff", "the input A"],
+        ),
+        (
+            vec![
+                "compare".into(),
+                s(&a),
+                s(&b),
+                "--diff".into(),
+                s(&d.join("sub/../b.png")),
+            ],
+            ["--diff", "the input B"],
+        ),
+        (
+            vec![
+                "compare".into(),
+                s(&a),
+                s(&b),
+                "--diff".into(),
+                s(&d.join("b-link.png")),
+            ],
+            ["--diff", "the input B"],
+        ),
+        (
+            vec![
+                "ambient".into(),
+                "probe".into(),
+                "--env".into(),
+                s(&env),
+                "--model".into(),
+                "sh9".into(),
+                "--out".into(),
+                s(&env),
+            ],
+            ["--out", "the input --env"],
+        ),
+        (
+            vec![
+                "ambient".into(),
+                "strips".into(),
+                "--env".into(),
+                s(&a),
+                "--out".into(),
+                s(&a),
+            ],
+            ["--out", "the input --env"],
+        ),
+        (
+            vec![
+                "render".into(),
+                s(&scene),
+                "--exr".into(),
+                s(&d.join("env-link.exr")),
+            ],
+            ["--exr", "environment of"],
+        ),
+        (
+            vec![
+                "ambient".into(),
+                "probe".into(),
+                "--scene".into(),
+                s(&scene),
+                "--out".into(),
+                s(&env),
+            ],
+            ["--out", "environment of"],
+        ),
+        (
+            vec![
+                "bench".into(),
+                s(&scene_json),
+                "--json".into(),
+                s(&scene_json),
+            ],
+            ["--json", "the input SCENE"],
+        ),
+        (
+            vec![
+                "study".into(),
+                "--env".into(),
+                s(&scene_json),
+                "--json".into(),
+                s(&scene_json),
+            ],
+            ["--json", "the input --env"],
+        ),
+        (
+            vec![
+                "regress".into(),
+                s(&suite),
+                "--json".into(),
+                s(&suite.join("m.json")),
+            ],
+            ["--json", "the suite SUITE"],
+        ),
+        (
+            vec!["regress".into(), s(&suite), "--report".into(), s(&suite)],
+            ["--report", "the suite SUITE"],
+        ),
+        (
+            vec!["regress".into(), s(&suite), "--report".into(), s(&d)],
+            ["--report", "choose another folder"],
+        ),
+        (
+            vec![
+                "regress".into(),
+                s(&suite),
+                "--junit".into(),
+                s(&d.join("x.xml")),
+                "--json".into(),
+                s(&d.join("x.xml")),
+            ],
+            ["--json", "the output --junit"],
+        ),
+    ];
+    for (args, needles) in &cases {
+        let o = run(ambit().args(args));
+        assert_could_not_answer(&o, needles);
+        assert!(text(&o.stderr).contains("would write over"), "{args:?}");
+    }
+    for (p, before) in &inputs {
+        assert_eq!(&bytes(p), before, "{} changed", p.display());
+    }
+    let names: BTreeSet<String> = std::fs::read_dir(&suite)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, BTreeSet::from(["s.toml".to_string()]));
+}
+
+/// Class 3: every output flag creates the folders it needs (render --out/--exr, compare
+/// --diff, ambient probe --out, bench --json, regress --report/--junit/--json).
+#[test]
+fn every_output_flag_creates_its_folders() {
+    let d = temp_dir("folders");
+    let scene = d.join("scene.toml");
+    std::fs::write(&scene, scene_text("")).unwrap();
+    let (png, exr) = (d.join("r/a/frame.png"), d.join("r/b/frame.exr"));
+    let o = run(ambit()
+        .arg("render")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&png)
+        .arg("--exr")
+        .arg(&exr));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(png.is_file() && exr.is_file());
+    let diff = d.join("c/d/diff.png");
+    let o = run(ambit()
+        .arg("compare")
+        .arg(&png)
+        .arg(&png)
+        .arg("--diff")
+        .arg(&diff));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(diff.is_file());
+    let env = d.join("env.exr");
+    write_sky_ground(&env);
+    let probe = d.join("p/q/probe.exr");
+    let o = run(ambit()
+        .args([
+            "ambient", "probe", "--model", "sh4", "--width", "16", "--env",
+        ])
+        .arg(&env)
+        .arg("--out")
+        .arg(&probe));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(probe.is_file());
+    let bench = d.join("b/c/bench.json");
+    let o = run(ambit()
+        .arg("bench")
+        .arg(&scene)
+        .args([
+            "--frames",
+            "1",
+            "--warmup",
+            "0",
+            "--variant",
+            "uber",
+            "--json",
+        ])
+        .arg(&bench));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(bench.is_file());
+    // The README's own example, on a fresh tree.
+    let suite = d.join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    std::fs::write(suite.join("one.toml"), scene_text("")).unwrap();
+    let o = run(ambit().arg("regress").arg(&suite).arg("--update"));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = d.join("out");
+    let o = run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .arg("--report")
+        .arg(out.join("report"))
+        .arg("--junit")
+        .arg(out.join("junit.xml"))
+        .arg("--json")
+        .arg(out.join("metrics.json")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for f in [
+        "report/index.html",
+        "report/images/one.new.png",
+        "junit.xml",
+        "metrics.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // The singular: one scene, no errors.
+    assert!(
+        text(&o.stdout).contains("1 scene: 1 passed, 0 failed, 0 errors"),
+        "{}",
+        text(&o.stdout)
+    );
+}
+
+/// Runs `c` with stdout (and, when `close_stderr`, stderr) a pipe whose reader has gone.
+fn with_closed_pipe(c: &mut Command, close_stderr: bool) -> std::process::ExitStatus {
+    c.stdout(Stdio::piped());
+    c.stderr(if close_stderr {
+        Stdio::piped()
+    } else {
+        Stdio::null()
+    });
+    let mut child = c.spawn().unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    child.wait().unwrap()
+}
+
+/// Class 4: with stdout (and stderr) closed, every command stops quietly (exit 0, or its own
+/// answer, never a panic's 101) and still writes the files it was asked for.
+#[test]
+fn closed_pipes_stop_quietly_and_files_still_land() {
+    let d = temp_dir("pipes");
+    let scene = d.join("scene.toml");
+    std::fs::write(&scene, scene_text("")).unwrap();
+    let env = d.join("env.exr");
+    write_sky_ground(&env);
+    let png = d.join("frame.png");
+    let status = with_closed_pipe(
+        ambit()
+            .arg("render")
+            .arg(&scene)
+            .arg("--explain")
+            .arg("--out")
+            .arg(&png),
+        true,
+    );
+    assert_eq!(status.code(), Some(0));
+    assert!(png.is_file(), "render wrote no PNG");
+    let diff = d.join("diff.png");
+    let status = with_closed_pipe(
+        ambit()
+            .arg("compare")
+            .arg(&png)
+            .arg(&png)
+            .arg("--diff")
+            .arg(&diff),
+        true,
+    );
+    assert_eq!(status.code(), Some(0));
+    assert!(diff.is_file());
+    let suite = d.join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    std::fs::write(suite.join("one.toml"), scene_text("")).unwrap();
+    let status = with_closed_pipe(ambit().arg("regress").arg(&suite).arg("--update"), true);
+    assert_eq!(status.code(), Some(0));
+    assert!(suite.join("one.png").is_file());
+    for args in [
+        vec!["info".to_string()],
+        vec!["--help".to_string()],
+        vec![
+            "ambient".into(),
+            "fit".into(),
+            "--model".into(),
+            "sh9".into(),
+            "--env".into(),
+            env.display().to_string(),
+        ],
+        vec![
+            "ambient".into(),
+            "fit".into(),
+            "--model".into(),
+            "auto".into(),
+            "--max-error".into(),
+            "0.5".into(),
+            "--env".into(),
+            env.display().to_string(),
+        ],
+    ] {
+        let status = with_closed_pipe(ambit().args(&args), true);
+        assert_eq!(status.code(), Some(0), "{args:?}");
+    }
+    // An error with stderr closed: its status, no panic.
+    let status = with_closed_pipe(
+        ambit().arg("compare").arg(&png).arg(d.join("none.png")),
+        true,
+    );
+    assert_eq!(status.code(), Some(2));
+}
+
+/// Class 5: 0 yes, 1 no, 2 could not answer, 130 interrupted, for every command.
+#[test]
+fn exit_statuses_are_the_contract() {
+    let d = temp_dir("exit");
+    let (a, b, small) = (d.join("a.png"), d.join("b.png"), d.join("small.png"));
+    Frame::filled(8, 8, Vec4::new(0.5, 0.5, 0.5, 1.0))
+        .save_png(&a)
+        .unwrap();
+    Frame::filled(8, 8, Vec4::new(0.1, 0.5, 0.5, 1.0))
+        .save_png(&b)
+        .unwrap();
+    Frame::filled(4, 8, Vec4::new(0.5, 0.5, 0.5, 1.0))
+        .save_png(&small)
+        .unwrap();
+    std::fs::write(d.join("garbage.png"), b"not a png").unwrap();
+    let code = |c: &mut Command| run(c).status.code();
+    assert_eq!(code(ambit().arg("compare").arg(&a).arg(&a)), Some(0));
+    assert_eq!(code(ambit().arg("compare").arg(&a).arg(&b)), Some(1));
+    assert_eq!(
+        code(ambit().arg("compare").arg(&a).arg(&small)),
+        Some(2),
+        "sizes differ"
+    );
+    assert_eq!(
+        code(ambit().arg("compare").arg(&a).arg(d.join("none.png"))),
+        Some(2)
+    );
+    assert_eq!(
+        code(ambit().arg("compare").arg(&a).arg(d.join("garbage.png"))),
+        Some(2)
+    );
+    assert_eq!(code(ambit().args(["compare", "--no-such-flag"])), Some(2));
+    assert_eq!(code(ambit().args(["render", "--format", "rgb9"])), Some(2));
+    assert_eq!(
+        code(ambit().arg("render").arg(d.join("none.toml"))),
+        Some(2)
+    );
+    assert_eq!(
+        code(
+            ambit()
+                .args(["ambient", "fit", "--model", "sh9", "--env"])
+                .arg(&a)
+        ),
+        Some(2)
+    );
+    assert_eq!(
+        code(ambit().args(["bench"]).arg(d.join("none.toml"))),
+        Some(2)
+    );
+    assert_eq!(
+        code(ambit().args(["study", "--env"]).arg(d.join("none.exr"))),
+        Some(2)
+    );
+    assert_eq!(code(ambit().args(["regress"]).arg(d.join("none"))), Some(2));
+    assert_eq!(
+        code(ambit().args(["--device", "no-such-gpu", "info"])),
+        Some(2)
+    );
+
+    // SIGINT during a long command (a large CPU reference render): 130, nothing written,
+    // no temporary left.
+    let out = d.join("big.png");
+    let mut child = ambit()
+        .args([
+            "render",
+            "--reference",
+            "--width",
+            "4096",
+            "--height",
+            "4096",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    assert!(!out.exists());
+    let left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".ambit-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
