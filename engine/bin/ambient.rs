@@ -205,18 +205,11 @@ fn ambient_fit(
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!("[ambient]");
-    println!("model = \"{}\"", kind.name());
-    if kind == AmbientKind::Cubemap {
-        println!("environment = {:?}", env.display().to_string());
-    }
-    if let serde_json::Value::Object(map) = &value {
-        for (key, v) in map {
-            if key != "error" && key != "model" {
-                println!("{key} = {v}");
-            }
-        }
-    }
+    let environment = (kind == AmbientKind::Cubemap).then_some(env);
+    print!(
+        "{}",
+        ambit::cli::ambient_block(kind.name(), &value, environment)
+    );
     let r = &result.report;
     println!(
         "# fit error vs exact E/pi on {} normals: relative RMSE {:.4}, max error {:.4}, min value {:.4}",
@@ -246,26 +239,27 @@ fn ambient_fit_auto(
     let choice = auto::choose(&environment, max_error, &costs)
         .map_err(|e| anyhow::anyhow!("--env {}: {e}", env.display()))?;
     bar.finish_and_clear();
+    let parameters = match choice.setting {
+        auto::Setting::Cubemap(r) => serde_json::json!({
+            "model": "cubemap",
+            "environment": env.display().to_string(),
+            "resolution": r,
+        }),
+        _ => {
+            let w = choice.winner();
+            serde_json::to_value(FitResult {
+                model: w.fitted.clone(),
+                report: FitReport {
+                    relative_rmse: w.rel_rmse,
+                    max_error: w.max_error,
+                    min_value: w.min_value,
+                },
+            })?
+        }
+    };
     if json {
         let mut value = serde_json::to_value(&choice)?;
-        value["parameters"] = match choice.setting {
-            auto::Setting::Cubemap(r) => serde_json::json!({
-                "model": "cubemap",
-                "environment": env.display().to_string(),
-                "resolution": r,
-            }),
-            _ => {
-                let w = choice.winner();
-                serde_json::to_value(FitResult {
-                    model: w.fitted.clone(),
-                    report: FitReport {
-                        relative_rmse: w.rel_rmse,
-                        max_error: w.max_error,
-                        min_value: w.min_value,
-                    },
-                })?
-            }
-        };
+        value["parameters"] = parameters;
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(ExitCode::SUCCESS);
     }
@@ -292,9 +286,11 @@ fn ambient_fit_auto(
         );
     }
     println!("# {}", choice.explain());
-    println!(
-        "chosen = \"{}\"  # setting {}",
-        choice.chosen, choice.setting
+    println!("# chosen: setting {}", choice.setting);
+    let cubemap = matches!(choice.setting, auto::Setting::Cubemap(_));
+    print!(
+        "{}",
+        ambit::cli::ambient_block(choice.chosen, &parameters, cubemap.then_some(env))
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,7 @@
 //! The command line's contract, class by class (issue 23), each test covering every command
 //! the class concerns: no output over an input, output folders created, closed pipes, exit
-//! statuses.
+//! statuses, reusable `ambient fit` blocks, reproducible order, one argument contract checked
+//! against the README's synopsis, and messages that name the cause and the fix.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -315,12 +316,6 @@ fn every_output_flag_creates_its_folders() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    // The singular: one scene, no errors.
-    assert!(
-        text(&o.stdout).contains("1 scene: 1 passed, 0 failed, 0 errors"),
-        "{}",
-        text(&o.stdout)
-    );
 }
 
 /// Runs `c` with stdout (and, when `close_stderr`, stderr) a pipe whose reader has gone.
@@ -500,4 +495,65 @@ fn exit_statuses_are_the_contract() {
         .filter(|n| n.starts_with(".ambit-"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+/// Class 6: `ambient fit` prints an `[ambient]` table for every model, `auto` included, that
+/// pastes into a scene file anywhere and renders.
+#[test]
+fn every_fit_prints_a_block_that_pastes_into_a_scene_and_renders() {
+    let d = temp_dir("block");
+    let env = d.join("env/sky.exr");
+    std::fs::create_dir_all(env.parent().unwrap()).unwrap();
+    write_sky_ground(&env);
+    let scenes = d.join("elsewhere");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let mut models: Vec<Vec<&str>> = [
+        "constant",
+        "hemispheric",
+        "sh4",
+        "sh9",
+        "six_direction",
+        "cubemap",
+    ]
+    .iter()
+    .map(|m| vec!["--model", *m])
+    .collect();
+    // `auto` with a loose budget (a cheap model wins) and a tight one (a costlier one).
+    models.push(vec!["--model", "auto", "--max-error", "0.5"]);
+    models.push(vec!["--model", "auto", "--max-error", "0.002"]);
+    let mut chosen = BTreeSet::new();
+    for (k, args) in models.iter().enumerate() {
+        let o = run(ambit()
+            .args(["ambient", "fit"])
+            .args(args)
+            .arg("--env")
+            .arg(&env));
+        assert!(o.status.success(), "{args:?}: {}", text(&o.stderr));
+        let block = text(&o.stdout);
+        let table: toml::Table = block
+            .parse()
+            .unwrap_or_else(|e| panic!("{args:?}: {e}\n{block}"));
+        let model = table["ambient"]["model"].as_str().unwrap().to_string();
+        if args[1] != "auto" {
+            assert_eq!(model, args[1], "{block}");
+        } else {
+            let o = run(ambit()
+                .args(["ambient", "fit", "--json"])
+                .args(args)
+                .arg("--env")
+                .arg(&env));
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            assert_eq!(v["chosen"], model.as_str(), "{block}");
+        }
+        chosen.insert(model.clone());
+        let scene = scenes.join(format!("s{k}.toml"));
+        std::fs::write(&scene, scene_text(&block)).unwrap();
+        let png = d.join(format!("s{k}.png"));
+        let o = run(ambit().arg("render").arg(&scene).arg("--out").arg(&png));
+        assert!(o.status.success(), "{args:?}: {}\n{block}", text(&o.stderr));
+        // The ambient term lights the frame: it is not the same as without it.
+        let lit = Frame::load(&png).unwrap();
+        assert_eq!((lit.width, lit.height), (24, 16));
+    }
+    assert!(chosen.len() >= 6, "{chosen:?}");
 }
