@@ -6,12 +6,13 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use ambit::cli::Exit;
 use ambit::regress::report::Run;
 use ambit::regress::suite::Shard;
 use ambit::regress::{run_suite, Observer, Outcome, RunOptions, SceneResult};
@@ -49,9 +50,9 @@ pub struct RegressArgs {
 }
 
 /// Exit status when the suite itself is broken.
-const BROKEN: u8 = 2;
+const BROKEN: u8 = Exit::CouldNotAnswer.code();
 /// Exit status after SIGINT (128 + 2, as shells report it).
-const INTERRUPTED: u8 = 130;
+const INTERRUPTED: u8 = Exit::Interrupted.code();
 
 /// Runs `ambit regress`; errors that stop the run before it starts are "suite broken" (2).
 pub fn run(args: &RegressArgs, options: &GpuOptions) -> ExitCode {
@@ -64,10 +65,24 @@ pub fn run(args: &RegressArgs, options: &GpuOptions) -> ExitCode {
     }
 }
 
-/// The progress bar, the log lines of finished scenes, and SIGINT as the stop.
+/// The progress bar, the log lines of finished scenes, and SIGINT as the stop. The lines go
+/// to the bar as scenes finish (a terminal only) and to stdout at the end, sorted by name,
+/// so the output is the same run after run whatever the threads did.
 struct Terminal {
     progress: ProgressBar,
     interrupted: Arc<AtomicBool>,
+    lines: Mutex<Vec<(String, String)>>,
+}
+
+impl Terminal {
+    /// Prints the finished scenes' lines, sorted by name.
+    fn print_lines(&self) {
+        let mut lines = std::mem::take(&mut *self.lines.lock().unwrap_or_else(|p| p.into_inner()));
+        lines.sort();
+        for (_, line) in lines {
+            println!("{line}");
+        }
+    }
 }
 
 impl Observer for Terminal {
@@ -81,11 +96,13 @@ impl Observer for Terminal {
 
     fn finished(&self, result: &SceneResult) {
         let line = result.summary_line();
-        if self.progress.is_hidden() {
-            println!("{line}");
-        } else {
-            self.progress.println(line);
+        if !self.progress.is_hidden() {
+            self.progress.println(&line);
         }
+        self.lines
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push((result.name.clone(), line));
         self.progress.inc(1);
     }
 
@@ -127,9 +144,11 @@ fn run_and_print(args: &RegressArgs, gpu: &GpuOptions) -> Result<ExitCode> {
     let terminal = Terminal {
         progress,
         interrupted,
+        lines: Mutex::new(Vec::new()),
     };
     let outcome = run_suite(&options, gpu, &terminal);
     terminal.progress.finish_and_clear();
+    terminal.print_lines();
     match outcome? {
         Outcome::Interrupted {
             done,

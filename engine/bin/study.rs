@@ -68,10 +68,20 @@ fn environments(args: &StudyArgs) -> Result<Vec<StudyEnvironment>> {
         );
     }
     if envs.is_empty() {
-        let data = std::env::var_os("AMBIT_TEST_DATA")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| PathBuf::from("../shared/data"));
+        let (data, how) = environments::data_dir();
         envs = environments::probes(&data)?;
+        if envs.is_empty() {
+            eprintln!(
+                "note: no Probulator probes in {} ({how}): studying the procedural environments only",
+                data.join("probulator/probes").display()
+            );
+        } else {
+            eprintln!(
+                "note: {} from {} ({how})",
+                ambit::cli::plural(envs.len(), "probe"),
+                data.join("probulator/probes").display()
+            );
+        }
         let procedural = environments::procedural();
         if args.quick {
             // One real probe (else the soft sky) and the sun: the hardest case.

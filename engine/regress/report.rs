@@ -60,7 +60,8 @@ pub struct Run {
 }
 
 impl Run {
-    /// Sorts `scenes` (errors, failures, passes; by name) and counts them.
+    /// Sorts `scenes` by name (the order of the JSON and the JUnit XML, run after run) and
+    /// counts them.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         suite: PathBuf,
@@ -72,7 +73,7 @@ impl Run {
         seconds: f64,
         mut scenes: Vec<SceneResult>,
     ) -> Run {
-        scenes.sort_by(|a, b| (a.status, &a.name).cmp(&(b.status, &b.name)));
+        scenes.sort_by(|a, b| a.name.cmp(&b.name));
         Run {
             summary: Summary::of(&scenes),
             suite,
@@ -237,7 +238,10 @@ pub fn html(run: &Run) -> String {
         h.push_str("<th>CPU reference</th><th>vs reference</th>");
     }
     h.push_str("</tr></thead>\n<tbody>\n");
-    for r in &run.scenes {
+    // Failures first: errors, failures, passes, each by name.
+    let mut rows: Vec<&SceneResult> = run.scenes.iter().collect();
+    rows.sort_by(|a, b| (a.status, &a.name).cmp(&(b.status, &b.name)));
+    for r in rows {
         let class = match r.status {
             Status::Pass => "pass",
             Status::Fail => "fail",

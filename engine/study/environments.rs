@@ -77,6 +77,20 @@ pub fn procedural() -> Vec<StudyEnvironment> {
     ]
 }
 
+/// Where the shared data (the Probulator probes) is looked for: `AMBIT_TEST_DATA` when set,
+/// else `shared/data` beside the project the library was built from (its
+/// `CARGO_MANIFEST_DIR/../shared/data`), never the working directory. Returns the folder and
+/// how it was chosen, for the command to say.
+pub fn data_dir() -> (PathBuf, &'static str) {
+    match std::env::var_os("AMBIT_TEST_DATA").filter(|v| !v.is_empty()) {
+        Some(d) => (PathBuf::from(d), "AMBIT_TEST_DATA"),
+        None => (
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"),
+            "the project's shared data (set AMBIT_TEST_DATA to use another folder)",
+        ),
+    }
+}
+
 /// The Probulator probes under `data_dir/probulator/probes/` (sorted by name), if any.
 pub fn probes(data_dir: &Path) -> Result<Vec<StudyEnvironment>, EnvironmentError> {
     let dir = data_dir.join("probulator/probes");

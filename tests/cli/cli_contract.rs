@@ -557,3 +557,70 @@ fn every_fit_prints_a_block_that_pastes_into_a_scene_and_renders() {
     }
     assert!(chosen.len() >= 6, "{chosen:?}");
 }
+
+/// Class 7: `regress` prints its scenes sorted by name, and its JSON and JUnit list them
+/// sorted by name, whatever order the threads finish in; the study's data folder does not
+/// depend on the working directory.
+#[test]
+fn output_order_is_by_name_and_defaults_do_not_follow_the_working_directory() {
+    let d = temp_dir("order");
+    let suite = d.join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    for name in ["zeta", "alpha", "mid", "beta"] {
+        std::fs::write(suite.join(format!("{name}.toml")), scene_text("")).unwrap();
+    }
+    let o = run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .args(["--update", "--jobs", "2"]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = run(ambit()
+        .arg("regress")
+        .arg(&suite)
+        .args(["--jobs", "2", "--json"])
+        .arg(d.join("m.json"))
+        .arg("--junit")
+        .arg(d.join("j.xml")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let sorted = ["alpha", "beta", "mid", "zeta"];
+    let stdout = text(&o.stdout);
+    let printed: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("PASS"))
+        .map(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .unwrap_or(l)
+                .trim_end_matches(':')
+        })
+        .collect();
+    assert_eq!(printed, sorted, "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("m.json")).unwrap()).unwrap();
+    let names: Vec<&str> = v["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, sorted);
+    let junit = std::fs::read_to_string(d.join("j.xml")).unwrap();
+    let at: Vec<usize> = sorted
+        .iter()
+        .map(|n| junit.find(&format!("name=\"{n}\"")).unwrap())
+        .collect();
+    assert!(at.windows(2).all(|w| w[0] < w[1]), "{junit}");
+
+    // The study's data folder: AMBIT_TEST_DATA, else beside the project, never the cwd.
+    let (dir, how) = ambit::study::environments::data_dir();
+    match std::env::var_os("AMBIT_TEST_DATA").filter(|v| !v.is_empty()) {
+        Some(v) => assert_eq!((dir, how), (PathBuf::from(v), "AMBIT_TEST_DATA")),
+        None => {
+            assert!(dir.is_absolute(), "{}", dir.display());
+            assert_eq!(
+                dir,
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data")
+            );
+        }
+    }
+}

@@ -222,8 +222,9 @@ fn missing_goldens_fail_and_update_writes_only_what_changed() {
     assert_eq!(o.status.code(), Some(1));
     let v = json(&out.join("r.json"));
     assert_eq!(summary(&v), (4, 3, 1, 0));
-    assert_eq!(v["scenes"][0]["name"], "s02");
-    assert_eq!(v["scenes"][0]["status"], "fail");
+    // Sorted by name: s00, s01, s02, s03.
+    assert_eq!(v["scenes"][2]["name"], "s02");
+    assert_eq!(v["scenes"][2]["status"], "fail");
     let o = run(ambit().arg("regress").arg(&suite).arg("--update"));
     let stdout = text(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{stdout}");
@@ -482,20 +483,30 @@ fn sigint_during_update_leaves_every_file_whole() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let after = snapshot(&full);
 
+    // A report folder from an earlier run: an interrupted run leaves it as it was.
+    let report = temp_dir("sigint-report");
+    std::fs::write(report.join("index.html"), b"earlier").unwrap();
     let mut child = ambit()
         .arg("regress")
         .arg(&suite)
-        .args(["--update", "--jobs", "2"])
+        .args(["--update", "--jobs", "2", "--report"])
+        .arg(&report)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-    // Wait for the first golden written, then interrupt.
-    for line in lines.by_ref() {
-        if line.unwrap().contains("golden updated") {
-            break;
-        }
+    let lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    // Wait for the first golden written (the scene lines come at the end, sorted by name),
+    // then interrupt.
+    let start = std::time::Instant::now();
+    let changed = || {
+        before
+            .iter()
+            .any(|(name, bytes)| std::fs::read(suite.join(name)).is_ok_and(|b| b != *bytes))
+    };
+    while !changed() {
+        assert!(start.elapsed().as_secs() < 120, "no golden written");
+        std::thread::sleep(std::time::Duration::from_millis(10));
     }
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
