@@ -16,6 +16,7 @@ use ambit::lighting::Environment;
 #[cfg(feature = "study")]
 use ambit::render::probe::AmbientProbe;
 use ambit::render::probe_env::{self, ProbeSubject};
+use ambit::scene::AmbientDesc;
 use ambit::vk::{Gpu, GpuOptions};
 
 use crate::args::{EnvArgs, FitModel, ProbeModel, ResolutionArgs};
@@ -30,8 +31,9 @@ pub enum AmbientCommand {
         /// The model to fit.
         #[arg(long, value_enum)]
         model: FitModel,
-        /// Budget of `--model auto`: largest relative RMSE against the exact E/π.
-        #[arg(long)]
+        /// Budget of `--model auto`: largest relative RMSE against the exact E/π (> 0, as the
+        /// scene file's `max_error`).
+        #[arg(long, allow_negative_numbers = true)]
         max_error: Option<f64>,
         /// `--model auto`: rank candidates by the frame times measured in this study.json
         /// (else by static cost).
@@ -228,6 +230,9 @@ fn ambient_fit_auto(
     let Some(max_error) = max_error else {
         bail!("--model auto needs --max-error E (largest relative RMSE, e.g. 0.05)");
     };
+    if !(max_error.is_finite() && max_error > 0.0) {
+        bail!("--max-error {max_error}: must be a positive number, as the scene file's max_error");
+    }
     let costs = match costs {
         Some(path) => CostTable::load(path)?,
         None => CostTable::Static,
@@ -390,7 +395,23 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
     let bar = progress();
     bar.set_message("loading");
     let subject = match (desc, req.fit) {
-        (Some(desc), _) => ProbeSubject::of_ambient(desc.resolve()?.ambient),
+        (Some(desc), _) => {
+            // A model fitted to an environment (sh9, auto, ...): --exact and --error compare
+            // with that environment, as for a cubemap scene.
+            let fitted_to = match &desc.ambient {
+                AmbientDesc::Fitted { environment, .. } | AmbientDesc::Auto { environment, .. } => {
+                    Some(desc.base_dir.join(environment))
+                }
+                _ => None,
+            };
+            let mut subject = ProbeSubject::of_ambient(desc.resolve()?.ambient);
+            if let (None, Some(path), true) =
+                (&subject.environment, fitted_to, req.exact || req.error)
+            {
+                subject.environment = Some(Arc::new(load_environment(&path)?));
+            }
+            subject
+        }
         (None, Some((env_path, kind))) => ProbeSubject::fitted(
             Arc::new(load_environment(env_path)?),
             kind,

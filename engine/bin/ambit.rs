@@ -101,15 +101,16 @@ struct CompareArgs {
     /// Write a difference heat-map PNG.
     #[arg(long)]
     diff: Option<PathBuf>,
-    /// Largest allowed per-channel error in 8-bit sRGB steps (default 2).
-    #[arg(long, default_value_t = 2.0)]
-    tolerance: f32,
-    /// Allowed fraction of pixels over the tolerance (default 0).
-    #[arg(long, default_value_t = 0.0)]
-    max_fraction: f32,
-    /// Smallest allowed PSNR in dB (default 45).
-    #[arg(long, default_value_t = 45.0)]
-    min_psnr: f32,
+    /// Largest allowed per-channel error in 8-bit sRGB steps, 0 to 255 as in suite.toml
+    /// (default 2).
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    tolerance: f64,
+    /// Allowed fraction of pixels over the tolerance, 0 to 1 (default 0).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    max_fraction: f64,
+    /// Smallest allowed PSNR in dB, 0 to 1000 (default 45).
+    #[arg(long, default_value_t = 45.0, allow_negative_numbers = true)]
+    min_psnr: f64,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -161,7 +162,7 @@ fn one_line(e: &anyhow::Error) -> String {
 }
 
 fn run(cli: &Cli) -> Result<ExitCode> {
-    let gpu = cli.gpu.options();
+    let gpu = cli.gpu.options()?;
     match &cli.command {
         Command::Info => info(&gpu),
         Command::Regress(args) => Ok(regress::run(args, &gpu)),
@@ -230,14 +231,19 @@ fn compare(args: &CompareArgs) -> Result<ExitCode> {
         .input("B", &args.expected)
         .output_opt("--diff", diff)
         .check()?;
+    // The same rules as the keys of suite.toml.
+    let check = |flag: &str, key: &str, v: f64| {
+        ambit::regress::suite::Policy::check_value(key, v)
+            .map_err(|reason| anyhow::anyhow!("{flag} {v}: {reason}, as suite.toml's {key}"))
+    };
+    let policy = ambit::regress::suite::Policy {
+        tolerance: check("--tolerance", "tolerance", args.tolerance)?,
+        max_fraction: check("--max-fraction", "max_fraction", args.max_fraction)?,
+        min_psnr: check("--min-psnr", "min_psnr", args.min_psnr)?,
+    }
+    .tolerance();
     let a = Frame::load(&args.actual)?;
     let b = Frame::load(&args.expected)?;
-    let policy = ambit::compare::Tolerance {
-        max_channel_error: args.tolerance / 255.0,
-        max_fraction_over: args.max_fraction,
-        min_psnr_db: args.min_psnr,
-        ..Default::default()
-    };
     let report = ambit::compare::compare(&a, &b, &policy, None)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

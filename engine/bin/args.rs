@@ -20,7 +20,8 @@ pub enum Validation {
     Off,
     /// Enable it when installed.
     Auto,
-    /// Fail when it is not installed.
+    /// Fail when it is not installed (`on` and `1` are accepted too).
+    #[value(alias = "on", alias = "1")]
     Require,
 }
 
@@ -37,9 +38,24 @@ pub struct GpuArgs {
 
 impl GpuArgs {
     /// The environment's options (AMBIT_VALIDATION, AMBIT_DEVICE), overridden by the flags.
-    pub fn options(&self) -> GpuOptions {
+    /// `AMBIT_VALIDATION` is read as the same closed set as `--validation` (empty: unset); any
+    /// other value is an error, not a silent `off`.
+    pub fn options(&self) -> anyhow::Result<GpuOptions> {
         let mut options = GpuOptions::from_env();
-        if let Some(v) = self.validation {
+        let from_env = match std::env::var("AMBIT_VALIDATION") {
+            Ok(v) if !v.is_empty() => Some(Validation::from_str(&v, false).map_err(|_| {
+                let names: Vec<String> = Validation::value_variants()
+                    .iter()
+                    .filter_map(|v| v.to_possible_value().map(|p| p.get_name().to_string()))
+                    .collect();
+                anyhow::anyhow!(
+                    "AMBIT_VALIDATION={v}: expected {} (or unset)",
+                    one_of(&names)
+                )
+            })?),
+            _ => None,
+        };
+        if let Some(v) = self.validation.or(from_env) {
             options.validation = match v {
                 Validation::Off => ValidationMode::Disable,
                 Validation::Auto => ValidationMode::Auto,
@@ -49,7 +65,7 @@ impl GpuArgs {
         if let Some(d) = &self.device {
             options.device_name = Some(d.clone());
         }
-        options
+        Ok(options)
     }
 }
 
@@ -348,7 +364,7 @@ mod tests {
             ShaderSelection::from(p.render_variant.unwrap()),
             ShaderSelection::Specialized
         );
-        assert_eq!(p.gpu.options().validation, ValidationMode::Require);
+        assert_eq!(p.gpu.options().unwrap().validation, ValidationMode::Require);
         assert_eq!(p.model.unwrap().kind(), Some(AmbientKind::SixDirection));
         assert_eq!(
             PngCompression::from(p.png.png_compression),

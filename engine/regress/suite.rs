@@ -69,6 +69,30 @@ impl Default for Policy {
 }
 
 impl Policy {
+    /// The accepted range of each policy key: one rule for `suite.toml` and for the flags of
+    /// `ambit compare` (`--tolerance`, `--max-fraction`, `--min-psnr`).
+    pub const RANGES: [(&'static str, f64, f64); 3] = [
+        ("tolerance", 0.0, 255.0),
+        ("max_fraction", 0.0, 1.0),
+        ("min_psnr", 0.0, 1000.0),
+    ];
+
+    /// Checks one value of policy key `key` ([`Policy::RANGES`]): finite and in range.
+    pub fn check_value(key: &str, v: f64) -> Result<f32, String> {
+        let (_, lo, hi) = Self::RANGES
+            .iter()
+            .find(|(k, _, _)| *k == key)
+            .copied()
+            .unwrap_or((key, f64::NEG_INFINITY, f64::INFINITY));
+        if !v.is_finite() {
+            Err(format!("must be finite (got {v})"))
+        } else if v < lo || v > hi {
+            Err(format!("must be in {lo}..={hi} (got {v})"))
+        } else {
+            Ok(v as f32)
+        }
+    }
+
     /// The policy as the comparison's [`Tolerance`].
     pub fn tolerance(&self) -> Tolerance {
         Tolerance {
@@ -262,17 +286,10 @@ struct Checked {
 
 fn check_settings(file: &Path, at: &str, s: &Settings) -> Result<Checked, SceneError> {
     let err = |field: &str, reason: String| SceneError::new(file, format!("{at}{field}"), reason);
-    let number =
-        |field: &str, v: Option<f64>, lo: f64, hi: f64| -> Result<Option<f32>, SceneError> {
-            match v {
-                None => Ok(None),
-                Some(v) if !v.is_finite() => Err(err(field, format!("must be finite (got {v})"))),
-                Some(v) if v < lo || v > hi => {
-                    Err(err(field, format!("must be in {lo}..={hi} (got {v})")))
-                }
-                Some(v) => Ok(Some(v as f32)),
-            }
-        };
+    let number = |field: &str, v: Option<f64>| -> Result<Option<f32>, SceneError> {
+        v.map(|v| Policy::check_value(field, v).map_err(|reason| err(field, reason)))
+            .transpose()
+    };
     let size = |field: &str, v: Option<i64>| -> Result<Option<u32>, SceneError> {
         match v {
             None => Ok(None),
@@ -303,9 +320,9 @@ fn check_settings(file: &Path, at: &str, s: &Settings) -> Result<Checked, SceneE
         }
     };
     Ok(Checked {
-        tolerance: number("tolerance", s.tolerance, 0.0, 255.0)?,
-        max_fraction: number("max_fraction", s.max_fraction, 0.0, 1.0)?,
-        min_psnr: number("min_psnr", s.min_psnr, 0.0, 1000.0)?,
+        tolerance: number("tolerance", s.tolerance)?,
+        max_fraction: number("max_fraction", s.max_fraction)?,
+        min_psnr: number("min_psnr", s.min_psnr)?,
         width: size("width", s.width)?,
         height: size("height", s.height)?,
         exr,

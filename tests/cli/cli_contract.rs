@@ -624,3 +624,201 @@ fn output_order_is_by_name_and_defaults_do_not_follow_the_working_directory() {
         }
     }
 }
+
+/// The flags of each subcommand in `--help` (long names), globals and help left out.
+fn help_flags(sub: &[&str]) -> BTreeSet<String> {
+    let o = run(ambit().args(sub).arg("--help"));
+    assert!(o.status.success(), "{sub:?}");
+    flags_in(&text(&o.stdout))
+        .into_iter()
+        .filter(|f| !["--help", "--version", "--validation", "--device"].contains(&f.as_str()))
+        .collect()
+}
+
+fn flags_in(s: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for (i, _) in s.match_indices("--") {
+        let name: String = s[i + 2..]
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '-')
+            .collect();
+        if name.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
+            out.insert(format!("--{name}"));
+        }
+    }
+    out
+}
+
+/// Class 8: one argument contract. The README's synopsis lists every subcommand with exactly
+/// the flags of its `--help`; flags follow the rules of their file keys (ranges, negatives);
+/// `AMBIT_VALIDATION` is a closed set; `--format`'s help agrees with `--explain`; `probe
+/// --exact` works for a scene whose SH9 model has an environment.
+#[test]
+fn one_argument_contract() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let block = readme
+        .split("## Command line\n\n```\n")
+        .nth(1)
+        .and_then(|r| r.split("```").next())
+        .expect("the README's synopsis block");
+    // Synopsis entries: a line starting with `ambit SUB` and its continuation lines.
+    let mut synopsis: Vec<(String, String)> = Vec::new();
+    for line in block.lines() {
+        if let Some(rest) = line.strip_prefix("ambit ") {
+            let words: Vec<&str> = rest.split_whitespace().collect();
+            let mut name = words[0].to_string();
+            if name == "ambient" {
+                name = format!("ambient {}", words[1]);
+            }
+            synopsis.push((name, line.to_string()));
+        } else if let Some(last) = synopsis.last_mut() {
+            last.1.push_str(line);
+        }
+    }
+    let mut readme_flags: std::collections::BTreeMap<String, BTreeSet<String>> = Default::default();
+    for (name, text) in &synopsis {
+        readme_flags
+            .entry(name.clone())
+            .or_default()
+            .extend(flags_in(text));
+    }
+    // Every subcommand of the binary is in the synopsis, with the same flags.
+    let top = text(&run(ambit().arg("--help")).stdout);
+    let mut subs: Vec<String> = Vec::new();
+    for section in [
+        top.as_str(),
+        &text(&run(ambit().args(["ambient", "--help"])).stdout),
+    ] {
+        let commands = section
+            .split("Commands:")
+            .nth(1)
+            .unwrap()
+            .split("\n\n")
+            .next()
+            .unwrap();
+        for l in commands.lines() {
+            let w = l.split_whitespace().next().unwrap_or("");
+            if !w.is_empty() && w != "help" {
+                subs.push(w.to_string());
+            }
+        }
+    }
+    let subs: Vec<String> = subs
+        .into_iter()
+        .filter(|s| s != "ambient")
+        .map(|s| {
+            if ["fit", "probe", "strips"].contains(&s.as_str()) {
+                format!("ambient {s}")
+            } else {
+                s
+            }
+        })
+        .collect();
+    for sub in &subs {
+        let args: Vec<&str> = sub.split(' ').collect();
+        let Some(listed) = readme_flags.get(sub) else {
+            panic!("`ambit {sub}` is missing from the README's synopsis");
+        };
+        assert_eq!(
+            listed,
+            &help_flags(&args),
+            "README synopsis of `ambit {sub}` vs its --help"
+        );
+    }
+    assert_eq!(
+        readme_flags.len(),
+        subs.len(),
+        "{:?} vs {subs:?}",
+        readme_flags.keys()
+    );
+
+    // Ranges and negatives: the rules of suite.toml's keys, one message.
+    let d = temp_dir("args");
+    let a = d.join("a.png");
+    Frame::filled(4, 4, Vec4::new(0.5, 0.5, 0.5, 1.0))
+        .save_png(&a)
+        .unwrap();
+    for (flag, v, key) in [
+        ("--tolerance", "300", "tolerance"),
+        ("--tolerance", "-1", "tolerance"),
+        ("--max-fraction", "2", "max_fraction"),
+        ("--min-psnr", "-5", "min_psnr"),
+    ] {
+        let o = run(ambit().arg("compare").arg(&a).arg(&a).args([flag, v]));
+        assert_could_not_answer(
+            &o,
+            &[flag, "must be in 0..=", &format!("suite.toml's {key}")],
+        );
+    }
+    std::fs::write(d.join("suite.toml"), "[defaults]\ntolerance = 300\n").unwrap();
+    let o = run(ambit().arg("regress").arg(d.join("suite.toml")));
+    assert_could_not_answer(&o, &["tolerance", "must be in 0..=255 (got 300)"]);
+    let env = d.join("env.exr");
+    write_sky_ground(&env);
+    let o = run(ambit()
+        .args([
+            "ambient",
+            "fit",
+            "--model",
+            "auto",
+            "--max-error",
+            "-0.1",
+            "--env",
+        ])
+        .arg(&env));
+    assert_could_not_answer(&o, &["--max-error -0.1", "positive"]);
+    // AMBIT_VALIDATION: a closed set.
+    let o = run(ambit().env("AMBIT_VALIDATION", "bogus").arg("info"));
+    assert_could_not_answer(
+        &o,
+        &["AMBIT_VALIDATION=bogus", "expected off, auto or require"],
+    );
+    // --format: the help and --explain agree that a PNG alone renders to rgba16f.
+    let help = text(&run(ambit().args(["render", "--help"])).stdout);
+    assert!(help.contains("rgba16f for a PNG alone"), "{help}");
+    let o = run(ambit()
+        .args([
+            "render",
+            "--explain",
+            "--width",
+            "16",
+            "--height",
+            "8",
+            "--out",
+        ])
+        .arg(d.join("f.png")));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let explain = text(&o.stdout);
+    assert!(
+        explain.contains("rgba16f") && !explain.contains("rgba8"),
+        "{explain}"
+    );
+    // probe --exact: an SH9 scene with an environment, as a cubemap scene; the same image
+    // as --env.
+    let scene = d.join("sh9.toml");
+    std::fs::write(
+        &scene,
+        scene_text("[ambient]\nmodel = \"sh9\"\nenvironment = \"env.exr\"\n"),
+    )
+    .unwrap();
+    let (p1, p2) = (d.join("p1.exr"), d.join("p2.exr"));
+    let o = run(ambit()
+        .args(["ambient", "probe", "--exact", "--width", "16", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&p1));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = run(ambit()
+        .args([
+            "ambient", "probe", "--exact", "--width", "16", "--model", "sh9", "--env",
+        ])
+        .arg(&env)
+        .arg("--out")
+        .arg(&p2));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(
+        Frame::load(&p1).unwrap().pixels,
+        Frame::load(&p2).unwrap().pixels
+    );
+}
