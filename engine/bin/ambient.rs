@@ -393,7 +393,7 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
     }
     req.resolution.check()?;
     let bar = progress();
-    bar.set_message("loading");
+    bar.set_message("loading and fitting");
     let subject = match (desc, req.fit) {
         (Some(desc), _) => {
             // A model fitted to an environment (sh9, auto, ...): --exact and --error compare
@@ -419,7 +419,11 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
         )?,
         _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
     };
-    bar.set_message("probing");
+    bar.set_message(if req.exact || req.error {
+        "probing: the exact E/π over every sample"
+    } else {
+        "probing: rendering l_A on the GPU"
+    });
     let exact = if req.exact || req.error {
         let Some(env) = &subject.environment else {
             bail!("--exact/--error need an environment (--env, or a scene whose ambient has one)");

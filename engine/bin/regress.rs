@@ -156,7 +156,9 @@ fn run_and_print(args: &RegressArgs, gpu: &GpuOptions) -> Result<ExitCode> {
             goldens_written,
         } => {
             eprintln!(
-                "interrupted after {done} of {total} scenes: {goldens_written} goldens written in full, the rest of the suite is as it was; no report written"
+                "interrupted after {done} of {}: {} written in full, the rest of the suite is as it was; no report written",
+                ambit::cli::plural(total, "scene"),
+                ambit::cli::plural(goldens_written, "golden")
             );
             Ok(ExitCode::from(INTERRUPTED))
         }
@@ -186,8 +188,12 @@ fn print_finished(args: &RegressArgs, run: &Run) -> ExitCode {
         }
     }
     println!(
-        "{} scenes: {} passed, {} failed, {} errors in {:.1} s",
-        s.total, s.passed, s.failed, s.errors, run.seconds
+        "{}: {} passed, {} failed, {} in {:.1} s",
+        ambit::cli::plural(s.total, "scene"),
+        s.passed,
+        s.failed,
+        ambit::cli::plural(s.errors, "error"),
+        run.seconds
     );
     if let Some(dir) = &args.report {
         println!("report: {}", dir.join("index.html").display());

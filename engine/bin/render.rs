@@ -87,7 +87,17 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
     let png = PngCompression::from(args.png.png_compression);
     let frame_options = frame_options(args)?;
     let bar = crate::progress();
-    bar.set_message("loading the scene");
+    bar.set_message(match &desc {
+        Some(d)
+            if matches!(
+                d.ambient,
+                ambit::scene::AmbientDesc::Fitted { .. } | ambit::scene::AmbientDesc::Auto { .. }
+            ) =>
+        {
+            "loading the scene and fitting its ambient model"
+        }
+        _ => "loading the scene",
+    });
     let t = phase("load scene");
     let mut scene = crate::load_scene(desc)?;
     t.end();
@@ -150,9 +160,16 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
             );
         }
         let t = Instant::now();
-        bar.set_message("rendering on the GPU");
         let p = phase("render on GPU");
         let mut renderer = Renderer::new(&gpu)?;
+        bar.set_message(match scene.ambient {
+            ambit::scene::Ambient::FilteredCubemap { .. } => {
+                "preparing the scene: uploads, pipelines, filtering the irradiance cube"
+            }
+            _ => "preparing the scene: uploads, pipelines",
+        });
+        renderer.prepare(&scene)?;
+        bar.set_message("rendering on the GPU");
         renderer.render_with(&scene, &frame_options)?;
         p.end();
         log::info!(

@@ -170,12 +170,46 @@ pub fn run_suite(
             filter: options.filter.clone().unwrap_or_default(),
         });
     }
-    if let Some(dir) = &options.report {
-        std::fs::create_dir_all(dir.join("images")).map_err(|e| RunError::ReportFolder {
-            dir: dir.clone(),
-            cause: e.to_string(),
-        })?;
+    // The report's images go to a hidden staging folder inside DIR, which replaces
+    // DIR/images only once the run has finished: an interrupted run leaves DIR as it was.
+    let staging = match &options.report {
+        Some(dir) => {
+            let staging = dir.join(format!(".ambit-report-{}", std::process::id()));
+            std::fs::create_dir_all(staging.join("images")).map_err(|e| {
+                RunError::ReportFolder {
+                    dir: dir.clone(),
+                    cause: e.to_string(),
+                }
+            })?;
+            Some(staging)
+        }
+        None => None,
+    };
+    let outcome = run_staged(
+        options,
+        gpu,
+        observer,
+        &suite,
+        &entries,
+        staging.as_deref(),
+        start,
+    );
+    if let Some(s) = &staging {
+        let _ = std::fs::remove_dir_all(s);
     }
+    outcome
+}
+
+/// [`run_suite`] once the suite is loaded and the report's staging folder made.
+fn run_staged(
+    options: &RunOptions,
+    gpu: &GpuOptions,
+    observer: &dyn Observer,
+    suite: &Suite,
+    entries: &[&Entry],
+    staging: Option<&Path>,
+    start: Instant,
+) -> Result<Outcome, RunError> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = options.jobs.unwrap_or(cores).min(entries.len().max(1));
     let gpu = Gpu::new(gpu)?;
@@ -184,14 +218,14 @@ pub fn run_suite(
     let mut renderer = Renderer::new(&gpu)?;
     observer.started(entries.len());
     let judging = Judging {
-        suite: &suite,
-        entries: &entries,
+        suite,
+        entries,
         update: options.update,
         reference: options.reference.then(|| ReferenceOptions {
             threads: (cores / jobs).max(1),
             ..ReferenceOptions::default()
         }),
-        report_dir: options.report.as_deref(),
+        report_dir: staging,
         observer,
     };
     let results = render_all(&judging, &mut renderer, limit, jobs);
@@ -212,7 +246,18 @@ pub fn run_suite(
         start.elapsed().as_secs_f64(),
         results,
     );
-    if let Some(dir) = &options.report {
+    if let (Some(dir), Some(staging)) = (&options.report, staging) {
+        let images = dir.join("images");
+        let moved = std::fs::remove_dir_all(&images)
+            .or_else(|e| match e.kind() {
+                std::io::ErrorKind::NotFound => Ok(()),
+                _ => Err(e),
+            })
+            .and_then(|()| std::fs::rename(staging.join("images"), &images));
+        moved.map_err(|e| WriteError {
+            path: images,
+            cause: e.to_string(),
+        })?;
         report::write_html(dir, &run)?;
     }
     if let Some(path) = &options.junit {
@@ -391,6 +436,10 @@ fn render_all(
                 let next = rx.lock().unwrap_or_else(|p| p.into_inner()).recv();
                 let Ok(work) = next else { break };
                 let result = judging.judge(work);
+                if observer.stop_requested() && result.update.is_none() {
+                    // Cut short by the stop (its golden or images not written): not done.
+                    continue;
+                }
                 observer.finished(&result);
                 if tx.send(result).is_err() {
                     break;

@@ -12,6 +12,11 @@ use super::{validate, SceneDesc, SceneError};
 pub fn read_scene(path: &Path) -> Result<SceneDesc, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => SceneError::file_level(path, "file not found"),
+        std::io::ErrorKind::InvalidData => SceneError::file_level(
+            path,
+            "not a scene file: it is not text (a scene file is TOML, see samples/scenes/; an \
+             environment image goes in a scene's [ambient] environment or `ambit ambient --env`)",
+        ),
         _ => SceneError::file_level(path, format!("cannot read: {e}")),
     })?;
     let base_dir = path.parent().unwrap_or(Path::new(""));
@@ -26,7 +31,17 @@ pub fn parse_scene(
     path_for_messages: &Path,
     base_dir: &Path,
 ) -> Result<SceneDesc, SceneError> {
-    let spec: SceneSpec = deserialize_toml(text, path_for_messages)?;
+    let spec: SceneSpec = deserialize_toml(text, path_for_messages).map_err(|e| {
+        if is_suite_file(text) {
+            SceneError::file_level(
+                path_for_messages,
+                "is a regression suite file ([defaults], [[scenes]]), not a scene: run it with \
+                 `ambit regress FILE`",
+            )
+        } else {
+            e
+        }
+    })?;
     validate::scene_desc(&spec, path_for_messages, base_dir)
 }
 
@@ -61,6 +76,18 @@ pub(crate) fn deserialize_toml<T: serde::de::DeserializeOwned>(
             None => err,
         }
     })
+}
+
+/// Whether `text` is a TOML table whose top level has a suite file's keys and no scene key.
+fn is_suite_file(text: &str) -> bool {
+    let Ok(table) = text.parse::<toml::Table>() else {
+        return false;
+    };
+    let suite = table.contains_key("scenes") || table.contains_key("defaults");
+    let scene = ["output", "camera", "objects", "lights", "ambient"]
+        .iter()
+        .any(|k| table.contains_key(*k));
+    suite && !scene
 }
 
 /// 1-based line and column (in characters) of byte `offset` of `text`.

@@ -316,6 +316,12 @@ fn every_output_flag_creates_its_folders() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    // The singular: one scene, no errors.
+    assert!(
+        text(&o.stdout).contains("1 scene: 1 passed, 0 failed, 0 errors"),
+        "{}",
+        text(&o.stdout)
+    );
 }
 
 /// Runs `c` with stdout (and, when `close_stderr`, stderr) a pipe whose reader has gone.
@@ -821,4 +827,36 @@ fn one_argument_contract() {
         Frame::load(&p1).unwrap().pixels,
         Frame::load(&p2).unwrap().pixels
     );
+}
+
+/// Class 9: messages that name the cause and the fix.
+#[test]
+fn messages_name_the_cause_and_the_fix() {
+    let d = temp_dir("messages");
+    // An image given as a scene.
+    let hdr = d.join("sky.hdr");
+    std::fs::write(&hdr, [0x23u8, 0x3f, 0xff, 0xfe, 0x00, 0x80, 0xc3]).unwrap();
+    let o = run(ambit()
+        .arg("render")
+        .arg(&hdr)
+        .arg("--out")
+        .arg(d.join("f.png")));
+    assert_could_not_answer(&o, &["sky.hdr", "not a scene file", "TOML"]);
+    // A suite file given to render.
+    let suite = d.join("suite.toml");
+    std::fs::write(
+        &suite,
+        "[defaults]\nwidth = 16\n[[scenes]]\nfile = \"a.toml\"\n",
+    )
+    .unwrap();
+    let o = run(ambit()
+        .arg("render")
+        .arg(&suite)
+        .arg("--out")
+        .arg(d.join("f.png")));
+    assert_could_not_answer(
+        &o,
+        &["suite.toml", "regression suite file", "ambit regress"],
+    );
+    assert!(!d.join("f.png").exists());
 }

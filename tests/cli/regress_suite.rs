@@ -527,6 +527,24 @@ fn sigint_during_update_leaves_every_file_whole() {
         "not interrupted mid-run: {err}\n{rest:?}"
     );
     assert!(err.contains("interrupted after"), "{err}");
+    // Only scenes done in full are reported: none cut short reads as a failure.
+    assert!(!rest.is_empty(), "{rest:?}");
+    for line in &rest {
+        assert!(line.contains("golden updated"), "{line}");
+    }
+    let mut sorted = rest.clone();
+    sorted.sort();
+    assert_eq!(rest, sorted, "scene lines sorted by name");
+    // No images/ half state: the report folder is exactly as it was.
+    let report_files: Vec<String> = std::fs::read_dir(&report)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(report_files, ["index.html"]);
+    assert_eq!(
+        std::fs::read(report.join("index.html")).unwrap(),
+        b"earlier"
+    );
 
     no_temp_files(&suite);
     let now = snapshot(&suite);
