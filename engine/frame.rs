@@ -237,7 +237,11 @@ mod tests {
         let blocked = dir.join("blocker/folder/x.png");
         assert!(matches!(f.save(&blocked), Err(FrameError::Write { .. })));
         assert!(!blocked.exists());
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "nothing left beside it");
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "nothing left beside it"
+        );
     }
 
     #[test]

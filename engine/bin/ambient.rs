@@ -65,7 +65,7 @@ pub enum AmbientCommand {
         #[arg(long)]
         out: PathBuf,
         /// Strip width; each strip is half as high.
-        #[arg(long, default_value_t = 256)]
+        #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = crate::args::whole_u32)]
         width: u32,
         #[command(flatten)]
         resolution: ResolutionArgs,
@@ -84,7 +84,7 @@ pub enum AmbientCommand {
         #[arg(long)]
         out: PathBuf,
         /// Image width; the height is half of it.
-        #[arg(long, default_value_t = 256)]
+        #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = crate::args::whole_u32)]
         width: u32,
         #[command(flatten)]
         resolution: ResolutionArgs,

@@ -214,10 +214,10 @@ impl From<ProbeModel> for AmbientKind {
 #[derive(Args, Clone, Copy, Debug, Default)]
 pub struct SizeArgs {
     /// Override the scene's width in pixels.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole_u32)]
     pub width: Option<u32>,
     /// Override the scene's height in pixels.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole_u32)]
     pub height: Option<u32>,
 }
 
@@ -259,7 +259,7 @@ pub struct EnvArgs {
 #[derive(Args, Clone, Copy, Debug)]
 pub struct ResolutionArgs {
     /// Face size of the cubemap model (1 to 256).
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, allow_negative_numbers = true, value_parser = whole_u32)]
     pub resolution: u32,
 }
 
@@ -273,9 +273,35 @@ impl ResolutionArgs {
     }
 }
 
-/// A rejected value of a closed set, as every other error of the command line is: one line,
-/// `--flag VALUE: expected a, b or c`. `None` for any other parse error (clap reports those).
+/// A count or a size: a whole number, never negative. Negative numbers reach this parser
+/// (`allow_negative_numbers`) so that `--width -5` is refused by this rule in one line, not by
+/// clap's "unexpected argument '-5'".
+pub fn whole_u32(s: &str) -> Result<u32, String> {
+    s.parse()
+        .map_err(|_| format!("must be a whole number from 0 to {} (got {s})", u32::MAX))
+}
+
+/// [`whole_u32`] for counts of frames and threads.
+pub fn whole_usize(s: &str) -> Result<usize, String> {
+    s.parse()
+        .map_err(|_| format!("must be a whole number from 0 to {} (got {s})", usize::MAX))
+}
+
+/// A rejected value, as every other error of the command line is: one line, `--flag VALUE:
+/// expected a, b or c` for a closed set, `--flag VALUE: REASON` for a value its parser
+/// refused. `None` for any other parse error (clap reports those).
 pub fn rejected_value(e: &clap::Error) -> Option<String> {
+    if e.kind() == ErrorKind::ValueValidation {
+        let Some(ContextValue::String(arg)) = e.get(ContextKind::InvalidArg) else {
+            return None;
+        };
+        let Some(ContextValue::String(value)) = e.get(ContextKind::InvalidValue) else {
+            return None;
+        };
+        let reason = std::error::Error::source(e)?.to_string();
+        let flag = arg.split_whitespace().next()?;
+        return Some(format!("{flag} {value}: {reason}"));
+    }
     if e.kind() != ErrorKind::InvalidValue {
         return None;
     }
@@ -412,12 +438,26 @@ mod tests {
             "--png-compression max: expected fast, default or best"
         );
         assert_eq!(
-            rejected(&["--validation", "on"]),
-            "--validation on: expected off, auto or require"
+            rejected(&["--validation", "yes"]),
+            "--validation yes: expected off, auto or require"
         );
         assert_eq!(
             rejected(&["--model", "none"]),
             "--model none: expected constant, hemispheric, sh4, sh9, cubemap, six_direction or auto"
+        );
+        // A value its parser refused, a negative size among them.
+        #[derive(Parser)]
+        struct SizeOnly {
+            #[command(flatten)]
+            size: SizeArgs,
+        }
+        let e = SizeOnly::try_parse_from(["x", "--width", "-5"]).err().unwrap();
+        assert_eq!(
+            rejected_value(&e).unwrap(),
+            format!(
+                "--width -5: must be a whole number from 0 to {} (got -5)",
+                u32::MAX
+            )
         );
         // Other parse errors stay clap's.
         let e = parse(&["--no-such-flag"]).err().unwrap();

@@ -23,10 +23,10 @@ pub struct BenchArgs {
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
     /// Measured frames per case.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, allow_negative_numbers = true, value_parser = crate::args::whole_usize)]
     frames: usize,
     /// Warm-up frames per case (after the first, which is always discarded).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::args::whole_usize)]
     warmup: usize,
     /// Variants to measure (repeat or comma-separate).
     #[arg(long, value_enum, value_delimiter = ',',

@@ -27,7 +27,7 @@ pub struct RegressArgs {
     #[arg(long)]
     update: bool,
     /// Worker threads for loading, comparing and writing (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::args::whole_usize)]
     jobs: Option<usize>,
     /// Run only shard I of N (1-based, e.g. 2/4): scenes sorted by name, dealt round-robin.
     #[arg(long)]

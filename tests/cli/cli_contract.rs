@@ -774,6 +774,20 @@ fn one_argument_contract() {
         ])
         .arg(&env));
     assert_could_not_answer(&o, &["--max-error -0.1", "positive"]);
+    // Sizes and counts are whole numbers: a negative one is refused by that rule.
+    for args in [
+        vec!["render", "--width", "-5"],
+        vec!["bench", "x.toml", "--frames", "-1"],
+        vec!["regress", "x", "--jobs", "-2"],
+        vec![
+            "ambient", "probe", "--scene", "x.toml", "--out", "p.exr", "--width", "-8",
+        ],
+    ] {
+        let o = run(ambit().args(&args));
+        let flag = args[args.len() - 2];
+        let value = args[args.len() - 1];
+        assert_could_not_answer(&o, &[&format!("{flag} {value}: must be a whole number")]);
+    }
     // AMBIT_VALIDATION: a closed set.
     let o = run(ambit().env("AMBIT_VALIDATION", "bogus").arg("info"));
     assert_could_not_answer(
