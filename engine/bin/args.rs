@@ -451,7 +451,9 @@ mod tests {
             #[command(flatten)]
             size: SizeArgs,
         }
-        let e = SizeOnly::try_parse_from(["x", "--width", "-5"]).err().unwrap();
+        let e = SizeOnly::try_parse_from(["x", "--width", "-5"])
+            .err()
+            .unwrap();
         assert_eq!(
             rejected_value(&e).unwrap(),
             format!(

@@ -37,6 +37,8 @@ struct Entry {
     path: PathBuf,
     resolved: PathBuf,
     inode: Option<(u64, u64)>,
+    /// An existing folder (an environment given as six face images).
+    folder: bool,
 }
 
 impl Entry {
@@ -46,12 +48,18 @@ impl Entry {
             path: path.to_owned(),
             resolved: resolve(path),
             inode: inode(path),
+            folder: path.is_dir(),
         }
     }
 
     /// The same file: the same resolved path or the same inode.
     fn same(&self, other: &Entry) -> bool {
         self.resolved == other.resolved || (self.inode.is_some() && self.inode == other.inode)
+    }
+
+    /// Whether writing `self` would replace `input` or a file inside it (an input folder).
+    fn overwrites(&self, input: &Entry) -> bool {
+        self.same(input) || (input.folder && inside(&self.resolved, &input.resolved))
     }
 }
 
@@ -150,7 +158,7 @@ impl Guard {
             folder,
         };
         for (k, o) in self.outputs.iter().enumerate() {
-            if let Some(i) = self.inputs.iter().find(|i| o.same(i)) {
+            if let Some(i) = self.inputs.iter().find(|i| o.overwrites(i)) {
                 return Err(clash(o, "the input", i, false));
             }
             if let Some(s) = self
@@ -282,6 +290,15 @@ mod tests {
                 .check()
                 .is_err());
         }
+        // A file inside an input folder (six cube faces) would replace one of its faces.
+        let faces = d.join("faces");
+        std::fs::create_dir_all(&faces).unwrap();
+        let e = Guard::new()
+            .input("--env", &faces)
+            .output("--out", &faces.join("px.png"))
+            .check()
+            .unwrap_err();
+        assert_eq!(e.input_role, "--env");
         // Another file is fine, existing or not, in a folder that does not exist yet.
         let ok = Guard::new()
             .input("A", &a)
