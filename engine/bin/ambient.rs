@@ -16,6 +16,7 @@ use ambit::lighting::Environment;
 #[cfg(feature = "study")]
 use ambit::render::probe::AmbientProbe;
 use ambit::render::probe_env::{self, ProbeSubject};
+use ambit::scene::AmbientDesc;
 use ambit::vk::{Gpu, GpuOptions};
 
 use crate::args::{EnvArgs, FitModel, ProbeModel, ResolutionArgs};
@@ -30,8 +31,9 @@ pub enum AmbientCommand {
         /// The model to fit.
         #[arg(long, value_enum)]
         model: FitModel,
-        /// Budget of `--model auto`: largest relative RMSE against the exact E/π.
-        #[arg(long)]
+        /// Budget of `--model auto`: largest relative RMSE against the exact E/π (> 0, as the
+        /// scene file's `max_error`).
+        #[arg(long, allow_negative_numbers = true)]
         max_error: Option<f64>,
         /// `--model auto`: rank candidates by the frame times measured in this study.json
         /// (else by static cost).
@@ -63,7 +65,7 @@ pub enum AmbientCommand {
         #[arg(long)]
         out: PathBuf,
         /// Strip width; each strip is half as high.
-        #[arg(long, default_value_t = 256)]
+        #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = crate::args::whole_u32)]
         width: u32,
         #[command(flatten)]
         resolution: ResolutionArgs,
@@ -82,7 +84,7 @@ pub enum AmbientCommand {
         #[arg(long)]
         out: PathBuf,
         /// Image width; the height is half of it.
-        #[arg(long, default_value_t = 256)]
+        #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = crate::args::whole_u32)]
         width: u32,
         #[command(flatten)]
         resolution: ResolutionArgs,
@@ -205,18 +207,11 @@ fn ambient_fit(
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!("[ambient]");
-    println!("model = \"{}\"", kind.name());
-    if kind == AmbientKind::Cubemap {
-        println!("environment = {:?}", env.display().to_string());
-    }
-    if let serde_json::Value::Object(map) = &value {
-        for (key, v) in map {
-            if key != "error" && key != "model" {
-                println!("{key} = {v}");
-            }
-        }
-    }
+    let environment = (kind == AmbientKind::Cubemap).then_some(env);
+    print!(
+        "{}",
+        ambit::cli::ambient_block(kind.name(), &value, environment)
+    );
     let r = &result.report;
     println!(
         "# fit error vs exact E/pi on {} normals: relative RMSE {:.4}, max error {:.4}, min value {:.4}",
@@ -235,6 +230,9 @@ fn ambient_fit_auto(
     let Some(max_error) = max_error else {
         bail!("--model auto needs --max-error E (largest relative RMSE, e.g. 0.05)");
     };
+    if !(max_error.is_finite() && max_error > 0.0) {
+        bail!("--max-error {max_error}: must be a positive number, as the scene file's max_error");
+    }
     let costs = match costs {
         Some(path) => CostTable::load(path)?,
         None => CostTable::Static,
@@ -246,26 +244,27 @@ fn ambient_fit_auto(
     let choice = auto::choose(&environment, max_error, &costs)
         .map_err(|e| anyhow::anyhow!("--env {}: {e}", env.display()))?;
     bar.finish_and_clear();
+    let parameters = match choice.setting {
+        auto::Setting::Cubemap(r) => serde_json::json!({
+            "model": "cubemap",
+            "environment": env.display().to_string(),
+            "resolution": r,
+        }),
+        _ => {
+            let w = choice.winner();
+            serde_json::to_value(FitResult {
+                model: w.fitted.clone(),
+                report: FitReport {
+                    relative_rmse: w.rel_rmse,
+                    max_error: w.max_error,
+                    min_value: w.min_value,
+                },
+            })?
+        }
+    };
     if json {
         let mut value = serde_json::to_value(&choice)?;
-        value["parameters"] = match choice.setting {
-            auto::Setting::Cubemap(r) => serde_json::json!({
-                "model": "cubemap",
-                "environment": env.display().to_string(),
-                "resolution": r,
-            }),
-            _ => {
-                let w = choice.winner();
-                serde_json::to_value(FitResult {
-                    model: w.fitted.clone(),
-                    report: FitReport {
-                        relative_rmse: w.rel_rmse,
-                        max_error: w.max_error,
-                        min_value: w.min_value,
-                    },
-                })?
-            }
-        };
+        value["parameters"] = parameters;
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(ExitCode::SUCCESS);
     }
@@ -292,9 +291,11 @@ fn ambient_fit_auto(
         );
     }
     println!("# {}", choice.explain());
-    println!(
-        "chosen = \"{}\"  # setting {}",
-        choice.chosen, choice.setting
+    println!("# chosen: setting {}", choice.setting);
+    let cubemap = matches!(choice.setting, auto::Setting::Cubemap(_));
+    print!(
+        "{}",
+        ambit::cli::ambient_block(choice.chosen, &parameters, cubemap.then_some(env))
     );
     Ok(ExitCode::SUCCESS)
 }
@@ -311,6 +312,10 @@ fn ambient_strips(
     use ambit::frame::DisplayImage;
 
     check_output(out, "png", "--out")?;
+    ambit::cli::Guard::new()
+        .input("--env", env)
+        .output("--out", out)
+        .check()?;
     if !(2..=4096).contains(&width) {
         bail!("--width {width}: must be in 2..=4096");
     }
@@ -374,15 +379,38 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
         Some("png") => check_output(req.out, "png", "--out")?,
         _ => check_output(req.out, "exr", "--out")?,
     }
+    let desc = req.scene.map(ambit::scene::read_scene).transpose()?;
+    let mut guard = ambit::cli::Guard::new();
+    if let Some(d) = &desc {
+        guard = guard.scene(d);
+    }
+    if let Some((env, _)) = req.fit {
+        guard = guard.input("--env", env);
+    }
+    guard.output("--out", req.out).check()?;
     if req.width < 2 || req.width > 16384 {
         bail!("--width {}: must be in 2..=16384", req.width);
     }
     req.resolution.check()?;
     let bar = progress();
-    bar.set_message("loading");
-    let subject = match (req.scene, req.fit) {
-        (Some(path), _) => {
-            ProbeSubject::of_ambient(ambit::scene::read_scene(path)?.resolve()?.ambient)
+    bar.set_message("loading and fitting");
+    let subject = match (desc, req.fit) {
+        (Some(desc), _) => {
+            // A model fitted to an environment (sh9, auto, ...): --exact and --error compare
+            // with that environment, as for a cubemap scene.
+            let fitted_to = match &desc.ambient {
+                AmbientDesc::Fitted { environment, .. } | AmbientDesc::Auto { environment, .. } => {
+                    Some(desc.base_dir.join(environment))
+                }
+                _ => None,
+            };
+            let mut subject = ProbeSubject::of_ambient(desc.resolve()?.ambient);
+            if let (None, Some(path), true) =
+                (&subject.environment, fitted_to, req.exact || req.error)
+            {
+                subject.environment = Some(Arc::new(load_environment(&path)?));
+            }
+            subject
         }
         (None, Some((env_path, kind))) => ProbeSubject::fitted(
             Arc::new(load_environment(env_path)?),
@@ -391,7 +419,11 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
         )?,
         _ => bail!("ambient probe: give --scene SCENE, or --env FILE with --model MODEL"),
     };
-    bar.set_message("probing");
+    bar.set_message(if req.exact || req.error {
+        "probing: the exact E/π over every sample"
+    } else {
+        "probing: rendering l_A on the GPU"
+    });
     let exact = if req.exact || req.error {
         let Some(env) = &subject.environment else {
             bail!("--exact/--error need an environment (--env, or a scene whose ambient has one)");

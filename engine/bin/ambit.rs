@@ -1,6 +1,22 @@
 //! The `ambit` command line: render scenes on the GPU or with the CPU reference, compare
 //! images, fit and probe ambient models, and describe the device.
 
+// Every print of the binary goes through `ambit::cli::say`, which stops quietly when the
+// reader of stdout or stderr has gone away (`ambit info | head -1`) instead of panicking; the
+// command carries on, writes its files and exits with its own status. These shadow the
+// standard macros in every module below (textual scope), so no `println!` can slip past.
+macro_rules! println {
+    () => { ambit::cli::say::out(format_args!("\n")) };
+    ($($t:tt)*) => { ambit::cli::say::out(format_args!("{}\n", format_args!($($t)*))) };
+}
+macro_rules! print {
+    ($($t:tt)*) => { ambit::cli::say::out(format_args!($($t)*)) };
+}
+macro_rules! eprintln {
+    () => { ambit::cli::say::err(format_args!("\n")) };
+    ($($t:tt)*) => { ambit::cli::say::err(format_args!("{}\n", format_args!($($t)*))) };
+}
+
 mod ambient;
 mod args;
 mod bench;
@@ -15,6 +31,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 
+use ambit::cli::Exit;
 use ambit::frame::Frame;
 use ambit::scene::Scene;
 use ambit::vk::{Gpu, GpuOptions};
@@ -59,7 +76,8 @@ enum Command {
     /// Measure frame times of scenes x shader variants x target formats, interleaved round by
     /// round on one device.
     Bench(bench::BenchArgs),
-    /// Compare two images (PNG or EXR): prints metrics, exits non-zero over tolerance.
+    /// Compare two images (PNG or EXR): prints metrics; exit 1 over tolerance, 2 when they
+    /// cannot be compared.
     Compare(CompareArgs),
     /// Fit ambient models to environments and look at them over the sphere.
     #[command(subcommand)]
@@ -83,27 +101,28 @@ struct CompareArgs {
     /// Write a difference heat-map PNG.
     #[arg(long)]
     diff: Option<PathBuf>,
-    /// Largest allowed per-channel error in 8-bit sRGB steps (default 2).
-    #[arg(long, default_value_t = 2.0)]
-    tolerance: f32,
-    /// Allowed fraction of pixels over the tolerance (default 0).
-    #[arg(long, default_value_t = 0.0)]
-    max_fraction: f32,
-    /// Smallest allowed PSNR in dB (default 45).
-    #[arg(long, default_value_t = 45.0)]
-    min_psnr: f32,
+    /// Largest allowed per-channel error in 8-bit sRGB steps, 0 to 255 as in suite.toml
+    /// (default 2).
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    tolerance: f64,
+    /// Allowed fraction of pixels over the tolerance, 0 to 1 (default 0).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    max_fraction: f64,
+    /// Smallest allowed PSNR in dB, 0 to 1000 (default 45).
+    #[arg(long, default_value_t = 45.0, allow_negative_numbers = true)]
+    min_psnr: f64,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
 }
 
-/// Parses the command line; a rejected value of a closed set is one line and exit status 1,
-/// like every other error.
+/// Parses the command line; a rejected value of a closed set is one line and exit status 2
+/// ("could not answer"), like every other error of the arguments.
 fn parse() -> Result<Cli, ExitCode> {
     Cli::try_parse().map_err(|e| match args::rejected_value(&e) {
         Some(line) => {
             eprintln!("error: {line}");
-            ExitCode::FAILURE
+            Exit::CouldNotAnswer.into()
         }
         None => e.exit(),
     })
@@ -115,12 +134,21 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(code) => return code,
     };
+    if !matches!(cli.command, Command::Regress(_)) {
+        // SIGINT: stop at once with 130, leaving no temporary file behind (every output is
+        // written to a temporary and renamed, so no destination is ever half written).
+        // `regress` installs its own handler: it stops between files.
+        let _ = ctrlc::set_handler(|| {
+            ambit::atomic::remove_temporaries();
+            std::process::exit(i32::from(Exit::Interrupted.code()));
+        });
+    }
     let _t = ambit::timings::phase("whole process");
     match run(&cli) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
-            ExitCode::FAILURE
+            Exit::CouldNotAnswer.into()
         }
     }
 }
@@ -134,7 +162,7 @@ fn one_line(e: &anyhow::Error) -> String {
 }
 
 fn run(cli: &Cli) -> Result<ExitCode> {
-    let gpu = cli.gpu.options();
+    let gpu = cli.gpu.options()?;
     match &cli.command {
         Command::Info => info(&gpu),
         Command::Regress(args) => Ok(regress::run(args, &gpu)),
@@ -186,9 +214,9 @@ pub(crate) fn check_output(path: &Path, ext: &str, flag: &str) -> Result<()> {
 }
 
 /// A scene file, or the built-in default scene.
-fn load_scene(path: Option<&Path>) -> Result<Scene> {
-    Ok(match path {
-        Some(p) => ambit::scene::read_scene(p)?.resolve()?,
+fn load_scene(desc: Option<ambit::scene::SceneDesc>) -> Result<Scene> {
+    Ok(match desc {
+        Some(d) => d.resolve()?,
         None => ambit::scene::default_scene(),
     })
 }
@@ -198,14 +226,24 @@ fn compare(args: &CompareArgs) -> Result<ExitCode> {
     if let Some(d) = diff {
         check_output(d, "png", "--diff")?;
     }
+    ambit::cli::Guard::new()
+        .input("A", &args.actual)
+        .input("B", &args.expected)
+        .output_opt("--diff", diff)
+        .check()?;
+    // The same rules as the keys of suite.toml.
+    let check = |flag: &str, key: &str, v: f64| {
+        ambit::regress::suite::Policy::check_value(key, v)
+            .map_err(|reason| anyhow::anyhow!("{flag} {v}: {reason}, as suite.toml's {key}"))
+    };
+    let policy = ambit::regress::suite::Policy {
+        tolerance: check("--tolerance", "tolerance", args.tolerance)?,
+        max_fraction: check("--max-fraction", "max_fraction", args.max_fraction)?,
+        min_psnr: check("--min-psnr", "min_psnr", args.min_psnr)?,
+    }
+    .tolerance();
     let a = Frame::load(&args.actual)?;
     let b = Frame::load(&args.expected)?;
-    let policy = ambit::compare::Tolerance {
-        max_channel_error: args.tolerance / 255.0,
-        max_fraction_over: args.max_fraction,
-        min_psnr_db: args.min_psnr,
-        ..Default::default()
-    };
     let report = ambit::compare::compare(&a, &b, &policy, None)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -218,9 +256,5 @@ fn compare(args: &CompareArgs) -> Result<ExitCode> {
             println!("wrote {}", d.display());
         }
     }
-    Ok(if report.passed {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(Exit::answer(report.passed).into())
 }

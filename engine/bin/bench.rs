@@ -23,10 +23,10 @@ pub struct BenchArgs {
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
     /// Measured frames per case.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, allow_negative_numbers = true, value_parser = crate::args::whole_usize)]
     frames: usize,
     /// Warm-up frames per case (after the first, which is always discarded).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::args::whole_usize)]
     warmup: usize,
     /// Variants to measure (repeat or comma-separate).
     #[arg(long, value_enum, value_delimiter = ',',
@@ -54,9 +54,17 @@ pub fn bench(options: &GpuOptions, args: &BenchArgs) -> Result<ExitCode> {
     if let Some(j) = &args.json {
         crate::check_output(j, "json", "--json")?;
     }
-    let mut cases = Vec::new();
+    let mut descs = Vec::new();
+    let mut guard = ambit::cli::Guard::new();
     for path in &args.scenes {
-        let mut scene = ambit::scene::read_scene(path)?.resolve()?;
+        let desc = ambit::scene::read_scene(path)?;
+        guard = guard.scene(&desc);
+        descs.push((path, desc));
+    }
+    guard.output_opt("--json", args.json.as_deref()).check()?;
+    let mut cases = Vec::new();
+    for (path, desc) in descs {
+        let mut scene = desc.resolve()?;
         args.size.apply(&mut scene);
         let name = path.file_name().map_or(path.display().to_string(), |n| {
             n.to_string_lossy().into_owned()
