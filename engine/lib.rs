@@ -32,6 +32,7 @@ pub mod bench;
 pub mod color;
 pub mod compare;
 pub mod frame;
+pub mod probes;
 pub mod lighting;
 pub mod reference;
 pub mod regress;

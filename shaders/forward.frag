@@ -9,10 +9,18 @@
 // back to the uber variant for a light set not listed here. `floor` writes a constant: the
 // cost of rasterization alone, for benchmarks.
 // @variants AMBIENT_MODEL=0|1|2|3|4|5|6 LIGHT_SET=-|0|100|200|10|20|1|2|110|101|11 SPECULAR=0|1 EMISSION=0|1 ORTHOGRAPHIC=0|1
+// Probe volumes (AMBIENT_VOLUME, include/volume.glsl): l_A(x, n) blended from the eight
+// probes around the shaded point; the grid models only (a hemispheric volume is stored and
+// evaluated in its SH4 form). `uber_volume` decides the model at run time.
+// @variants AMBIENT_VOLUME=1 AMBIENT_MODEL=1|2|3|4|6 LIGHT_SET=-|0|100|200|10|20|1|2|110|101|11 SPECULAR=0|1 EMISSION=0|1 ORTHOGRAPHIC=0|1
 // @variant floor FLOOR=1
+// @variant uber_volume AMBIENT_VOLUME=1
 #include "features.glsl"
 #include "layout.glsl"
 #include "draw.glsl"
+#ifdef AMBIENT_VOLUME
+#include "volume.glsl"
+#endif
 #include "ambient_bindings.glsl"
 #include "direct.glsl"
 
@@ -71,12 +79,26 @@ void main() {
         c += direct_light(frame.lights[i], x, n, w_r, m_d, m_s, gamma);
     }
 #endif
+#ifdef AMBIENT_VOLUME
+    volume_blend(x);
+#ifdef AMBIENT_MODEL
+#if AMBIENT_MODEL == 2
+    c += max(ambient_sh4(n), vec3(0.0)) * material.ambient.xyz;
+#else
+    c += ambient_fixed(n) * material.ambient.xyz;
+#endif
+#else
+    uint model = frame.ambient_model == AMBIENT_HEMISPHERIC ? AMBIENT_SH4 : frame.ambient_model;
+    c += ambient_radiance(model, n) * material.ambient.xyz;
+#endif
+#else
 #ifdef AMBIENT_MODEL
 #if AMBIENT_MODEL != 0
     c += ambient_fixed(n) * material.ambient.xyz;
 #endif
 #else
     c += ambient_radiance(frame.ambient_model, n) * material.ambient.xyz;
+#endif
 #endif
 #if EMISSION
     c += material.emission.xyz;

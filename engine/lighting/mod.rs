@@ -16,6 +16,8 @@
 //! - [`irradiance`]: exact `E/π` and the irradiance cubemap filter (CPU reference).
 //! - [`mod@fit`]: fitting each model to an environment ([`fit::nnls`] for six-direction), and
 //!   fit reports.
+//! - [`volume`]: probe grids and volumes, `l_A(x, n)` interpolated trilinearly;
+//!   [`volume_file`]: their files (ambit's own, and Bevy's KTX 2 layout).
 //! - [`auto`]: the study's settings, their costs, and `model = "auto"`.
 //!
 //! # Layers
@@ -34,8 +36,8 @@
 //! - layer 6: `pyramid/walk`
 //! - layer 7: `irradiance`
 //! - layer 8: `model`, `fit/nnls`
-//! - layer 9: `fit/models`
-//! - layer 10: `fit/report`
+//! - layer 9: `fit/models`, `volume`
+//! - layer 10: `fit/report`, `volume_file`
 //! - layer 11: `auto/setting`
 //! - layer 12: `auto/costs`
 //! - layer 13: `auto/choose`
@@ -55,11 +57,14 @@ mod procedural;
 pub mod pyramid;
 pub mod sh;
 pub mod util;
+pub mod volume;
+pub mod volume_file;
 pub mod window_spec;
 
 pub use environment::{Environment, Sample, SampleIter};
 pub use model::{AmbientKind, AmbientModel, UnknownAmbientKind, SH_KEYS, SIX_DIRECTION_KEYS};
 pub use procedural::Procedural;
+pub use volume::{ProbeGrid, ProbeVolume};
 
 // Last: the layer check (and module_cycles.py) read a file only up to its first `cfg(test)`.
 #[cfg(test)]

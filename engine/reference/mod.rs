@@ -28,7 +28,7 @@ use crate::lighting::irradiance::irradiance_cubemap;
 use crate::lighting::AmbientModel;
 use crate::scene::{Ambient, Object, Scene};
 use raster::{Band, Fragment, Viewport, NO_OBJECT};
-use shade::Shading;
+use shade::{Shading, ShadingAmbient};
 use vertex::VertexOut;
 
 /// `object_id` of pixels that no object covers.
@@ -77,6 +77,8 @@ pub struct ReferenceFrame {
 pub enum ReferenceError {
     #[error("cannot filter an irradiance cubemap from an environment without samples")]
     EmptyEnvironment,
+    #[error("probe bake: {0}")]
+    Bake(String),
     #[error("framebuffer size {width}x{height} is empty")]
     EmptyFramebuffer { width: u32, height: u32 },
     #[error("framebuffer size {width}x{height} is too large for {subpixel_bits} sub-pixel bits (fixed-point coordinates would overflow)")]
@@ -97,8 +99,11 @@ pub enum ReferenceError {
 
 /// Renders `scene` on the CPU.
 pub fn render(scene: &Scene, options: &ReferenceOptions) -> Result<ReferenceFrame, ReferenceError> {
-    let ambient = ambient_model(scene)?;
-    let ambient = &*ambient;
+    let ambient = ambient_model(scene, options)?;
+    let ambient = match &ambient {
+        RefAmbient::Model(m) => ShadingAmbient::Model(m),
+        RefAmbient::Volume(v) => ShadingAmbient::Volume(v),
+    };
     let vp = viewport(scene, options)?;
     let guard = guard_band(&vp)?;
     for (index, object) in scene.objects.iter().enumerate() {
@@ -331,13 +336,43 @@ pub fn edge_mask(object_id: &[u32], width: u32, height: u32) -> Vec<bool> {
     mask
 }
 
-/// The ambient model of a scene. An irradiance cubemap still to be filtered is filtered here
+/// The ambient term of a frame: a model, or a probe volume.
+enum RefAmbient<'s> {
+    Model(std::borrow::Cow<'s, AmbientModel>),
+    Volume(std::sync::Arc<crate::lighting::ProbeVolume>),
+}
+
+/// Bakes `scene`'s probe volume when it has one to bake ([`Ambient::Bake`]) with the
+/// reference's own raster and shading as the capture ([`crate::probes::bake`]: the same
+/// cameras and the same CPU fits as the GPU bake); `None` when there is nothing to bake.
+pub fn bake(
+    scene: &Scene,
+    options: &ReferenceOptions,
+) -> Result<Option<crate::probes::BakeOutput>, ReferenceError> {
+    let Ambient::Bake(b) = &scene.ambient else {
+        return Ok(None);
+    };
+    crate::probes::bake(scene, b, |face| render(face, options).map(|r| r.frame))
+        .map(Some)
+        .map_err(|e| ReferenceError::Bake(e.to_string()))
+}
+
+/// The ambient term of a scene. An irradiance cubemap still to be filtered is filtered here
 /// by the CPU implementation of the filter ([`irradiance_cubemap`], f64), independently of
-/// the GPU's compute shader.
-fn ambient_model(scene: &Scene) -> Result<std::borrow::Cow<'_, AmbientModel>, ReferenceError> {
+/// the GPU's compute shader; a probe volume still to bake is baked ([`bake`]).
+fn ambient_model<'s>(
+    scene: &'s Scene,
+    options: &ReferenceOptions,
+) -> Result<RefAmbient<'s>, ReferenceError> {
     use std::borrow::Cow;
+    let model = |m| Ok(RefAmbient::Model(m));
     match &scene.ambient {
-        Ambient::Model(m) => Ok(Cow::Borrowed(m)),
+        Ambient::Model(m) => model(Cow::Borrowed(m)),
+        Ambient::Volume(v) => Ok(RefAmbient::Volume(v.clone())),
+        Ambient::Bake(_) => {
+            let out = bake(scene, options)?.expect("the scene has a bake");
+            Ok(RefAmbient::Volume(std::sync::Arc::new(out.baked.volume)))
+        }
         Ambient::FilteredCubemap {
             environment,
             resolution,
@@ -346,7 +381,7 @@ fn ambient_model(scene: &Scene) -> Result<std::borrow::Cow<'_, AmbientModel>, Re
                 return Err(ReferenceError::EmptyEnvironment);
             }
             let map = irradiance_cubemap(environment, *resolution);
-            Ok(Cow::Owned(AmbientModel::Cubemap(std::sync::Arc::new(map))))
+            model(Cow::Owned(AmbientModel::Cubemap(std::sync::Arc::new(map))))
         }
     }
 }

@@ -23,14 +23,20 @@
 
 use glam::DVec3;
 
-use crate::lighting::AmbientModel;
+use crate::lighting::{AmbientModel, ProbeVolume};
 use crate::scene::{Camera, Light, Material, Projection};
+
+/// The ambient term the reference shades with: one model, or a probe volume (`l_A(x, n)`).
+pub(crate) enum ShadingAmbient<'a> {
+    Model(&'a AmbientModel),
+    Volume(&'a ProbeVolume),
+}
 
 /// The per-frame inputs of the shading equation.
 pub(crate) struct Shading<'a> {
     pub camera: &'a Camera,
     pub lights: &'a [Light],
-    pub ambient: &'a AmbientModel,
+    pub ambient: ShadingAmbient<'a>,
 }
 
 /// `clamp(v)` to [0, 1].
@@ -115,8 +121,11 @@ impl Shading<'_> {
                 l * brdf(material, n, d, eye)
             })
             .sum();
-        let ambient =
-            self.ambient.eval(n.as_vec3()).as_dvec3() * material.ambient_color().as_dvec3();
+        let l_a = match self.ambient {
+            ShadingAmbient::Model(m) => m.eval(n.as_vec3()),
+            ShadingAmbient::Volume(v) => v.eval(x.as_vec3(), n.as_vec3()),
+        };
+        let ambient = l_a.as_dvec3() * material.ambient_color().as_dvec3();
         direct + ambient + material.emission.as_dvec3()
     }
 }

@@ -29,6 +29,9 @@ pub enum RenderError {
     #[error("no frame has been read back yet")]
     /// A frame was asked for before any was read back.
     NothingRead,
+    #[error("probe bake: {0}")]
+    /// Baking a probe volume failed.
+    Bake(Box<crate::probes::BakeError<RenderError>>),
     #[error("render target: {0}")]
     /// The caller's render target is unusable (format, layers, extent), said in the message.
     Target(String),

@@ -80,6 +80,7 @@ mod tests {
             emission: false,
             ambient: AmbientKind::Sh9,
             scene_ambient: AmbientKind::Sh9,
+            volume_probes: 0,
             orthographic: false,
             one_sided_objects: one_sided,
             two_sided_objects: two_sided,

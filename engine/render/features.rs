@@ -175,6 +175,9 @@ pub struct FeatureSet {
     pub ambient: AmbientKind,
     /// The scene's ambient model, whether or not it contributes.
     pub scene_ambient: AmbientKind,
+    /// Probes of the scene's probe volume when `l_A` varies in space and contributes (a
+    /// volume of more than one probe); 0 otherwise (a one-probe volume is its global model).
+    pub volume_probes: usize,
     /// The camera is orthographic.
     pub orthographic: bool,
     /// Objects drawn with back faces culled (closed meshes, single-sided glTF).
@@ -189,6 +192,22 @@ fn ambient_kind(ambient: &Ambient) -> AmbientKind {
     match ambient {
         Ambient::Model(m) => m.kind(),
         Ambient::FilteredCubemap { .. } => AmbientKind::Cubemap,
+        Ambient::Volume(v) => v.kind(),
+        Ambient::Bake(b) => b.kind,
+    }
+}
+
+/// Probes of `ambient`'s volume when it has more than one, else 0.
+fn volume_probes(ambient: &Ambient) -> usize {
+    let n = match ambient {
+        Ambient::Volume(v) => v.probes.len(),
+        Ambient::Bake(b) => b.grid.len(),
+        Ambient::Model(_) | Ambient::FilteredCubemap { .. } => 0,
+    };
+    if n > 1 {
+        n
+    } else {
+        0
     }
 }
 
@@ -213,6 +232,11 @@ impl FeatureSet {
                 AmbientKind::None
             },
             scene_ambient,
+            volume_probes: if ambient_used {
+                volume_probes(&scene.ambient)
+            } else {
+                0
+            },
             orthographic: matches!(scene.camera.projection, Projection::Orthographic { .. }),
             one_sided_objects: scene.objects.len() - two_sided,
             two_sided_objects: two_sided,
@@ -250,6 +274,13 @@ impl fmt::Display for FeatureSet {
                 f,
                 "ambient model: {} (contributes nothing: every material has m_A = 0)",
                 self.scene_ambient.name()
+            )?;
+        }
+        if self.volume_probes > 0 {
+            writeln!(
+                f,
+                "ambient probe volume: {} probes, l_A(x) interpolated trilinearly",
+                self.volume_probes
             )?;
         }
         writeln!(
@@ -446,6 +477,9 @@ pub struct VariantChoice {
 pub fn specialized_defines(f: &FeatureSet, light_set: bool) -> Vec<(&'static str, String)> {
     let bit = |b: bool| if b { "1" } else { "0" }.to_string();
     let mut d = vec![("AMBIENT_MODEL", (f.ambient as u32).to_string())];
+    if f.volume_probes > 0 {
+        d.push(("AMBIENT_VOLUME", "1".to_string()));
+    }
     if let (true, Some(code)) = (light_set, f.light_set()) {
         d.push(("LIGHT_SET", code.to_string()));
     }
@@ -462,12 +496,24 @@ fn lookup(defines: &[(&'static str, String)]) -> Option<&'static ShaderModuleInf
 
 /// Picks the fragment shader for `f` under `selection`.
 pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoice {
-    let uber = || shaders::module(FORWARD_FRAGMENT, "default");
+    let uber = || {
+        let name = if f.volume_probes > 0 {
+            "uber_volume"
+        } else {
+            "default"
+        };
+        shaders::module(FORWARD_FRAGMENT, name)
+    };
     match selection {
         ShaderSelection::Uber => VariantChoice {
             selection,
             module: uber(),
-            reasons: vec!["uber variant requested: every feature decided at run time".into()],
+            reasons: vec![if f.volume_probes > 0 {
+                "uber variant requested (its probe-volume form): every feature decided at run time"
+                    .into()
+            } else {
+                "uber variant requested: every feature decided at run time".into()
+            }],
             skipped: Vec::new(),
         },
         ShaderSelection::Floor => VariantChoice {
@@ -509,6 +555,12 @@ pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoi
                 "ambient model fixed at compile time: {}",
                 f.ambient.name()
             ));
+            if f.volume_probes > 0 {
+                reasons.push(format!(
+                    "probe volume variant: l_A(x) blended from the 8 nearest of {} probes",
+                    f.volume_probes
+                ));
+            }
             reasons.push(format!(
                 "projection fixed: {}",
                 if f.orthographic {

@@ -23,6 +23,7 @@ use glam::Mat4;
 use super::deletion::DeletionQueue;
 use super::gpu_layout::{DrawPush, FrameUniforms, GpuMaterial};
 use super::resident::{CubeId, GpuMesh};
+use super::volume::VolumeId;
 use super::shaders;
 use crate::scene::Scene;
 use crate::vk::shader::ShaderModuleInfo;
@@ -53,9 +54,17 @@ struct PipelineKey {
     depth: Option<vk::Format>,
 }
 
-/// A descriptor set: the pipeline it is laid out for and the irradiance cube it binds
-/// (`None`: the renderer's empty cube).
-type SetKey = (PipelineKey, Option<CubeId>);
+/// A descriptor set: the pipeline it is laid out for, the irradiance cube it binds (`None`:
+/// the renderer's empty cube) and the probe volume (volume variants only).
+type SetKey = (PipelineKey, Option<CubeId>, Option<VolumeId>);
+
+/// The binding of the probe-volume storage buffer (`shaders/include/volume.glsl`).
+pub(crate) const VOLUME_BINDING: u32 = 4;
+
+/// Whether `module` samples a probe volume.
+pub(crate) fn reads_volume(module: &ShaderModuleInfo) -> bool {
+    module.bindings.iter().any(|b| b.binding == VOLUME_BINDING)
+}
 
 /// What a frame needs of the pass, besides its draws.
 pub(crate) struct FrameInputs<'s> {
@@ -67,6 +76,8 @@ pub(crate) struct FrameInputs<'s> {
     pub depth: Option<vk::Format>,
     /// The irradiance cube bound (its identity, `None` for the empty cube, and the image).
     pub cube: (Option<CubeId>, &'s Image),
+    /// The probe volume's buffer, when the scene has a volume.
+    pub volume: Option<(VolumeId, &'s Buffer)>,
     /// The frame's uniform block.
     pub uniforms: FrameUniforms,
     /// The scene: its objects' materials and its background.
@@ -102,6 +113,14 @@ pub(crate) struct ForwardPass {
     material_capacity: usize,
     materials_use: UsePoint,
     sampler: Sampler,
+}
+
+#[cold]
+fn missing_volume(fragment: &ShaderModuleInfo) -> ! {
+    panic!(
+        "fragment variant {} samples a probe volume the frame does not have (a renderer bug)",
+        fragment.variant
+    )
 }
 
 fn materials_buffer(gpu: &Gpu, capacity: usize) -> Result<Buffer, VkError> {
@@ -165,18 +184,22 @@ impl ForwardPass {
         let scene = inputs.scene;
         self.reserve_materials(gpu, scene.objects.len().max(1), deletions)?;
         let (cube_id, cube) = inputs.cube;
-        let set_key = (key, cube_id);
+        let volume = inputs.volume.filter(|_| reads_volume(inputs.fragment));
+        if reads_volume(inputs.fragment) && volume.is_none() {
+            missing_volume(inputs.fragment);
+        }
+        let set_key = (key, cube_id, volume.map(|(id, _)| id));
         if !self.sets.contains_key(&set_key) {
-            let set = DescriptorSet::new(
-                gpu,
-                &self.pipelines[&key],
-                &[
-                    (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
-                    (1, DescriptorWrite::SampledImage(cube)),
-                    (2, DescriptorWrite::Sampler(&self.sampler)),
-                    (3, DescriptorWrite::StorageBuffer(&self.materials)),
-                ],
-            )?;
+            let mut writes = vec![
+                (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
+                (1, DescriptorWrite::SampledImage(cube)),
+                (2, DescriptorWrite::Sampler(&self.sampler)),
+                (3, DescriptorWrite::StorageBuffer(&self.materials)),
+            ];
+            if let Some((_, buffer)) = volume {
+                writes.push((VOLUME_BINDING, DescriptorWrite::StorageBuffer(buffer)));
+            }
+            let set = DescriptorSet::new(gpu, &self.pipelines[&key], &writes)?;
             self.sets.insert(set_key, (set, UsePoint::NONE));
         }
         let b = scene.background;
@@ -253,7 +276,22 @@ impl ForwardPass {
         let gone: Vec<SetKey> = self
             .sets
             .keys()
-            .filter(|(_, cube)| cube.is_some_and(|c| evicted.contains(&c)))
+            .filter(|(_, cube, _)| cube.is_some_and(|c| evicted.contains(&c)))
+            .copied()
+            .collect();
+        for key in gone {
+            if let Some((set, used)) = self.sets.remove(&key) {
+                deletions.retire(used, set);
+            }
+        }
+    }
+
+    /// Retires the descriptor sets that bind the volumes `evicted`.
+    pub fn forget_volumes(&mut self, evicted: &[VolumeId], deletions: &mut DeletionQueue) {
+        let gone: Vec<SetKey> = self
+            .sets
+            .keys()
+            .filter(|(_, _, v)| v.is_some_and(|v| evicted.contains(&v)))
             .copied()
             .collect();
         for key in gone {

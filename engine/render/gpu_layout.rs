@@ -293,3 +293,58 @@ impl FrameUniforms {
         u
     }
 }
+
+/// The header of the probe-volume storage buffer (set 0, binding 4, std430; `ProbeVolume` in
+/// `shaders/include/volume.glsl`, one `vec4 data[]` whose first three entries are this
+/// header), followed at [`GpuVolumeHeader::SLOTS_OFFSET`] by each probe's
+/// [`crate::lighting::volume::linear_slots`] as `vec4`s (xyz), probes x fastest.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuVolumeHeader {
+    /// xyz: the centre of probe `(0, 0, 0)`.
+    pub first: [f32; 4],
+    /// xyz: `(max − min) / counts`, the distance between neighbouring probes.
+    pub spacing: [f32; 4],
+    /// xyz: probes per axis; w: slots per probe (whole numbers as floats: the shader reads
+    /// one `vec4` array).
+    pub counts: [f32; 4],
+}
+
+const _: () = {
+    assert!(std::mem::offset_of!(GpuVolumeHeader, first) == 0);
+    assert!(std::mem::offset_of!(GpuVolumeHeader, spacing) == 16);
+    assert!(std::mem::offset_of!(GpuVolumeHeader, counts) == 32);
+    assert!(std::mem::size_of::<GpuVolumeHeader>() == GpuVolumeHeader::SLOTS_OFFSET);
+};
+
+impl GpuVolumeHeader {
+    /// Byte offset of the slots array (`slots[]`, stride 16).
+    pub const SLOTS_OFFSET: usize = 48;
+}
+
+/// The bytes of the probe-volume storage buffer for `volume`: the header, then every probe's
+/// linear slots.
+pub fn pack_volume(volume: &crate::lighting::ProbeVolume) -> Vec<u8> {
+    use crate::lighting::volume::{linear_slots, slot_count};
+    let g = volume.grid;
+    let n = glam::UVec3::from(g.counts).as_vec3();
+    let spacing = (g.max - g.min) / n;
+    let slots = slot_count(volume.kind());
+    let header = GpuVolumeHeader {
+        first: v4(g.first_centre(), 0.0),
+        spacing: v4(spacing, 0.0),
+        counts: [
+            g.counts[0] as f32,
+            g.counts[1] as f32,
+            g.counts[2] as f32,
+            slots as f32,
+        ],
+    };
+    let mut bytes = bytemuck::bytes_of(&header).to_vec();
+    for p in &volume.probes {
+        for s in &linear_slots(p)[..slots] {
+            bytes.extend(bytemuck::bytes_of(&v4(*s, 0.0)));
+        }
+    }
+    bytes
+}

@@ -36,6 +36,7 @@ pub mod readback;
 mod render_target;
 mod renderer;
 mod resident;
+mod volume;
 pub mod shaders;
 pub mod targets;
 #[cfg(feature = "test-support")]

@@ -10,7 +10,7 @@
 
 use std::sync::Arc;
 
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 
 use crate::frame::Frame;
 use crate::lighting::fit::{fit_model, FitError, FitOptions};
@@ -30,19 +30,40 @@ pub struct ProbeSubject {
     pub ambient: Ambient,
     /// Its environment: needed for the exact `E/π`.
     pub environment: Option<Arc<Environment>>,
+    /// Where a probe volume is probed (its interpolated model there); unused otherwise.
+    pub at: Vec3,
+}
+
+#[cold]
+fn unbaked() -> ! {
+    panic!("a probe volume must be baked before it is probed (Renderer::bake, a caller bug)")
 }
 
 impl ProbeSubject {
-    /// A scene's ambient term; a filtered cubemap keeps its environment, a model has none.
+    /// A scene's ambient term; a filtered cubemap keeps its environment, a model has none; a
+    /// probe volume is probed at its box centre (see [`ProbeSubject::probed_at`]). A volume still to
+    /// bake must be baked first ([`crate::render::Renderer::bake`]).
     pub fn of_ambient(ambient: Ambient) -> ProbeSubject {
         let environment = match &ambient {
             Ambient::FilteredCubemap { environment, .. } => Some(environment.clone()),
-            Ambient::Model(_) => None,
+            Ambient::Model(_) | Ambient::Volume(_) | Ambient::Bake(_) => None,
+        };
+        let at = match &ambient {
+            Ambient::Volume(v) => (v.grid.min + v.grid.max) * 0.5,
+            Ambient::Bake(b) => (b.grid.min + b.grid.max) * 0.5,
+            _ => Vec3::ZERO,
         };
         ProbeSubject {
             ambient,
             environment,
+            at,
         }
+    }
+
+    /// Probes a volume at `x` (its eight nearest probes interpolated there).
+    pub fn probed_at(mut self, x: Vec3) -> ProbeSubject {
+        self.at = x;
+        self
     }
 
     /// `kind` fitted to `env` with the default fit options; the cubemap model is the
@@ -63,6 +84,7 @@ impl ProbeSubject {
         Ok(ProbeSubject {
             ambient,
             environment: Some(env),
+            at: Vec3::ZERO,
         })
     }
 
@@ -72,6 +94,8 @@ impl ProbeSubject {
         let probe = AmbientProbe::new(gpu)?;
         match &self.ambient {
             Ambient::Model(m) => probe.render(gpu, m, width),
+            Ambient::Volume(v) => probe.render(gpu, &v.at(self.at), width),
+            Ambient::Bake(_) => unbaked(),
             Ambient::FilteredCubemap {
                 environment,
                 resolution,

@@ -20,8 +20,13 @@ use super::plan::{plan, FrameOptions, FramePlan};
 use super::render_target::RenderTarget;
 use super::resident::{CacheLimits, ResidentScene};
 use super::targets::{Targets, DEPTH_FORMAT};
+use super::volume::Volumes;
 use crate::frame::{DisplayImage, Frame};
-use crate::scene::{Scene, MAX_LIGHTS};
+use std::borrow::Cow;
+use std::sync::Arc;
+
+use crate::probes::BakeOutput;
+use crate::scene::{Ambient, Scene, MAX_LIGHTS};
 use crate::vk::sync::ImageState;
 use crate::vk::{
     Attachment, ExternalCommandBuffer, ExternalState, Gpu, Image, ImageDesc, TimestampPool,
@@ -99,6 +104,8 @@ pub struct Renderer {
     selection: ShaderSelection,
     forward: ForwardPass,
     resident: ResidentScene,
+    /// Probe volumes baked and uploaded.
+    volumes: Volumes,
     deletions: DeletionQueue,
     /// The offscreen target of [`Renderer::render`] and [`Renderer::draw`]: used by ambit's
     /// own (waited-for) submissions only, so a replaced one is dropped at once.
@@ -127,6 +134,7 @@ impl Renderer {
             selection,
             forward: ForwardPass::new(gpu)?,
             resident: ResidentScene::new(gpu)?,
+            volumes: Volumes::default(),
             deletions: DeletionQueue::default(),
             targets: None,
             read: false,
@@ -243,12 +251,59 @@ impl Renderer {
     /// buffers may call this at load time to keep its frame loop free of waits. What is
     /// prepared stays through the next frame, and after it while it is drawn or within the
     /// [`CacheLimits`].
+    ///
+    /// A probe volume still to bake ([`Ambient::Bake`]) is baked here, once per
+    /// `Arc<ProbeBake>`, with this renderer's forward pass ([`Renderer::bake`]).
     pub fn prepare(&mut self, scene: &Scene) -> Result<(), RenderError> {
         if scene.lights.len() > MAX_LIGHTS {
             return Err(RenderError::TooManyLights(scene.lights.len()));
         }
+        self.bake(scene)?;
+        let scene = self.shaded(scene);
         self.deletions.collect(&self.gpu);
-        self.resident.prepare(scene, self.clock)
+        self.resident.prepare(&scene, self.clock)
+    }
+
+    /// Bakes `scene`'s probe volume when it has one to bake ([`Ambient::Bake`]; once: later
+    /// calls and frames reuse it while a scene holds the same `Arc<ProbeBake>`): each probe's
+    /// six faces rendered by this renderer's forward pass (specialized variant, RGBA32F,
+    /// unclamped) and read back, each capture fitted to the volume's model on the CPU
+    /// ([`crate::probes::bake`]). `None` when the scene has nothing to bake.
+    pub fn bake(&mut self, scene: &Scene) -> Result<Option<Arc<BakeOutput>>, RenderError> {
+        let Ambient::Bake(bake) = &scene.ambient else {
+            return Ok(None);
+        };
+        if let Some(done) = self.volumes.baked(bake) {
+            return Ok(Some(done.clone()));
+        }
+        let _t = crate::timings::phase("bake probes");
+        let options = FrameOptions {
+            selection: ShaderSelection::Specialized,
+            format: TargetFormat::Rgba32F,
+        };
+        let out = crate::probes::bake(scene, bake, |face| {
+            self.render_with(face, &options)?;
+            self.frame()
+        })
+        .map_err(|e| RenderError::Bake(Box::new(e)))?;
+        let out = Arc::new(out);
+        self.volumes.keep_bake(bake, out.clone());
+        Ok(Some(out))
+    }
+
+    /// `scene` with the ambient its frames shade with: a baked volume in place of the bake,
+    /// a one-probe volume as its model (borrowed when nothing changes). Baked first.
+    fn shaded<'s>(&self, scene: &'s Scene) -> Cow<'s, Scene> {
+        match (&scene.ambient, self.volumes.effective(&scene.ambient)) {
+            (Ambient::Bake(_) | Ambient::Volume(_), Some(ambient)) => Cow::Owned(Scene {
+                ambient,
+                objects: scene.objects.clone(),
+                lights: scene.lights.clone(),
+                ambient_auto: scene.ambient_auto.clone(),
+                ..*scene
+            }),
+            _ => Cow::Borrowed(scene),
+        }
     }
 
     /// Prepares the forward pass's part of a frame of `scene` into a colour target of
@@ -261,11 +316,16 @@ impl Renderer {
         (width, height): (u32, u32),
     ) -> Result<ForwardFrame, RenderError> {
         let (packed, cube_id, cube) = self.resident.ambient(&scene.ambient);
+        let volume = match &scene.ambient {
+            Ambient::Volume(v) => Some(self.volumes.upload(&self.gpu, v)?),
+            _ => None,
+        };
         let inputs = FrameInputs {
             fragment: plan.variant.module,
             color,
             depth,
             cube: (cube_id, cube),
+            volume,
             uniforms: FrameUniforms::with_packed_ambient(
                 &scene.camera,
                 width,
@@ -284,9 +344,14 @@ impl Renderer {
     /// past, and advances the clock.
     fn finish_frame(&mut self, scene: &Scene, frame: &ForwardFrame, point: UsePoint) {
         self.resident.mark_used(scene, point);
+        if let Ambient::Volume(v) = &scene.ambient {
+            self.volumes.mark_used(v, point);
+        }
         self.forward.mark_used(frame, point);
         let evicted = self.resident.evict(self.clock, &mut self.deletions);
         self.forward.forget_cubes(&evicted, &mut self.deletions);
+        let evicted = self.volumes.evict(&mut self.deletions);
+        self.forward.forget_volumes(&evicted, &mut self.deletions);
         self.deletions.collect(&self.gpu);
         self.clock += 1;
     }
@@ -329,6 +394,8 @@ impl Renderer {
             format,
         };
         self.prepare(scene)?;
+        let shaded = self.shaded(scene);
+        let scene = &*shaded;
         let mut plan = self.plan_prepared(scene, &options);
         let own_depth = target.depth.is_none() && plan.depth;
         plan.depth |= target.depth.is_some();
@@ -438,6 +505,8 @@ impl Renderer {
         read_back: bool,
     ) -> Result<FramePlan, RenderError> {
         self.prepare(scene)?;
+        let shaded = self.shaded(scene);
+        let scene = &*shaded;
         // The offscreen target's format and depth follow the plan (depth only when needed).
         let plan = self.plan_prepared(scene, options);
         self.fit_targets(scene.width, scene.height, options.format, plan.depth)?;

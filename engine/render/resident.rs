@@ -142,7 +142,7 @@ impl CubeSource {
             Ambient::Model(AmbientModel::Cubemap(map)) => {
                 Some(CubeSource::Map(Arc::downgrade(map)))
             }
-            Ambient::Model(_) => None,
+            Ambient::Model(_) | Ambient::Volume(_) | Ambient::Bake(_) => None,
             Ambient::FilteredCubemap {
                 environment,
                 resolution,
@@ -333,7 +333,7 @@ impl ResidentScene {
             Ambient::Model(AmbientModel::Cubemap(map)) => {
                 upload_cubemap(&self.gpu, "irradiance", map)?
             }
-            Ambient::Model(_) => return Ok(()),
+            Ambient::Model(_) | Ambient::Volume(_) | Ambient::Bake(_) => return Ok(()),
             Ambient::FilteredCubemap {
                 environment,
                 resolution,
@@ -387,6 +387,9 @@ impl ResidentScene {
             Ambient::Model(m) => pack_ambient(m),
             // The map lives only on the GPU; the model carries no other parameter.
             Ambient::FilteredCubemap { .. } => (AmbientKind::Cubemap, [[0.0; 4]; 9]),
+            // The probes' parameters are in the volume's storage buffer.
+            Ambient::Volume(v) => (v.kind(), [[0.0; 4]; 9]),
+            Ambient::Bake(b) => (b.kind, [[0.0; 4]; 9]),
         };
         match CubeSource::of(ambient) {
             None => (packed, None, &self.empty_cube),

@@ -11,6 +11,7 @@
 //! | `six_direction` | `positive_x` … `negative_z` (all six), or `preset = "lecture"` |
 //! | `cubemap` | `environment` (required), `resolution` (face size of the irradiance cube filtered on the GPU, 1..=256, default 16) |
 //! | any other model with `environment` | the model is fitted to the environment on resolving (`lighting::fit`); no other field |
+//! | a model with `[ambient.probes]` | `l_A(x)` baked from the scene into a probe volume (`probes.rs`); no other field |
 //! | `auto` | `environment` (required), `max_error` (default 0.05), `costs` (optional `study.json`): the cheapest setting within the budget (`lighting::auto`) |
 //!
 //! Paths are relative to the scene file. Model names are [`AmbientKind`]'s (`FromStr` /
@@ -26,7 +27,10 @@ use super::{AmbientDesc, SceneError};
 use crate::lighting::AmbientKind;
 use crate::lighting::{SH_KEYS, SIX_DIRECTION_KEYS};
 
+mod probes;
 mod read;
+
+use probes::ProbesTable;
 
 /// The model name of [`AmbientDesc::Auto`] (not an [`AmbientKind`]).
 const AUTO: &str = "auto";
@@ -49,10 +53,11 @@ pub(super) enum Key {
     Resolution,
     MaxError,
     Costs,
+    Probes,
 }
 
 /// Every key, in the order the table's messages list them.
-const KEYS: [Key; 17] = [
+const KEYS: [Key; 18] = [
     Key::Model,
     Key::Color,
     Key::Sky,
@@ -70,6 +75,7 @@ const KEYS: [Key; 17] = [
     Key::Resolution,
     Key::MaxError,
     Key::Costs,
+    Key::Probes,
 ];
 
 /// The names of [`KEYS`], as serde's messages take them.
@@ -110,6 +116,7 @@ impl Key {
             Key::Resolution => "resolution",
             Key::MaxError => "max_error",
             Key::Costs => "costs",
+            Key::Probes => "probes",
         }
     }
 
@@ -136,6 +143,7 @@ pub(super) struct AmbientTable {
     resolution: Option<i64>,
     max_error: Option<f64>,
     costs: Option<PathBuf>,
+    probes: Option<ProbesTable>,
 }
 
 impl AmbientTable {
@@ -153,6 +161,7 @@ impl AmbientTable {
             Key::Resolution => self.resolution.is_some(),
             Key::MaxError => self.max_error.is_some(),
             Key::Costs => self.costs.is_some(),
+            Key::Probes => self.probes.is_some(),
         }
     }
 
@@ -168,6 +177,9 @@ impl AmbientTable {
 
     /// Checks the table as its model requires; reads no file.
     pub(super) fn desc(&self, ctx: &Ctx) -> Result<AmbientDesc, SceneError> {
+        if self.probes.is_some() {
+            return self.probes(ctx);
+        }
         if self.model == AUTO {
             return self.auto(ctx);
         }
@@ -266,6 +278,30 @@ impl AmbientTable {
             out[k] = color(ctx, &field, required(ctx, &field, *c)?)?;
         }
         Ok(AmbientDesc::SixDirection(out))
+    }
+
+    /// A model with `[ambient.probes]`: the volume checked; the bake runs later.
+    fn probes(&self, ctx: &Ctx) -> Result<AmbientDesc, SceneError> {
+        let table = self.probes.as_ref().expect("called with probes");
+        let Some(kind) = self.model.parse::<AmbientKind>().ok() else {
+            return Err(ctx.err(
+                Key::Model.field(),
+                format!(
+                    "unknown ambient model \"{}\" for [ambient.probes] (expected constant, \
+                     hemispheric, sh4, sh9, six_direction, or cubemap with one probe)",
+                    self.model
+                ),
+            ));
+        };
+        self.only(
+            ctx,
+            &[Key::Probes],
+            &format!("the \"{}\" ambient model with [ambient.probes]", kind.name()),
+        )?;
+        Ok(AmbientDesc::Probes {
+            kind,
+            probes: table.desc(ctx, kind)?,
+        })
     }
 
     /// `model = "auto"`: the budget checked; the search runs on resolving.
@@ -384,6 +420,10 @@ impl From<&AmbientDesc> for AmbientTable {
                 environment: Some(environment.clone()),
                 ..model(kind.name())
             },
+            AmbientDesc::Probes { kind, probes } => AmbientTable {
+                probes: Some(ProbesTable::from(probes)),
+                ..model(kind.name())
+            },
             AmbientDesc::Auto {
                 environment,
                 max_error,
@@ -409,7 +449,7 @@ mod tests {
         assert_eq!(
             NAMES.join(" "),
             "model color sky ground direction coefficients positive_x negative_x positive_y \
-             negative_y positive_z negative_z preset environment resolution max_error costs"
+             negative_y positive_z negative_z preset environment resolution max_error costs probes"
         );
         let mut sorted = NAMES.to_vec();
         sorted.sort_unstable();

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use glam::{Mat4, Vec3};
 
 use super::{Camera, Light, Material, Mesh};
-use crate::lighting::{AmbientKind, AmbientModel};
+use crate::lighting::{AmbientKind, AmbientModel, ProbeGrid};
 
 /// A scene described, not yet loaded: its own values checked, its files not yet read.
 #[derive(Clone, Debug, PartialEq)]
@@ -148,6 +148,15 @@ pub enum AmbientDesc {
         /// The environment image.
         environment: PathBuf,
     },
+    /// `model = KIND` with `[ambient.probes]`: `l_A(x)` baked from the scene itself into a
+    /// probe volume (or read from the volume file of an earlier bake).
+    Probes {
+        /// The probes' model: a grid model ([`crate::lighting::volume::grid_capable`]), or
+        /// `Cubemap` for a single probe.
+        kind: AmbientKind,
+        /// The `[ambient.probes]` table.
+        probes: ProbesDesc,
+    },
     /// `model = "auto"`: the cheapest setting within an error budget
     /// ([`crate::lighting::auto::choose`]).
     Auto {
@@ -158,6 +167,48 @@ pub enum AmbientDesc {
         /// A `study.json` whose measured frame times rank the candidates; `None`: static cost.
         costs: Option<PathBuf>,
     },
+}
+
+/// The `[ambient.probes]` table: where the probes are, how they are captured, or the volume
+/// file to read instead of baking.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProbesDesc {
+    /// The volume's box and probe counts (probes at the cell centres, x fastest).
+    pub grid: ProbeGrid,
+    /// Face size of each probe's cube capture, texels (≥ 1).
+    pub resolution: u32,
+    /// `1`: the captures see direct light, emission and the background; `n`: `n − 1` ambient
+    /// bounces more (≥ 1).
+    pub bounces: u32,
+    /// A volume baked before (`ambit bake`), relative to [`SceneDesc::base_dir`]: read instead
+    /// of baking.
+    pub file: Option<PathBuf>,
+}
+
+impl ProbesDesc {
+    /// Capture face size when the table gives none.
+    pub const DEFAULT_RESOLUTION: u32 = 32;
+    /// The most probes one volume may hold.
+    pub const MAX_PROBES: u64 = 1 << 16;
+    /// The largest capture face size.
+    pub const MAX_RESOLUTION: u32 = 1024;
+    /// The most bounces.
+    pub const MAX_BOUNCES: u32 = 64;
+
+    /// A volume over `[min, max]` with `counts` probes per axis, the default resolution and
+    /// one bounce, baked on resolving.
+    pub fn new(min: impl Into<Vec3>, max: impl Into<Vec3>, counts: [u32; 3]) -> ProbesDesc {
+        ProbesDesc {
+            grid: ProbeGrid {
+                min: min.into(),
+                max: max.into(),
+                counts,
+            },
+            resolution: Self::DEFAULT_RESOLUTION,
+            bounces: 1,
+            file: None,
+        }
+    }
 }
 
 impl AmbientDesc {
@@ -205,6 +256,11 @@ impl AmbientDesc {
             kind,
             environment: environment.into(),
         }
+    }
+
+    /// `model = KIND` with `[ambient.probes]`: a probe volume of `kind`.
+    pub fn probes(kind: AmbientKind, probes: ProbesDesc) -> AmbientDesc {
+        AmbientDesc::Probes { kind, probes }
     }
 
     /// `model = "auto"` with the default budget, ranked by static cost.

@@ -43,7 +43,7 @@ use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, Projection};
 pub use default::default_scene;
-pub use desc::{AmbientDesc, MeshSource, PlacedObject, SceneDesc, Shape};
+pub use desc::{AmbientDesc, MeshSource, PlacedObject, ProbesDesc, SceneDesc, Shape};
 pub use error::SceneError;
 pub use mesh::Mesh;
 pub(crate) use parse::deserialize_toml;
@@ -147,6 +147,27 @@ pub enum Ambient {
         /// Face size of the irradiance cubemap, in texels.
         resolution: u32,
     },
+    /// A probe volume, baked: `l_A(x, n)` interpolated between its probes.
+    Volume(Arc<crate::lighting::ProbeVolume>),
+    /// A probe volume still to bake from the scene itself (`[ambient.probes]` without
+    /// `file`): the GPU renderer bakes it with its own forward pass on preparing the scene,
+    /// the CPU reference with its own raster.
+    Bake(Arc<ProbeBake>),
+}
+
+/// What a probe volume to bake is ([`Ambient::Bake`]; conventions.md, "Ambient from the
+/// scene").
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProbeBake {
+    /// The probes' model (a grid model, or cubemap for one probe).
+    pub kind: crate::lighting::AmbientKind,
+    /// Where the probes are.
+    pub grid: crate::lighting::ProbeGrid,
+    /// Face size of each probe's cube capture, texels.
+    pub resolution: u32,
+    /// Bounces: `1` the captures see direct light, emission and the background; `n` the
+    /// surfaces they see carry the ambient of bounce `n − 1`.
+    pub bounces: u32,
 }
 
 /// One drawable: a mesh, its model-to-world transform and its material.

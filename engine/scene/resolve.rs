@@ -13,10 +13,11 @@ use super::check::{light_count, missing_camera, Ctx};
 use super::gltf_import::{self, GltfScene};
 use super::placement::place_gltf;
 use super::{
-    read_scene, Ambient, AmbientDesc, Mesh, MeshSource, Object, Scene, SceneDesc, SceneError, Shape,
+    read_scene, Ambient, AmbientDesc, Mesh, MeshSource, Object, ProbeBake, Scene, SceneDesc,
+    SceneError, Shape,
 };
 use crate::lighting::Environment;
-use crate::lighting::{auto, fit, AmbientModel};
+use crate::lighting::{auto, fit, volume_file, AmbientModel};
 
 /// Reads the scene file at `path` and resolves it: [`read_scene`], then
 /// [`SceneDesc::resolve`].
@@ -148,6 +149,53 @@ impl SceneDesc {
                     })?;
                 model(fitted)
             }
+            AmbientDesc::Probes { kind, probes } => match &probes.file {
+                None => Ok((
+                    Ambient::Bake(Arc::new(ProbeBake {
+                        kind: *kind,
+                        grid: probes.grid,
+                        resolution: probes.resolution,
+                        bounces: probes.bounces,
+                    })),
+                    None,
+                )),
+                Some(file) => {
+                    let path = self.base_dir.join(file);
+                    let field = "ambient.probes.file";
+                    let baked = volume_file::read(&path)
+                        .map_err(|e| ctx.err(field, format!("{}: {e}", path.display())))?;
+                    let volume = baked.volume;
+                    if volume.kind() != *kind {
+                        return Err(ctx.err(
+                            field,
+                            format!(
+                                "{} holds a \"{}\" volume, the scene asks for \"{}\"",
+                                path.display(),
+                                volume.kind().name(),
+                                kind.name()
+                            ),
+                        ));
+                    }
+                    if volume.grid != probes.grid {
+                        let g = volume.grid;
+                        return Err(ctx.err(
+                            field,
+                            format!(
+                                "{} was baked for min {:?}, max {:?}, counts {:?}; the scene \
+                                 says min {:?}, max {:?}, counts {:?}",
+                                path.display(),
+                                g.min.to_array(),
+                                g.max.to_array(),
+                                g.counts,
+                                probes.grid.min.to_array(),
+                                probes.grid.max.to_array(),
+                                probes.grid.counts
+                            ),
+                        ));
+                    }
+                    Ok((Ambient::Volume(Arc::new(volume)), None))
+                }
+            },
             AmbientDesc::Auto {
                 environment,
                 max_error,

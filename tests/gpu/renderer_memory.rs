@@ -69,7 +69,7 @@ fn gpu_bytes(scene: &Scene) -> u64 {
     let cube = match &scene.ambient {
         Ambient::Model(AmbientModel::Cubemap(map)) => map.size as u64,
         Ambient::FilteredCubemap { resolution, .. } => *resolution as u64,
-        Ambient::Model(_) => 0,
+        Ambient::Model(_) | Ambient::Volume(_) | Ambient::Bake(_) => 0,
     };
     mesh_bytes + 6 * cube * cube * 16
 }

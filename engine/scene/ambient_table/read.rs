@@ -58,6 +58,7 @@ impl AmbientTable {
             Key::Resolution => put(&mut self.resolution, src.value()?),
             Key::MaxError => put(&mut self.max_error, src.value()?),
             Key::Costs => put(&mut self.costs, path(src.value()?)),
+            Key::Probes => put(&mut self.probes, src.value()?),
         })
     }
 }
@@ -100,7 +101,7 @@ impl<'de> Visitor<'de> for TableVisitor {
             if !table.read(key, &mut SeqValue(&mut seq))? {
                 return Err(de::Error::invalid_length(
                     i,
-                    &"struct AmbientSpec with 17 elements",
+                    &"struct AmbientSpec with 18 elements",
                 ));
             }
         }
@@ -165,6 +166,7 @@ mod tests {
         resolution: Option<i64>,
         max_error: Option<f64>,
         costs: Option<String>,
+        probes: Option<super::super::ProbesTable>,
     }
 
     #[derive(Deserialize)]
@@ -200,6 +202,9 @@ mod tests {
             "ambient = [\"none\"]\n",
             "ambient = { model = \"none\", sky = \"x\" }\n",
             "ambient = { sky = [1.0, 1.0, 1.0] }\n",
+            "[ambient]\nmodel = \"sh9\"\nprobes = 3\n",
+            "[ambient]\nmodel = \"sh9\"\n[ambient.probes]\nmin = [0.0, 0.0, 0.0]\nsize = 2\n",
+            "[ambient]\nmodel = \"sh9\"\n[ambient.probes]\ncounts = [1.5, 1, 1]\n",
         ];
         let file = Path::new("a.toml");
         for text in bad {

@@ -1,0 +1,150 @@
+//! The bake: every probe of a volume captured by rendering the scene (through a capture
+//! function the caller supplies: the GPU renderer's forward pass, or the CPU reference's
+//! raster), then each capture reduced to the volume's model by fitting it like any
+//! environment ([`crate::lighting::fit::fit_model`], default options), bounce after bounce.
+//!
+//! Bounce 1 renders the captures with `l_A = 0` (direct light, emission, background); bounce
+//! `n` renders them with the volume of bounce `n − 1` as the scene's ambient.
+#![forbid(unsafe_code)]
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::capture::{back_face_fraction, face_scene, faces_to_cubemap};
+use crate::frame::Frame;
+use crate::lighting::fit::{fit_model, FitError, FitOptions};
+use crate::lighting::image::cubemap::Cubemap;
+use crate::lighting::util::parallel_map;
+use crate::lighting::volume_file::BakedVolume;
+use crate::lighting::{AmbientKind, AmbientModel, Environment, ProbeVolume};
+use crate::scene::{Ambient, ProbeBake, Scene};
+
+/// A back-face fraction above which a probe is reported as inside geometry (Unity warns
+/// about such probes likewise).
+pub const BACK_FACE_WARNING: f64 = 0.25;
+
+/// A bake failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BakeError<E: std::error::Error + 'static> {
+    /// Rendering a capture failed.
+    #[error("capturing probe {probe} (bounce {bounce}): {source}")]
+    Capture {
+        /// Probe index (x fastest).
+        probe: usize,
+        /// Bounce, from 1.
+        bounce: u32,
+        /// Why.
+        #[source]
+        source: E,
+    },
+    /// Fitting a capture failed.
+    #[error("fitting probe {probe}: {source}")]
+    Fit {
+        /// Probe index (x fastest).
+        probe: usize,
+        /// Why.
+        #[source]
+        source: FitError,
+    },
+}
+
+/// What a bake made.
+#[derive(Clone, Debug)]
+pub struct BakeOutput {
+    /// The volume, with its capture settings.
+    pub baked: BakedVolume,
+    /// Per probe, the fraction of capture directions that see a back face (x fastest).
+    pub back_faces: Vec<f64>,
+    /// The last bounce's capture of each probe (x fastest).
+    pub captures: Vec<Arc<Cubemap>>,
+    /// Wall time spent capturing, milliseconds.
+    pub capture_ms: f64,
+    /// Wall time spent fitting, milliseconds.
+    pub fit_ms: f64,
+}
+
+impl BakeOutput {
+    /// The probes whose back-face fraction exceeds [`BACK_FACE_WARNING`].
+    pub fn inside_geometry(&self) -> Vec<usize> {
+        (0..self.back_faces.len())
+            .filter(|&p| self.back_faces[p] > BACK_FACE_WARNING)
+            .collect()
+    }
+}
+
+/// The scene ambient that shades the captures of the bounce after `volume`: a one-probe
+/// volume is its probe's model.
+pub fn ambient_of(volume: &ProbeVolume) -> Ambient {
+    match &volume.probes[..] {
+        [one] => Ambient::Model(one.clone()),
+        _ => Ambient::Volume(Arc::new(volume.clone())),
+    }
+}
+
+/// Reduces a capture to model `kind`, as an environment is fitted.
+pub fn reduce(capture: &Cubemap, kind: AmbientKind) -> Result<AmbientModel, FitError> {
+    fit_model(
+        &Environment::from_cubemap(capture),
+        kind,
+        &FitOptions::default(),
+    )
+}
+
+/// Bakes `bake` for `scene`: each probe's six faces rendered by `capture` (a scene of
+/// `bake.resolution²` pixels, float frame back, alpha = coverage), reduced by [`reduce`].
+pub fn bake<E: std::error::Error + 'static>(
+    scene: &Scene,
+    bake: &ProbeBake,
+    mut capture: impl FnMut(&Scene) -> Result<Frame, E>,
+) -> Result<BakeOutput, BakeError<E>> {
+    let positions = bake.grid.positions();
+    let back_faces = parallel_map(&positions, |p| {
+        back_face_fraction(scene, *p, bake.resolution)
+    });
+    let (mut capture_ms, mut fit_ms) = (0.0, 0.0);
+    let mut ambient = Ambient::Model(AmbientModel::None);
+    let mut volume = None;
+    let mut captures = Vec::new();
+    for bounce in 1..=bake.bounces {
+        let start = Instant::now();
+        captures = Vec::with_capacity(positions.len());
+        for (probe, p) in positions.iter().enumerate() {
+            let mut frames = Vec::with_capacity(6);
+            for face in 0..6 {
+                let s = face_scene(scene, *p, face, bake.resolution, ambient.clone());
+                frames.push(capture(&s).map_err(|source| BakeError::Capture {
+                    probe,
+                    bounce,
+                    source,
+                })?);
+            }
+            let frames: [Frame; 6] = frames.try_into().expect("six faces");
+            captures.push(Arc::new(faces_to_cubemap(&frames)));
+        }
+        capture_ms += start.elapsed().as_secs_f64() * 1e3;
+        let start = Instant::now();
+        let probes = parallel_map(&captures, |c| reduce(c, bake.kind))
+            .into_iter()
+            .enumerate()
+            .map(|(probe, m)| m.map_err(|source| BakeError::Fit { probe, source }))
+            .collect::<Result<Vec<_>, _>>()?;
+        fit_ms += start.elapsed().as_secs_f64() * 1e3;
+        let v = ProbeVolume {
+            grid: bake.grid,
+            probes,
+        };
+        ambient = ambient_of(&v);
+        volume = Some(v);
+    }
+    Ok(BakeOutput {
+        baked: BakedVolume {
+            volume: volume.expect("at least one bounce"),
+            resolution: bake.resolution,
+            bounces: bake.bounces,
+        },
+        back_faces,
+        captures,
+        capture_ms,
+        fit_ms,
+    })
+}

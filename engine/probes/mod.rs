@@ -1,0 +1,17 @@
+//! Ambient from the scene itself: probe captures and the bake (conventions.md, "Ambient from
+//! the scene"). Pure CPU code over a capture function, so the GPU renderer
+//! (`render::Renderer` bakes with its own forward pass) and the CPU reference (its own raster)
+//! bake the same way:
+//! - [`capture`]: the six face cameras of a probe, the face frames → cube capture, and the
+//!   CPU back-face count.
+//! - [`mod@bake`]: the bounce loop and the reduction of each capture to the volume's model.
+//!
+//! The volume itself and its interpolation live in [`crate::lighting::volume`], its files in
+//! [`crate::lighting::volume_file`].
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod bake;
+pub mod capture;
+
+pub use bake::{bake, BakeError, BakeOutput};
