@@ -92,7 +92,27 @@ pub enum AmbientCommand {
         /// Render the model minus the exact E/π.
         #[arg(long)]
         error: bool,
+        /// With --scene: the point X,Y,Z at which a probe volume is probed (its eight
+        /// nearest probes interpolated there); default the volume's box centre.
+        #[arg(long, requires = "scene", value_parser = parse_point)]
+        at: Option<glam::Vec3>,
     },
+}
+
+/// `X,Y,Z`: three finite numbers.
+fn parse_point(text: &str) -> Result<glam::Vec3, String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let [x, y, z] = parts[..] else {
+        return Err(format!("\"{text}\": expected X,Y,Z (three numbers)"));
+    };
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("\"{text}\": \"{s}\" is not a finite number"))
+    };
+    Ok(glam::Vec3::new(num(x)?, num(y)?, num(z)?))
 }
 
 /// Runs one `ambit ambient` subcommand.
@@ -149,6 +169,7 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
             resolution,
             exact,
             error,
+            at,
         } => ambient_probe(
             gpu,
             &ProbeRequest {
@@ -158,6 +179,7 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
                 width: *width,
                 resolution: *resolution,
                 exact: *exact,
+                at: *at,
                 error: *error,
             },
         ),
@@ -362,6 +384,8 @@ struct ProbeRequest<'a> {
     resolution: ResolutionArgs,
     exact: bool,
     error: bool,
+    /// `--at`: where a probe volume is probed.
+    at: Option<glam::Vec3>,
 }
 
 fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<ExitCode> {
@@ -380,9 +404,33 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
     req.resolution.check()?;
     let bar = progress();
     bar.set_message("loading");
+    let mut gpu = None;
     let subject = match (req.scene, req.fit) {
         (Some(path), _) => {
-            ProbeSubject::of_ambient(ambit::scene::read_scene(path)?.resolve()?.ambient)
+            let scene = ambit::scene::read_scene(path)?.resolve()?;
+            let ambient = match &scene.ambient {
+                ambit::scene::Ambient::Bake(_) => {
+                    bar.set_message("baking the probe volume");
+                    let g = Gpu::new(gpu_options)?;
+                    let out = ambit::render::Renderer::new(&g)?
+                        .bake(&scene)?
+                        .expect("the scene has a volume to bake");
+                    gpu = Some(g);
+                    ambit::probes::bake::ambient_of(&out.baked.volume)
+                }
+                other => other.clone(),
+            };
+            if req.at.is_some() && !matches!(ambient, ambit::scene::Ambient::Volume(_)) {
+                bail!(
+                    "--at: {} has no probe volume of more than one probe (l_A does not vary in space)",
+                    path.display()
+                );
+            }
+            let subject = ProbeSubject::of_ambient(ambient);
+            match req.at {
+                Some(x) => subject.probed_at(x),
+                None => subject,
+            }
         }
         (None, Some((env_path, kind))) => ProbeSubject::fitted(
             Arc::new(load_environment(env_path)?),
@@ -403,7 +451,11 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
     let frame = match exact {
         Some(exact) if req.exact => exact,
         exact => {
-            let frame = subject.render(&Gpu::new(gpu_options)?, req.width)?;
+            let gpu = match gpu {
+                Some(g) => g,
+                None => Gpu::new(gpu_options)?,
+            };
+            let frame = subject.render(&gpu, req.width)?;
             match exact {
                 Some(exact) => probe_env::minus(&frame, &exact),
                 None => frame,

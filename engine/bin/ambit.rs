@@ -3,6 +3,7 @@
 
 mod ambient;
 mod args;
+mod bake;
 mod bench;
 mod regress;
 mod render;
@@ -56,6 +57,8 @@ struct Cli {
 enum Command {
     /// Render a scene file (or the built-in default scene) to PNG and optionally EXR.
     Render(render::RenderArgs),
+    /// Bake a scene's probe volume ([ambient.probes]) on the GPU and write it to a file.
+    Bake(bake::BakeArgs),
     /// Measure frame times of scenes x shader variants x target formats, interleaved round by
     /// round on one device.
     Bench(bench::BenchArgs),
@@ -142,6 +145,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         Command::Study(args) => study::run(&gpu, args),
         Command::Ambient(cmd) => ambient::run(cmd, &gpu),
         Command::Render(args) => render::render(&gpu, args),
+        Command::Bake(args) => bake::bake(&gpu, args),
         Command::Bench(args) => bench::bench(&gpu, args),
         Command::Compare(args) => compare(args),
     }

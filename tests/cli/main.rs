@@ -10,6 +10,7 @@
 mod common;
 
 mod cli_ambient;
+mod cli_bake;
 mod cli_bench;
 mod cli_errors;
 mod regress_suite;

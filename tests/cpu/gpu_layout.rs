@@ -231,3 +231,70 @@ fn every_module_is_valid_spirv_with_the_magic_number() {
         assert_eq!(m.words()[1], 0x0001_0300, "{} ({})", m.file, m.variant);
     }
 }
+
+/// The probe-volume buffer (`ProbeVolume` in shaders/include/volume.glsl, set 0, binding 4):
+/// one `vec4` array whose first entries are `GpuVolumeHeader` (`VOLUME_HEADER` = 3 in the
+/// shader) and then the probes' slots, in every volume variant and no other.
+#[test]
+fn the_probe_volume_buffer_matches_every_module_that_declares_it() {
+    use ambit::render::gpu_layout::GpuVolumeHeader;
+    assert_eq!(size_of::<GpuVolumeHeader>(), GpuVolumeHeader::SLOTS_OFFSET);
+    assert_eq!(GpuVolumeHeader::SLOTS_OFFSET, 3 * 16);
+    let source = include_str!("../../shaders/include/volume.glsl");
+    assert!(source.contains("#define VOLUME_HEADER 3u"));
+    let mut seen = 0;
+    for module in generated::ALL {
+        let volume = module.define("AMBIENT_VOLUME").is_some();
+        let block = module
+            .storage_blocks
+            .iter()
+            .find(|(_, _, b)| b.type_name == "ProbeVolume");
+        assert_eq!(block.is_some(), volume, "{} ({})", module.file, module.variant);
+        let Some((set, binding, block)) = block else {
+            continue;
+        };
+        seen += 1;
+        assert_eq!((*set, *binding), (0, 4));
+        let data = block.member("data[]").expect("data array");
+        assert_eq!((data.offset, data.stride), (0, 16));
+    }
+    // 5 grid models × 11 light sets × specular × emission × projection, and uber_volume.
+    assert_eq!(seen, 5 * 11 * 8 + 1);
+}
+
+/// `pack_volume` writes the header the shader reads and each probe's linear slots.
+#[test]
+fn pack_volume_writes_the_header_and_the_slots() {
+    use ambit::lighting::volume::linear_slots;
+    use ambit::lighting::{AmbientModel, ProbeGrid, ProbeVolume};
+    use ambit::render::gpu_layout::{pack_volume, GpuVolumeHeader};
+    use glam::Vec3;
+    let grid = ProbeGrid {
+        min: Vec3::new(-1.0, 0.0, 2.0),
+        max: Vec3::new(1.0, 3.0, 4.0),
+        counts: [2, 3, 1],
+    };
+    let probes: Vec<AmbientModel> = (0..6)
+        .map(|p| AmbientModel::Hemispheric {
+            sky: Vec3::splat(p as f32),
+            ground: Vec3::new(0.5, 0.25, 0.0),
+            direction: Vec3::Y,
+        })
+        .collect();
+    let volume = ProbeVolume { grid, probes };
+    let bytes = pack_volume(&volume);
+    let floats: Vec<f32> = bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(&floats[0..3], &[-0.5, 0.5, 3.0]); // first centre
+    assert_eq!(&floats[4..7], &[1.0, 1.0, 2.0]); // spacing
+    assert_eq!(&floats[8..12], &[2.0, 3.0, 1.0, 4.0]); // counts, slots (SH4 form)
+    assert_eq!(bytes.len(), GpuVolumeHeader::SLOTS_OFFSET + 6 * 4 * 16);
+    for (p, model) in volume.probes.iter().enumerate() {
+        for (s, slot) in linear_slots(model)[..4].iter().enumerate() {
+            let at = 12 + (p * 4 + s) * 4;
+            assert_eq!(&floats[at..at + 3], &slot.to_array());
+        }
+    }
+}

@@ -18,6 +18,7 @@ mod gltf_import;
 mod gpu_layout;
 mod lighting_closed_form;
 mod lighting_external;
+mod probe_volumes;
 mod properties;
 mod reference_closed_form;
 mod scene_file;
