@@ -94,7 +94,7 @@ pub enum AmbientCommand {
         error: bool,
         /// With --scene: the point X,Y,Z at which a probe volume is probed (its eight
         /// nearest probes interpolated there); default the volume's box centre.
-        #[arg(long, requires = "scene", value_parser = parse_point)]
+        #[arg(long, requires = "scene", value_parser = parse_point, allow_hyphen_values = true)]
         at: Option<glam::Vec3>,
     },
 }

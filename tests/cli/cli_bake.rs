@@ -153,7 +153,7 @@ fn bad_bakes_fail_in_one_line_and_write_nothing() {
     let no_probes = dir.join("none.toml");
     std::fs::write(
         &no_probes,
-        "[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n[[objects]]\nmesh = \"cube\"\n",
+        "[camera]\nprojection = \"perspective\"\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 45.0\n[[objects]]\nmesh = \"cube\"\n",
     )
     .unwrap();
     let cases: [(&Path, &str, &str); 3] = [
