@@ -8,6 +8,8 @@
 //! - [`scene`], [`lighting`]: pure data and math (no `ash`, no `unsafe`).
 //! - [`render`]: passes and the renderer that turn a [`scene::Scene`] into images on the GPU.
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
+//! - [`probes`]: ambient from the scene itself: probe captures and the bake, over a capture
+//!   function (the renderer's forward pass, or the reference's raster).
 //! - [`compare`], [`frame`], [`color`]: metrics, difference images, PNG/EXR output, sRGB;
 //!   [`atomic`]: the one way files are written (temporary sibling, flushed, renamed).
 //! - [`mod@bench`], [`stats`]: interleaved frame benchmarks and their statistics.
@@ -32,8 +34,8 @@ pub mod bench;
 pub mod color;
 pub mod compare;
 pub mod frame;
-pub mod probes;
 pub mod lighting;
+pub mod probes;
 pub mod reference;
 pub mod regress;
 pub mod render;

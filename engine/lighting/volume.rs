@@ -327,7 +327,9 @@ mod tests {
             },
             |p| AmbientModel::Sh4(std::array::from_fn(|k| Vec3::splat((p + k) as f32 * 0.1))),
             |p| AmbientModel::Sh9(std::array::from_fn(|k| Vec3::splat((p * k) as f32 * 0.01))),
-            |p| AmbientModel::SixDirection(std::array::from_fn(|k| Vec3::splat((p + 2 * k) as f32))),
+            |p| {
+                AmbientModel::SixDirection(std::array::from_fn(|k| Vec3::splat((p + 2 * k) as f32)))
+            },
         ];
         for make in models {
             let v = ProbeVolume {

@@ -229,7 +229,9 @@ fn decode_ambit(bytes: &[u8]) -> Result<BakedVolume, VolumeFileError> {
     let mut r = Cursor { bytes, at: 8 };
     let version = r.u32()?;
     if version != VERSION {
-        return Err(bad(format!("version {version} (this build reads {VERSION})")));
+        return Err(bad(format!(
+            "version {version} (this build reads {VERSION})"
+        )));
     }
     let id = r.u32()?;
     let kind = *AmbientKind::ALL
@@ -251,10 +253,17 @@ fn decode_ambit(bytes: &[u8]) -> Result<BakedVolume, VolumeFileError> {
         AmbientKind::Cubemap if (1..=4096).contains(&cube) && grid.len() == 1 => {
             6 * (cube as usize).pow(2)
         }
-        _ => return Err(bad(format!("a {kind} volume of {} probes with face size {cube}", grid.len()))),
+        _ => {
+            return Err(bad(format!(
+                "a {kind} volume of {} probes with face size {cube}",
+                grid.len()
+            )))
+        }
     };
     if slots != expected {
-        return Err(bad(format!("{slots} colours per {kind} probe (expected {expected})")));
+        return Err(bad(format!(
+            "{slots} colours per {kind} probe (expected {expected})"
+        )));
     }
     let need = grid.len() * slots * 12;
     if bytes.len() - r.at != need {
@@ -412,7 +421,11 @@ fn decode_ktx2(bytes: &[u8]) -> Result<BakedVolume, VolumeFileError> {
             .collect::<Result<_, _>>()
             .map_err(|e| bad(format!("{KTX_KEY}: {name}: {e}")))?;
         match parts[..] {
-            [a, b, c] => Ok(Vec3::new(f32::from_bits(a), f32::from_bits(b), f32::from_bits(c))),
+            [a, b, c] => Ok(Vec3::new(
+                f32::from_bits(a),
+                f32::from_bits(b),
+                f32::from_bits(c),
+            )),
             _ => Err(bad(format!("{KTX_KEY}: {name} needs three values"))),
         }
     };
@@ -420,7 +433,10 @@ fn decode_ktx2(bytes: &[u8]) -> Result<BakedVolume, VolumeFileError> {
         s.parse::<u32>()
             .map_err(|e| bad(format!("{KTX_KEY}: {s}: {e}")))
     };
-    let counts: Vec<u32> = field("counts")?.split(',').map(int).collect::<Result<_, _>>()?;
+    let counts: Vec<u32> = field("counts")?
+        .split(',')
+        .map(int)
+        .collect::<Result<_, _>>()?;
     let [nx, ny, nz] = counts[..] else {
         return Err(bad(format!("{KTX_KEY}: counts needs three values")));
     };
@@ -439,7 +455,10 @@ fn decode_ktx2(bytes: &[u8]) -> Result<BakedVolume, VolumeFileError> {
     }
     let texels = w as usize * h as usize * d as usize;
     if data_len < (texels * 16) as u64 {
-        return Err(bad(format!("level 0 holds {data_len} bytes, needs {}", texels * 16)));
+        return Err(bad(format!(
+            "level 0 holds {data_len} bytes, needs {}",
+            texels * 16
+        )));
     }
     let mut data = Cursor {
         bytes,
@@ -526,7 +545,11 @@ mod tests {
     }
 
     fn c(p: usize, k: usize) -> Vec3 {
-        Vec3::new(0.1 * p as f32 + 1e-7, 1.0 / (k as f32 + 3.0), -(p as f32) / 7.0)
+        Vec3::new(
+            0.1 * p as f32 + 1e-7,
+            1.0 / (k as f32 + 3.0),
+            -(p as f32) / 7.0,
+        )
     }
 
     /// Every model round-trips bit-exact through ambit's container; six-direction through
@@ -544,9 +567,18 @@ mod tests {
                 },
                 counts,
             ),
-            baked(|p| AmbientModel::Sh4(std::array::from_fn(|k| c(p, k))), counts),
-            baked(|p| AmbientModel::Sh9(std::array::from_fn(|k| c(p, k))), counts),
-            baked(|p| AmbientModel::SixDirection(std::array::from_fn(|k| c(p, k).abs())), counts),
+            baked(
+                |p| AmbientModel::Sh4(std::array::from_fn(|k| c(p, k))),
+                counts,
+            ),
+            baked(
+                |p| AmbientModel::Sh9(std::array::from_fn(|k| c(p, k))),
+                counts,
+            ),
+            baked(
+                |p| AmbientModel::SixDirection(std::array::from_fn(|k| c(p, k).abs())),
+                counts,
+            ),
             baked(
                 |p| {
                     AmbientModel::Cubemap(Arc::new(Cubemap::from_fn(3, |d| {
@@ -581,11 +613,16 @@ mod tests {
     fn the_ktx2_texels_are_in_bevy_s_layout() {
         let counts = [3, 2, 4];
         let b = baked(
-            |p| AmbientModel::SixDirection(std::array::from_fn(|k| Vec3::splat((p * 10 + k) as f32))),
+            |p| {
+                AmbientModel::SixDirection(std::array::from_fn(|k| {
+                    Vec3::splat((p * 10 + k) as f32)
+                }))
+            },
             counts,
         );
         let bytes = encode(&b, VolumeFormat::BevyKtx2).unwrap();
-        let field = |k: usize| u32::from_le_bytes(bytes[12 + 4 * k..16 + 4 * k].try_into().unwrap());
+        let field =
+            |k: usize| u32::from_le_bytes(bytes[12 + 4 * k..16 + 4 * k].try_into().unwrap());
         let (w, h, d) = (field(2), field(3), field(4));
         assert_eq!((w, h, d), (3, 4, 12));
         assert_eq!(field(0), 109);

@@ -179,7 +179,9 @@ mod tests {
         let frames: [Frame; 6] = std::array::from_fn(|f| Frame {
             width: 2,
             height: 2,
-            pixels: (0..4).map(|k| Vec4::new(f as f32, k as f32, 0.0, 1.0)).collect(),
+            pixels: (0..4)
+                .map(|k| Vec4::new(f as f32, k as f32, 0.0, 1.0))
+                .collect(),
         });
         let cube = faces_to_cubemap(&frames);
         assert_eq!(cube.texel(3, 0, 1), Vec3::new(3.0, 3.0, 0.0));
@@ -199,7 +201,10 @@ mod tests {
             material: Default::default(),
             two_sided: false,
         }];
-        assert_eq!(back_face_fraction(&scene, Vec3::new(0.1, 0.2, -0.3), 4), 1.0);
+        assert_eq!(
+            back_face_fraction(&scene, Vec3::new(0.1, 0.2, -0.3), 4),
+            1.0
+        );
         let outside = back_face_fraction(&scene, Vec3::new(5.0, 0.0, 0.0), 8);
         assert_eq!(outside, 0.0);
         scene.objects[0].two_sided = true;

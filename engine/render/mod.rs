@@ -36,11 +36,11 @@ pub mod readback;
 mod render_target;
 mod renderer;
 mod resident;
-mod volume;
 pub mod shaders;
 pub mod targets;
 #[cfg(feature = "test-support")]
 pub mod test_support;
+mod volume;
 
 /// The GLSL of ambit's ambient models, standalone (no bindings, no includes): paste it into
 /// a shader of your own after `#define AMBIENT_PARAMS <a vec4[9] holding what

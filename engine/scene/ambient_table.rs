@@ -296,7 +296,10 @@ impl AmbientTable {
         self.only(
             ctx,
             &[Key::Probes],
-            &format!("the \"{}\" ambient model with [ambient.probes]", kind.name()),
+            &format!(
+                "the \"{}\" ambient model with [ambient.probes]",
+                kind.name()
+            ),
         )?;
         Ok(AmbientDesc::Probes {
             kind,

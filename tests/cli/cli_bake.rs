@@ -65,20 +65,37 @@ fn bake_writes_json_and_files_that_load_back_bit_exact() {
         let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
         let v: serde_json::Value = serde_json::from_str(&ok(o)).unwrap();
         let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-        let mut want = ["model", "counts", "min", "max", "resolution", "bounces", "bake_ms", "probes"];
+        let mut want = [
+            "model",
+            "counts",
+            "min",
+            "max",
+            "resolution",
+            "bounces",
+            "bake_ms",
+            "probes",
+        ];
         want.sort_unstable();
         let mut keys_sorted = keys.clone();
         keys_sorted.sort_unstable();
         assert_eq!(keys_sorted, want);
         assert_eq!(v["model"], model);
         assert_eq!(v["counts"], serde_json::json!([3, 2, 1]));
-        assert_eq!((v["resolution"].as_u64(), v["bounces"].as_u64()), (Some(8), Some(1)));
+        assert_eq!(
+            (v["resolution"].as_u64(), v["bounces"].as_u64()),
+            (Some(8), Some(1))
+        );
         assert!(v["bake_ms"].as_f64().unwrap() > 0.0);
         let probes = v["probes"].as_array().unwrap();
         assert_eq!(probes.len(), 6);
         // x fastest: (-1, 0.5, 0), (0, 0.5, 0), (1, 0.5, 0), then y = 1.5.
         let position = |k: usize| -> Vec<f64> {
-            probes[k]["position"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+            probes[k]["position"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
         };
         assert_eq!(position(0), [-1.0, 0.5, 0.0]);
         assert_eq!(position(1), [0.0, 0.5, 0.0]);
@@ -87,7 +104,10 @@ fn bake_writes_json_and_files_that_load_back_bit_exact() {
         let back = |k: usize| probes[k]["back_face_fraction"].as_f64().unwrap();
         assert_eq!(back(2), 1.0);
         assert_eq!(back(0), 0.0);
-        assert!(stderr.contains("warning: probe 2 at [1.0, 0.5, 0.0]"), "{stderr}");
+        assert!(
+            stderr.contains("warning: probe 2 at [1.0, 0.5, 0.0]"),
+            "{stderr}"
+        );
         let params = &probes[0]["parameters"];
         if model == "sh9" {
             assert_eq!(params["coefficients"].as_array().unwrap().len(), 9);
@@ -128,7 +148,15 @@ fn bake_writes_json_and_files_that_load_back_bit_exact() {
         // `ambient probe --at` renders the interpolated model.
         let exr = dir.join(format!("{model}_probe.exr"));
         ok(ambit()
-            .args(["ambient", "probe", "--width", "16", "--at", "-0.5,0.5,0.0", "--scene"])
+            .args([
+                "ambient",
+                "probe",
+                "--width",
+                "16",
+                "--at",
+                "-0.5,0.5,0.0",
+                "--scene",
+            ])
             .arg(&with_file)
             .arg("--out")
             .arg(&exr)
@@ -163,7 +191,13 @@ fn bad_bakes_fail_in_one_line_and_write_nothing() {
     ];
     for (scene, out, reason) in cases {
         let path = dir.join(out);
-        let o = ambit().arg("bake").arg(scene).arg("--out").arg(&path).output().unwrap();
+        let o = ambit()
+            .arg("bake")
+            .arg(scene)
+            .arg("--out")
+            .arg(&path)
+            .output()
+            .unwrap();
         assert_eq!(o.status.code(), Some(1));
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.lines().count(), 1, "{err}");

@@ -249,7 +249,13 @@ fn the_probe_volume_buffer_matches_every_module_that_declares_it() {
             .storage_blocks
             .iter()
             .find(|(_, _, b)| b.type_name == "ProbeVolume");
-        assert_eq!(block.is_some(), volume, "{} ({})", module.file, module.variant);
+        assert_eq!(
+            block.is_some(),
+            volume,
+            "{} ({})",
+            module.file,
+            module.variant
+        );
         let Some((set, binding, block)) = block else {
             continue;
         };

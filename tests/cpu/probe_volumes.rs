@@ -70,7 +70,10 @@ fn the_probes_table_parses_and_the_builder_makes_the_same_desc() {
     let Ambient::Bake(b) = &scene.ambient else {
         panic!("{:?}", scene.ambient)
     };
-    assert_eq!((b.resolution, b.bounces, b.kind), (32, 1, AmbientKind::SixDirection));
+    assert_eq!(
+        (b.resolution, b.bounces, b.kind),
+        (32, 1, AmbientKind::SixDirection)
+    );
     // The builder checks as the file does.
     let mut bad = expected;
     bad.grid.counts[1] = 0;
@@ -105,7 +108,10 @@ fn bad_probe_tables_name_the_file_the_field_and_the_reason() {
         let err = parse(&probes_table(model, table)).map(|_| ()).unwrap_err();
         let text = err.to_string();
         assert!(text.starts_with(FILE), "{text}");
-        assert!(err.field.starts_with(field) || text.contains(field), "{field}: {text}");
+        assert!(
+            err.field.starts_with(field) || text.contains(field),
+            "{field}: {text}"
+        );
         assert!(text.contains(reason), "{reason}: {text}");
         assert!(!text.contains('\n'), "{text}");
     }
@@ -162,14 +168,19 @@ fn the_white_furnace_holds_for_every_model_on_the_reference() {
             let out = ambit::reference::bake(&scene, &ReferenceOptions::default())
                 .unwrap()
                 .unwrap();
-            let expected: f64 = (0..bounces).map(|k| f64::from(e) * f64::from(rho).powi(k as i32)).sum();
+            let expected: f64 = (0..bounces)
+                .map(|k| f64::from(e) * f64::from(rho).powi(k as i32))
+                .sum();
             for (p, probe) in out.baked.volume.probes.iter().enumerate() {
                 for n in NORMALS {
                     let got = probe.eval(Vec3::from(n).normalize());
                     for c in got.to_array() {
                         let rel = (f64::from(c) - expected).abs() / expected;
                         worst = worst.max(rel);
-                        assert!(rel < tolerance, "{model} bounces {bounces} probe {p} n {n:?}: {c} vs {expected}");
+                        assert!(
+                            rel < tolerance,
+                            "{model} bounces {bounces} probe {p} n {n:?}: {c} vs {expected}"
+                        );
                     }
                 }
             }
@@ -177,7 +188,10 @@ fn the_white_furnace_holds_for_every_model_on_the_reference() {
         }
         measured.push(format!("{model} {worst:.1e}"));
     }
-    eprintln!("white furnace on the reference, max relative error of l_A: {}", measured.join(", "));
+    eprintln!(
+        "white furnace on the reference, max relative error of l_A: {}",
+        measured.join(", ")
+    );
 }
 
 /// The environment a probe at `p` sees in a box `[-2, 2]³` whose only light is the `+X` wall of
@@ -251,7 +265,10 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
         }
         measured.push(format!("{model} {worst:.1e}"));
     }
-    eprintln!("one emissive wall on the reference, max parameter error / E: {}", measured.join(", "));
+    eprintln!(
+        "one emissive wall on the reference, max parameter error / E: {}",
+        measured.join(", ")
+    );
 
     // One probe: the volume is the global model fitted to its capture, bit for bit.
     let scene = parse(&one_wall_room("sh9", [1, 1, 1], 8, e)).unwrap();
@@ -269,7 +286,11 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
 fn baked_volumes_load_back_bit_exact_through_file() {
     let dir = std::env::temp_dir().join(format!("ambit-probe-files-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for (model, name) in [("six_direction", "v.ktx2"), ("six_direction", "v.probes"), ("hemispheric", "h.probes")] {
+    for (model, name) in [
+        ("six_direction", "v.ktx2"),
+        ("six_direction", "v.probes"),
+        ("hemispheric", "h.probes"),
+    ] {
         let scene = parse(&one_wall_room(model, [2, 1, 1], 6, 1.5)).unwrap();
         let out = ambit::reference::bake(&scene, &ReferenceOptions::default())
             .unwrap()
@@ -277,7 +298,8 @@ fn baked_volumes_load_back_bit_exact_through_file() {
         let path = dir.join(name);
         let bytes = volume_file::encode(&out.baked, VolumeFormat::for_path(&path)).unwrap();
         std::fs::write(&path, bytes).unwrap();
-        let text = one_wall_room(model, [2, 1, 1], 6, 1.5) + &format!("file = {:?}\n", path.display().to_string());
+        let text = one_wall_room(model, [2, 1, 1], 6, 1.5)
+            + &format!("file = {:?}\n", path.display().to_string());
         let loaded = parse(&text).unwrap();
         let Ambient::Volume(v) = &loaded.ambient else {
             panic!("{:?}", loaded.ambient)
@@ -292,10 +314,14 @@ fn baked_volumes_load_back_bit_exact_through_file() {
             }
         );
         // A file baked for another box or model is refused by name.
-        let other = one_wall_room("sh9", [2, 1, 1], 6, 1.5) + &format!("file = {:?}\n", path.display().to_string());
+        let other = one_wall_room("sh9", [2, 1, 1], 6, 1.5)
+            + &format!("file = {:?}\n", path.display().to_string());
         let err = parse(&other).map(|_| ()).unwrap_err();
         assert_eq!(err.field, "ambient.probes.file");
-        assert!(err.to_string().contains("the scene asks for \"sh9\""), "{err}");
+        assert!(
+            err.to_string().contains("the scene asks for \"sh9\""),
+            "{err}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -304,13 +330,12 @@ fn baked_volumes_load_back_bit_exact_through_file() {
 /// shows their average.
 #[test]
 fn the_reference_shades_the_midpoint_of_two_probes_with_their_average() {
-    let text = format!(
+    let text =
         "[camera]\nprojection = \"orthographic\"\nposition = [0.0, 5.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\n\
          up = [0.0, 0.0, -1.0]\nhalf_height = 1.0\n[output]\nwidth = 33\nheight = 17\n\
          [[objects]]\nmesh = \"plane\"\nscale = [2.0, 1.0, 1.0]\n[objects.material]\n\
-         diffuse = [0.0, 0.0, 0.0]\nambient = [1.0, 1.0, 1.0]\n"
-    );
-    let mut scene = parse(&text).unwrap();
+         diffuse = [0.0, 0.0, 0.0]\nambient = [1.0, 1.0, 1.0]\n";
+    let mut scene = parse(text).unwrap();
     let grid = ambit::lighting::ProbeGrid {
         min: Vec3::new(-2.0, -1.0, -1.0),
         max: Vec3::new(2.0, 1.0, 1.0),
@@ -319,7 +344,10 @@ fn the_reference_shades_the_midpoint_of_two_probes_with_their_average() {
     let (a, b) = (Vec3::new(0.9, 0.1, 0.2), Vec3::new(0.1, 0.5, 0.7));
     scene.ambient = Ambient::Volume(Arc::new(ambit::lighting::ProbeVolume {
         grid,
-        probes: vec![AmbientModel::Constant { color: a }, AmbientModel::Constant { color: b }],
+        probes: vec![
+            AmbientModel::Constant { color: a },
+            AmbientModel::Constant { color: b },
+        ],
     }));
     let r = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
     // Pixel column 16 of 33 is centred on x = 0, halfway between the probes at x = ±1.

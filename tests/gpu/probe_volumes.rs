@@ -88,7 +88,10 @@ fn the_white_furnace_holds_for_every_model_on_the_gpu() {
             }
             measured.push(format!("{model} {worst:.1e}"));
         }
-        eprintln!("white furnace on the GPU, max relative error of l_A: {}", measured.join(", "));
+        eprintln!(
+            "white furnace on the GPU, max relative error of l_A: {}",
+            measured.join(", ")
+        );
     });
 }
 
@@ -159,7 +162,10 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
             }
             measured.push(format!("{model} {worst:.1e}"));
         }
-        eprintln!("one emissive wall on the GPU, max parameter error / E: {}", measured.join(", "));
+        eprintln!(
+            "one emissive wall on the GPU, max parameter error / E: {}",
+            measured.join(", ")
+        );
 
         // One probe: the frame equals the frame of the global model fitted to its capture.
         let scene = parse(&one_wall_room("sh9", [1, 1, 1], 8, e));
@@ -172,7 +178,10 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
         let b = renderer.render(&as_global).unwrap();
         assert_eq!(a, b);
         let plan = Renderer::plan(&scene, &Default::default());
-        assert_eq!(plan.features.volume_probes, 0, "one probe is a global model");
+        assert_eq!(
+            plan.features.volume_probes, 0,
+            "one probe is a global model"
+        );
     });
 }
 
@@ -199,8 +208,12 @@ fn model_of(kind: AmbientKind, seed: f32) -> AmbientModel {
             ground: c(1) * 0.5,
             direction: Vec3::new(seed - 0.5, 1.0, 0.2).normalize(),
         },
-        AmbientKind::Sh4 => AmbientModel::Sh4(std::array::from_fn(|k| c(k) * if k == 0 { 1.0 } else { 0.1 })),
-        AmbientKind::Sh9 => AmbientModel::Sh9(std::array::from_fn(|k| c(k) * if k == 0 { 1.0 } else { 0.05 })),
+        AmbientKind::Sh4 => AmbientModel::Sh4(std::array::from_fn(|k| {
+            c(k) * if k == 0 { 1.0 } else { 0.1 }
+        })),
+        AmbientKind::Sh9 => AmbientModel::Sh9(std::array::from_fn(|k| {
+            c(k) * if k == 0 { 1.0 } else { 0.05 }
+        })),
         _ => AmbientModel::SixDirection(std::array::from_fn(|k| c(k) * (1.0 + k as f32 * 0.1))),
     }
 }
@@ -234,20 +247,34 @@ fn volume_frames_match_the_reference_and_interpolate_between_probes() {
             let b = uber.render(&scene).unwrap();
             let reference = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
             let name = format!("volume {kind}");
-            let report = compare(&a, &reference.frame, &Tolerance::default(), Some(&reference.edge_mask)).unwrap();
+            let report = compare(
+                &a,
+                &reference.frame,
+                &Tolerance::default(),
+                Some(&reference.edge_mask),
+            )
+            .unwrap();
             assert!(report.passed, "{name}: {report}");
             common::assert_linear_match(&name, &a, &reference);
             let r = compare(&a, &b, &Tolerance::default(), None).unwrap();
-            assert!(r.linear_max_abs_error.iter().all(|e| *e < 1e-5), "{name} uber: {r}");
+            assert!(
+                r.linear_max_abs_error.iter().all(|e| *e < 1e-5),
+                "{name} uber: {r}"
+            );
             // Column 32 of 65 is x = 0, halfway between the probe columns at x = ±1; the
             // probes' y is -0.5 + 0.5 = 0 and 1 for the two layers: the floor (y = 0) is on
             // the lower layer.
-            let Ambient::Volume(v) = &scene.ambient else { unreachable!() };
+            let Ambient::Volume(v) = &scene.ambient else {
+                unreachable!()
+            };
             let lower = |i: usize| v.probes[i].eval(Vec3::Y);
             let want = (lower(0) + lower(1)) * 0.5 * Vec3::new(1.0, 0.9, 0.8);
             let row = 4; // z = -1.2 + (4.5 / 41) * 2.4 ≈ -0.94, away from the sphere
             let got = a.pixels[row * 65 + 32].truncate();
-            assert!((got - want).abs().max_element() < 1e-4, "{name}: midpoint {got} vs {want}");
+            assert!(
+                (got - want).abs().max_element() < 1e-4,
+                "{name}: midpoint {got} vs {want}"
+            );
         }
     });
 }
@@ -276,7 +303,13 @@ fn baked_volume_frames_match_the_reference() {
             .unwrap()
             .unwrap();
         let mut worst = 0.0f32;
-        for (a, b) in gpu_bake.baked.volume.probes.iter().zip(&cpu_bake.baked.volume.probes) {
+        for (a, b) in gpu_bake
+            .baked
+            .volume
+            .probes
+            .iter()
+            .zip(&cpu_bake.baked.volume.probes)
+        {
             for (x, y) in linear_slots(a).iter().zip(linear_slots(b)) {
                 worst = worst.max((*x - y).abs().max_element());
             }
@@ -284,7 +317,13 @@ fn baked_volume_frames_match_the_reference() {
         eprintln!("GPU bake vs reference bake: max parameter difference {worst:.2e}");
         let frame = renderer.render(&scene).unwrap();
         let reference = ambit::reference::render(&scene, &ReferenceOptions::default()).unwrap();
-        let report = compare(&frame, &reference.frame, &Tolerance::default(), Some(&reference.edge_mask)).unwrap();
+        let report = compare(
+            &frame,
+            &reference.frame,
+            &Tolerance::default(),
+            Some(&reference.edge_mask),
+        )
+        .unwrap();
         assert!(report.passed, "{report}");
         common::assert_linear_match("baked volume", &frame, &reference);
     });

@@ -15,7 +15,6 @@
 
 use std::path::PathBuf;
 
-use glam::Vec3;
 use serde::Deserialize;
 
 use super::super::check::{required, vec3, Ctx};
@@ -118,11 +117,7 @@ impl ProbesTable {
             }
         }
         Ok(ProbesDesc {
-            grid: ProbeGrid {
-                min: Vec3::from(min),
-                max: Vec3::from(max),
-                counts,
-            },
+            grid: ProbeGrid { min, max, counts },
             resolution,
             bounces,
             file: self.file.as_ref().map(PathBuf::from),
