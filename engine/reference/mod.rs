@@ -343,7 +343,7 @@ enum RefAmbient<'s> {
 }
 
 /// Bakes `scene`'s probe volume when it has one to bake ([`Ambient::Bake`]) with the
-/// reference's own raster and shading as the capture ([`crate::probes::bake`]: the same
+/// reference's own raster and shading as the capture ([`crate::probes::bake()`]: the same
 /// cameras and the same CPU fits as the GPU bake); `None` when there is nothing to bake.
 pub fn bake(
     scene: &Scene,

@@ -268,7 +268,7 @@ impl Renderer {
     /// calls and frames reuse it while a scene holds the same `Arc<ProbeBake>`): each probe's
     /// six faces rendered by this renderer's forward pass (specialized variant, RGBA32F,
     /// unclamped) and read back, each capture fitted to the volume's model on the CPU
-    /// ([`crate::probes::bake`]). `None` when the scene has nothing to bake.
+    /// ([`crate::probes::bake()`]). `None` when the scene has nothing to bake.
     pub fn bake(&mut self, scene: &Scene) -> Result<Option<Arc<BakeOutput>>, RenderError> {
         let Ambient::Bake(bake) = &scene.ambient else {
             return Ok(None);

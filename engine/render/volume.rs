@@ -1,4 +1,4 @@
-//! Probe volumes on the GPU: the bakes the renderer did ([`crate::probes::bake`] with its own
+//! Probe volumes on the GPU: the bakes the renderer did ([`crate::probes::bake()`] with its own
 //! forward pass) and the storage buffers of the volumes frames sample.
 //!
 //! Identity as in [`super::resident`]: a bake is keyed by the address of its
