@@ -60,8 +60,10 @@ fn main() {
                 continue;
             }
         };
-        for (variant, defines) in variants(&unit.text) {
-            match compile(&unit, stage, &defines) {
+        let variants = variants(&unit.text);
+        for ((variant, defines), result) in compile_all(&unit, stage, &variants) {
+            let (variant, defines) = (variant.clone(), defines.clone());
+            match result {
                 Ok((module, words)) => {
                     let ident = format!(
                         "{}__{}",
@@ -112,6 +114,36 @@ fn main() {
     writeln!(generated, "];").unwrap();
     std::fs::write(out.join("shaders.rs"), generated).unwrap();
     write_model_costs(&out, &model_costs);
+}
+
+/// What [`compile`] returns for one variant.
+type CompileResult = Result<(naga::Module, Vec<u32>), String>;
+
+/// Compiles every variant of `unit`, on as many threads as the machine has (the variants are
+/// independent; the results come back in `variants`' order).
+fn compile_all<'a>(
+    unit: &shader_compiler::Unit,
+    stage: naga::ShaderStage,
+    variants: &'a [(String, Vec<(String, String)>)],
+) -> Vec<(&'a (String, Vec<(String, String)>), CompileResult)> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = variants.len().div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = variants
+            .chunks(chunk)
+            .map(|part| {
+                scope.spawn(move || {
+                    part.iter()
+                        .map(|v| (v, compile(unit, stage, &v.1)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a shader compiler thread panicked"))
+            .collect()
+    })
 }
 
 /// The features of the variants whose costs `lighting::auto` bakes in: one directional light,

@@ -533,6 +533,12 @@ pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoi
                     ));
                     Some(m)
                 }
+                None if f.volume_probes > 0 => {
+                    reasons.push(
+                        "generic light loop (probe-volume variants unroll no light set)".into(),
+                    );
+                    lookup(&specialized_defines(f, false))
+                }
                 None => {
                     reasons.push(format!(
                         "no unrolled light loop for {} directional, {} point, {} spot \

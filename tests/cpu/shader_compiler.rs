@@ -6,7 +6,7 @@
 mod compiler;
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use compiler::{compile, expand, variants};
 
@@ -118,25 +118,4 @@ fn variant_products_enumerate_every_combination_and_leave_dashes_undefined() {
             ("B".to_string(), "y".to_string())
         ]
     );
-}
-
-#[test]
-fn the_engines_own_shaders_all_compile() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    for name in [
-        "forward.vert",
-        "forward.frag",
-        "irradiance_filter.comp",
-        "ambient_probe.comp",
-    ] {
-        let stage = match name.rsplit('.').next().unwrap() {
-            "vert" => naga::ShaderStage::Vertex,
-            "frag" => naga::ShaderStage::Fragment,
-            _ => naga::ShaderStage::Compute,
-        };
-        let unit = expand(&root.join(name), &root, &mut BTreeSet::new()).unwrap();
-        for (variant, defines) in variants(&unit.text) {
-            compile(&unit, stage, &defines).unwrap_or_else(|e| panic!("{name} {variant}: {e}"));
-        }
-    }
 }
