@@ -54,6 +54,10 @@ fn parameters(model: &AmbientModel) -> Result<serde_json::Value> {
 pub fn bake(gpu_options: &GpuOptions, args: &BakeArgs) -> Result<ExitCode> {
     ambit::atomic::check_destination(&args.out).map_err(|e| anyhow::anyhow!("--out {e}"))?;
     let mut desc = ambit::scene::read_scene(&args.scene)?;
+    ambit::cli::Guard::new()
+        .scene(&desc)
+        .output("--out", &args.out)
+        .check()?;
     let AmbientDesc::Probes { kind, probes } = &mut desc.ambient else {
         bail!(
             "{}: ambient: no [ambient.probes] table to bake (add one: min, max, counts, resolution, bounces)",

@@ -187,8 +187,10 @@ fn bad_bakes_fail_in_one_line_and_write_nothing() {
     let cases: [(&Path, &str, &str); 3] = [
         (&scene, "v.ktx2", "six_direction only"),
         (&no_probes, "v.probes", "no [ambient.probes] table"),
-        (&scene, "missing/dir/v.probes", "--out"),
+        // A file where the output's folder should be (missing folders are created).
+        (&scene, "in-the-way/v.probes", "is a file, not a folder"),
     ];
+    std::fs::write(dir.join("in-the-way"), b"").unwrap();
     for (scene, out, reason) in cases {
         let path = dir.join(out);
         let o = ambit()
@@ -198,7 +200,8 @@ fn bad_bakes_fail_in_one_line_and_write_nothing() {
             .arg(&path)
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(1));
+        // Could not answer: 2, as for every command.
+        assert_eq!(o.status.code(), Some(2));
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains(reason), "{reason}: {err}");

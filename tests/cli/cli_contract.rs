@@ -175,6 +175,10 @@ fn no_command_writes_over_an_input_or_into_its_suite() {
             ["--out", "environment of"],
         ),
         (
+            vec!["bake".into(), s(&scene), "--out".into(), s(&env)],
+            ["--out", "environment of"],
+        ),
+        (
             vec![
                 "bench".into(),
                 s(&scene_json),

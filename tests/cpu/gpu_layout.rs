@@ -264,8 +264,8 @@ fn the_probe_volume_buffer_matches_every_module_that_declares_it() {
         let data = block.member("data[]").expect("data array");
         assert_eq!((data.offset, data.stride), (0, 16));
     }
-    // 5 grid models × 11 light sets × specular × emission × projection, and uber_volume.
-    assert_eq!(seen, 5 * 11 * 8 + 1);
+    // 5 grid models × specular × emission × projection (generic light loop), and uber_volume.
+    assert_eq!(seen, 5 * 8 + 1);
 }
 
 /// `pack_volume` writes the header the shader reads and each probe's linear slots.
