@@ -118,14 +118,16 @@ fn main() {
 
 /// What [`compile`] returns for one variant.
 type CompileResult = Result<(naga::Module, Vec<u32>), String>;
+/// A variant's name and defines, as [`variants`] lists them.
+type NamedVariant = (String, Vec<(String, String)>);
 
 /// Compiles every variant of `unit`, on as many threads as the machine has (the variants are
 /// independent; the results come back in `variants`' order).
 fn compile_all<'a>(
     unit: &shader_compiler::Unit,
     stage: naga::ShaderStage,
-    variants: &'a [(String, Vec<(String, String)>)],
-) -> Vec<(&'a (String, Vec<(String, String)>), CompileResult)> {
+    variants: &'a [NamedVariant],
+) -> Vec<(&'a NamedVariant, CompileResult)> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = variants.len().div_ceil(threads).max(1);
     std::thread::scope(|scope| {
