@@ -87,9 +87,14 @@ mod tests {
         }
         for k in 1..=255u8 {
             // The first linear value that reaches code k, by the reference function.
+            // Bounded: 10⁴ steps reach 1.0, so a transfer function that never reaches code k
+            // fails here instead of looping forever.
             let mut v = 0.0f32;
+            let mut steps = 0;
             while quantize_u8(linear_to_srgb(v)) < k {
+                assert!(steps <= 10_001, "code {k} is not reached below 1.0");
                 v = (v + 1e-4).min(1.0);
+                steps += 1;
             }
             for b in -3i32..=3 {
                 values.push(f32::from_bits((v.to_bits() as i32 + b) as u32));
