@@ -404,10 +404,7 @@ fn ambient_probe(gpu_options: &GpuOptions, req: &ProbeRequest<'_>) -> Result<Exi
         _ => check_output(req.out, "exr", "--out")?,
     }
     let desc = req.scene.map(ambit::scene::read_scene).transpose()?;
-    let mut guard = ambit::cli::Guard::new();
-    if let Some(d) = &desc {
-        guard = guard.scene(d);
-    }
+    let mut guard = ambit::cli::Guard::new().scene_opt(desc.as_ref());
     if let Some((env, _)) = req.fit {
         guard = guard.input("--env", env);
     }

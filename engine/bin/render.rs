@@ -76,11 +76,8 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
         .as_deref()
         .map(ambit::scene::read_scene)
         .transpose()?;
-    let mut guard = ambit::cli::Guard::new();
-    if let Some(d) = &desc {
-        guard = guard.scene(d);
-    }
-    guard
+    ambit::cli::Guard::new()
+        .scene_opt(desc.as_ref())
         .output("--out", out)
         .output_opt("--exr", exr)
         .check()?;

@@ -112,10 +112,7 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
         .as_deref()
         .map(ambit::scene::read_scene)
         .transpose()?;
-    let mut guard = ambit::cli::Guard::new();
-    if let Some(d) = &desc {
-        guard = guard.scene(d);
-    }
+    let mut guard = ambit::cli::Guard::new().scene_opt(desc.as_ref());
     for e in &args.env {
         guard = guard.input("--env", e);
     }

@@ -118,6 +118,14 @@ impl Guard {
         self
     }
 
+    /// [`Guard::scene`] when a scene is given (commands whose scene is optional).
+    pub fn scene_opt(self, desc: Option<&SceneDesc>) -> Guard {
+        match desc {
+            Some(d) => self.scene(d),
+            None => self,
+        }
+    }
+
     /// [`Guard::output`] when `path` is given.
     pub fn output_opt(self, flag: &str, path: Option<&Path>) -> Guard {
         match path {

@@ -1,8 +1,11 @@
-//! Shared harness of the GPU tests: a device with validation required, and the check that
-//! the validation layer reported nothing, leaks at device destruction included.
+//! Shared harness of the tests: a device with validation required, the check that the
+//! validation layer reported nothing (leaks at device destruction included), and closed forms
+//! more than one binary checks against.
 #![allow(dead_code)]
 
+use ambit::lighting::image::cubemap::Cubemap;
 use ambit::vk::{Gpu, GpuOptions, ValidationMode};
+use glam::{DVec3, Vec3};
 
 /// Options every GPU test uses: validation required, device from `AMBIT_DEVICE`.
 pub fn options() -> GpuOptions {
@@ -76,4 +79,25 @@ pub fn base64(bytes: &[u8]) -> String {
         }
     }
     out
+}
+
+/// The environment a probe at `p` sees in a box `[-2, 2]³` whose only light is the `+X` wall of
+/// radiance `e`: the wall a ray meets first is the axis of the smallest exit distance.
+pub fn one_wall_environment(p: Vec3, e: f32, size: u32) -> Cubemap {
+    let p = p.as_dvec3();
+    Cubemap::from_fn(size, |d: DVec3| {
+        let exit = |a: usize| {
+            if d[a] == 0.0 {
+                f64::INFINITY
+            } else {
+                (2.0 * d[a].signum() - p[a]) / d[a]
+            }
+        };
+        let (tx, ty, tz) = (exit(0), exit(1), exit(2));
+        if d.x > 0.0 && tx <= ty && tx <= tz {
+            Vec3::splat(e)
+        } else {
+            Vec3::ZERO
+        }
+    })
 }

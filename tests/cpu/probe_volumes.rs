@@ -7,7 +7,6 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use ambit::lighting::image::cubemap::Cubemap;
 use ambit::lighting::volume::linear_slots;
 use ambit::lighting::volume_file::{self, BakedVolume, VolumeFormat};
 use ambit::lighting::{AmbientKind, AmbientModel};
@@ -15,7 +14,9 @@ use ambit::probes::bake::reduce;
 use ambit::reference::ReferenceOptions;
 use ambit::scene::builder::{CameraDesc, ObjectDesc, SceneBuilder};
 use ambit::scene::{parse_scene, Ambient, AmbientDesc, ProbesDesc, Scene, SceneError};
-use glam::{DVec3, Vec3};
+use glam::Vec3;
+
+use crate::common;
 
 const FILE: &str = "scenes/p.toml";
 
@@ -194,27 +195,6 @@ fn the_white_furnace_holds_for_every_model_on_the_reference() {
     );
 }
 
-/// The environment a probe at `p` sees in a box `[-2, 2]³` whose only light is the `+X` wall of
-/// radiance `e`: the wall a ray meets first is the axis of the smallest exit distance.
-fn one_wall_environment(p: Vec3, e: f32, size: u32) -> Cubemap {
-    let p = p.as_dvec3();
-    Cubemap::from_fn(size, |d: DVec3| {
-        let exit = |a: usize| {
-            if d[a] == 0.0 {
-                f64::INFINITY
-            } else {
-                (2.0 * d[a].signum() - p[a]) / d[a]
-            }
-        };
-        let (tx, ty, tz) = (exit(0), exit(1), exit(2));
-        if d.x > 0.0 && tx <= ty && tx <= tz {
-            Vec3::splat(e)
-        } else {
-            Vec3::ZERO
-        }
-    })
-}
-
 /// The one-wall room: six black two-sided walls of a `[-2, 2]³` box, the `+X` one emitting.
 pub fn one_wall_room(model: &str, counts: [u32; 3], resolution: u32, e: f32) -> String {
     let wall = |name: &str, t: [f32; 3], r: [f32; 3], emission: f32| {
@@ -253,7 +233,8 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
         let kind: AmbientKind = model.parse().unwrap();
         let volume = &out.baked.volume;
         for (p, pos) in volume.grid.positions().iter().enumerate() {
-            let expected = reduce(&one_wall_environment(*pos, e, resolution), kind).unwrap();
+            let expected =
+                reduce(&common::one_wall_environment(*pos, e, resolution), kind).unwrap();
             let (a, b) = (linear_slots(&volume.probes[p]), linear_slots(&expected));
             let err = a
                 .iter()

@@ -9,14 +9,13 @@ use std::path::Path;
 use std::sync::Arc;
 
 use ambit::compare::{compare, Tolerance};
-use ambit::lighting::image::cubemap::Cubemap;
 use ambit::lighting::volume::linear_slots;
 use ambit::lighting::{AmbientKind, AmbientModel, ProbeGrid, ProbeVolume};
 use ambit::probes::bake::reduce;
 use ambit::reference::ReferenceOptions;
 use ambit::render::{Renderer, ShaderSelection};
 use ambit::scene::{parse_scene, Ambient, Scene};
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
 use crate::common;
 
@@ -95,26 +94,6 @@ fn the_white_furnace_holds_for_every_model_on_the_gpu() {
     });
 }
 
-/// The environment of a probe at `p` in the `[-2, 2]³` box whose `+X` wall alone emits `e`
-/// (ray–box intersection: the wall of the smallest exit distance).
-fn one_wall_environment(p: Vec3, e: f32, size: u32) -> Cubemap {
-    let p = p.as_dvec3();
-    Cubemap::from_fn(size, |d: DVec3| {
-        let exit = |a: usize| {
-            if d[a] == 0.0 {
-                f64::INFINITY
-            } else {
-                (2.0 * d[a].signum() - p[a]) / d[a]
-            }
-        };
-        if d.x > 0.0 && exit(0) <= exit(1) && exit(0) <= exit(2) {
-            Vec3::splat(e)
-        } else {
-            Vec3::ZERO
-        }
-    })
-}
-
 fn one_wall_room(model: &str, counts: [u32; 3], resolution: u32, e: f32) -> String {
     let wall = |t: [f32; 3], r: [f32; 3], emission: f32| {
         format!(
@@ -150,7 +129,8 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
             let kind: AmbientKind = model.parse().unwrap();
             let volume = &out.baked.volume;
             for (p, pos) in volume.grid.positions().iter().enumerate() {
-                let expected = reduce(&one_wall_environment(*pos, e, resolution), kind).unwrap();
+                let expected =
+                    reduce(&common::one_wall_environment(*pos, e, resolution), kind).unwrap();
                 let (a, b) = (linear_slots(&volume.probes[p]), linear_slots(&expected));
                 let err = a
                     .iter()
