@@ -44,12 +44,42 @@ fn track(tmp: &Path, on: bool) {
 
 /// Writing a file failed; nothing was written to [`WriteError::path`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{}: cannot write: {cause} (check that the folder exists and is writable)", path.display())]
+#[error("{}: cannot write: {cause} ({})", path.display(), remedy(cause))]
 pub struct WriteError {
     /// The destination.
     pub path: PathBuf,
     /// What failed: the operating system's or the encoder's message.
     pub cause: String,
+}
+
+/// What to do about a failed write, read from the operating system's message in `cause`
+/// (the encoders pass on only its text): a full disk, a read-only file system, a missing
+/// permission and a folder gone are each named; anything else gets the general advice.
+pub fn remedy(cause: &str) -> &'static str {
+    // Linux's error numbers, as `std::io::Error` prints them: ENOSPC, EDQUOT, EROFS, EACCES,
+    // EPERM, ENOENT.
+    const REMEDIES: [(&[&str], &str); 4] = [
+        (
+            &["(os error 28)", "(os error 122)"],
+            "the disk is full: free space or write elsewhere",
+        ),
+        (
+            &["(os error 30)"],
+            "the file system is read-only: write elsewhere",
+        ),
+        (
+            &["(os error 13)", "(os error 1)"],
+            "no permission to write in that folder",
+        ),
+        (
+            &["(os error 2)"],
+            "the folder was removed while writing: run again",
+        ),
+    ];
+    REMEDIES
+        .iter()
+        .find(|(codes, _)| codes.iter().any(|c| cause.contains(c)))
+        .map_or("check that the folder exists and is writable", |(_, r)| r)
 }
 
 /// Why a file cannot be written where asked: checked before long work starts, so that a run
@@ -169,11 +199,27 @@ fn sync(path: &Path) -> std::io::Result<()> {
 mod tests {
     use super::*;
 
-    fn temp_dir(name: &str) -> PathBuf {
+    /// A fresh folder for one test, removed when the test ends (passing or not).
+    struct Scratch(PathBuf);
+
+    impl std::ops::Deref for Scratch {
+        type Target = PathBuf;
+        fn deref(&self) -> &PathBuf {
+            &self.0
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn temp_dir(name: &str) -> Scratch {
         let d = std::env::temp_dir().join(format!("ambit-atomic-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
-        d
+        Scratch(d)
     }
 
     fn names(dir: &Path) -> Vec<String> {
@@ -272,6 +318,44 @@ mod tests {
         assert_eq!(
             check_destination(&dir),
             Err(DestinationError::IsFolder { path: dir.clone() })
+        );
+    }
+
+    #[test]
+    fn the_remedy_names_the_operating_systems_cause() {
+        let os = |code| std::io::Error::from_raw_os_error(code).to_string();
+        assert_eq!(
+            remedy(&os(28)),
+            "the disk is full: free space or write elsewhere"
+        );
+        assert_eq!(remedy(&format!("encoding: {}", os(122))), remedy(&os(28)));
+        assert_eq!(
+            remedy(&os(30)),
+            "the file system is read-only: write elsewhere"
+        );
+        assert_eq!(remedy(&os(13)), "no permission to write in that folder");
+        assert_eq!(remedy(&os(1)), remedy(&os(13)));
+        assert_eq!(
+            remedy(&os(2)),
+            "the folder was removed while writing: run again"
+        );
+        // Neighbouring codes are not mistaken for these.
+        for code in [12, 20, 21, 27, 29, 31] {
+            assert_eq!(
+                remedy(&os(code)),
+                "check that the folder exists and is writable",
+                "{}",
+                os(code)
+            );
+        }
+        let e = WriteError {
+            path: PathBuf::from("/full/f.png"),
+            cause: os(28),
+        };
+        assert_eq!(
+            e.to_string(),
+            "/full/f.png: cannot write: No space left on device (os error 28) \
+             (the disk is full: free space or write elsewhere)"
         );
     }
 

@@ -21,7 +21,7 @@ pub struct Frame {
 /// Writing a frame failed.
 #[derive(Debug, thiserror::Error)]
 pub enum FrameError {
-    #[error("{path}: cannot write: {reason} (check that the folder exists and is writable)")]
+    #[error("{path}: cannot write: {reason} ({})", crate::atomic::remedy(reason))]
     Write { path: PathBuf, reason: String },
     #[error("{path}: cannot read image: {reason}")]
     Read { path: PathBuf, reason: String },

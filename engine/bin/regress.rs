@@ -176,9 +176,22 @@ fn print_finished(args: &RegressArgs, run: &Run) -> ExitCode {
             .filter(|r| r.update.is_some())
             .map(|r| r.name.as_str())
             .collect();
-        if changed.is_empty() {
+        let failed: Vec<(&str, &str)> = run
+            .scenes
+            .iter()
+            .filter_map(|r| Some((r.name.as_str(), r.update_failure()?)))
+            .collect();
+        if let Some((name, why)) = failed.first() {
+            // The one line a full disk or a read-only suite gives; the goldens stay as they were.
+            let more = match failed.len() {
+                1 => String::new(),
+                n => format!(" (and {} more)", ambit::cli::plural(n - 1, "scene")),
+            };
+            eprintln!("error: --update could not write the goldens of {name}{more}: {why}");
+        }
+        if changed.is_empty() && failed.is_empty() {
             println!("--update: every golden is within the policy; nothing written");
-        } else {
+        } else if !changed.is_empty() {
             println!(
                 "--update: {} added, {} updated: {}",
                 s.added,

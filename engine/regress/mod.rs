@@ -50,6 +50,9 @@ impl Status {
     }
 }
 
+/// How a scene's message starts when `--update` failed to write its goldens.
+pub const UPDATE_FAILED: &str = "--update: ";
+
 /// What `--update` did to a scene's goldens.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -111,6 +114,14 @@ impl SceneResult {
             update: None,
             images: Images::default(),
         }
+    }
+
+    /// Why `--update` could not write this scene's goldens, if it could not (the message
+    /// names the file and the cause).
+    pub fn update_failure(&self) -> Option<&str> {
+        self.messages
+            .iter()
+            .find_map(|m| m.strip_prefix(UPDATE_FAILED))
     }
 
     /// One line for the log: status, name and the first problem or the key metrics.

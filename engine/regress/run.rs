@@ -26,7 +26,10 @@ use std::time::Instant;
 use super::intern::Interner;
 use super::report::{self, image_path, Run};
 use super::suite::{self, Entry, Shard, Suite};
-use super::{copy_atomically, judge, read_goldens, write_goldens, Goldens, SceneResult, Status};
+use super::{
+    copy_atomically, judge, read_goldens, write_goldens, Goldens, SceneResult, Status,
+    UPDATE_FAILED,
+};
 use crate::atomic::{check_destination, DestinationError, WriteError};
 use crate::cli::{Clash, Guard};
 use crate::frame::{Frame, FrameError};
@@ -342,13 +345,14 @@ impl Judging<'_> {
                 reference.as_ref().map(|f| &f.frame),
                 &mut result,
             ) {
-                result.messages.push(format!("report: {e}"));
+                // First, so that the scene's line names what went wrong.
+                result.messages.insert(0, format!("report: {e}"));
                 result.status = Status::Error;
             }
         }
         if self.update && !self.observer.stop_requested() {
             if let Err(e) = write_goldens(self.suite, entry, &r.frame, &mut result) {
-                result.messages.push(format!("--update: {e}"));
+                result.messages.insert(0, format!("{UPDATE_FAILED}{e}"));
                 result.status = Status::Error;
             }
         }

@@ -460,6 +460,73 @@ fn frames_are_bit_identical_across_runs_and_thread_counts() {
     }
 }
 
+/// `--jobs 1` and `--jobs 4` judge a suite alike: the JSON and JUnit reports are equal but for
+/// the times they measure, and so are the report's images, byte for byte. The suite mixes
+/// passing scenes, failing ones (stale goldens) and one without a golden.
+#[test]
+fn one_job_and_four_give_identical_reports() {
+    let suite = synthetic_suite("jobs", 10, 32, 24);
+    let o = run(ambit().arg("regress").arg(&suite).arg("--update"));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // Two goldens go stale (another scene's frame), one goes missing.
+    std::fs::copy(suite.join("s00.png"), suite.join("s03.png")).unwrap();
+    std::fs::copy(suite.join("s01.png"), suite.join("s07.png")).unwrap();
+    std::fs::remove_file(suite.join("s05.png")).unwrap();
+    let out = temp_dir("jobs-out");
+    let reports: Vec<(serde_json::Value, String, BTreeMap<String, Vec<u8>>)> = ["1", "4"]
+        .iter()
+        .map(|jobs| {
+            let (json_path, junit, report) = (
+                out.join(format!("{jobs}.json")),
+                out.join(format!("{jobs}.xml")),
+                out.join(format!("report-{jobs}")),
+            );
+            let o = run(ambit()
+                .arg("regress")
+                .arg(&suite)
+                .args(["--jobs", jobs, "--json"])
+                .arg(&json_path)
+                .arg("--junit")
+                .arg(&junit)
+                .arg("--report")
+                .arg(&report));
+            assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+            let mut v = json(&json_path);
+            strip_times(&mut v);
+            let xml = std::fs::read_to_string(&junit).unwrap();
+            let xml = xml
+                .split(" time=\"")
+                .enumerate()
+                .map(|(k, part)| {
+                    if k == 0 {
+                        part
+                    } else {
+                        part.split_once('"').unwrap().1
+                    }
+                })
+                .collect::<String>();
+            (v, xml, snapshot(&report.join("images")))
+        })
+        .collect();
+    assert_eq!(summary(&reports[0].0), (10, 7, 3, 0));
+    assert!(reports[0].0 == reports[1].0, "the JSON reports differ");
+    assert_eq!(reports[0].1, reports[1].1, "the JUnit reports differ");
+    assert!(!reports[0].2.is_empty());
+    assert!(reports[0].2 == reports[1].2, "the report images differ");
+}
+
+/// Removes every measured time (`seconds`, `*_ms`) from a JSON report.
+fn strip_times(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.retain(|k, _| k != "seconds" && !k.ends_with("_ms"));
+            m.values_mut().for_each(strip_times);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(strip_times),
+        _ => {}
+    }
+}
+
 /// SIGINT in the middle of `--update`: the process stops (exit 130), and every file of the
 /// suite is either exactly as it was or exactly as a complete update writes it; no temporary
 /// file is left and the suite holds no other file.
