@@ -174,9 +174,21 @@ pub(crate) struct Counters {
     pub live_images: AtomicU64,
     pub live_descriptor_sets: AtomicU64,
     pub live_pipelines: AtomicU64,
+    /// Counts down to an injected allocation failure: at 1 the next allocation fails (and
+    /// the count goes to 0, no failure pending); see [`Gpu::fail_allocation`].
+    #[cfg(feature = "test-support")]
+    pub fail_allocation_in: AtomicU64,
 }
 
 impl Counters {
+    /// Whether the allocation being made now is the one [`Gpu::fail_allocation`] asked to fail.
+    #[cfg(feature = "test-support")]
+    pub fn injected_allocation_failure(&self) -> bool {
+        self.fail_allocation_in
+            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| n.checked_sub(1))
+            == Ok(1)
+    }
+
     pub fn bump(counter: &AtomicU64) {
         counter.fetch_add(1, Ordering::Relaxed);
     }
@@ -828,6 +840,18 @@ impl Gpu {
     /// Whether the validation layer is enabled.
     pub fn validation_enabled(&self) -> bool {
         self.shared.instance.validation
+    }
+
+    /// Makes the `n`-th device-memory allocation from now on fail as the allocator fails when
+    /// the device has no memory left (`n = 1`: the next one; `0`: none). Test support for
+    /// the fault tests (feature `test-support`). Returns the count it replaces: non-zero when
+    /// the failure asked for before was never reached.
+    #[cfg(feature = "test-support")]
+    pub fn fail_allocation(&self, n: u64) -> u64 {
+        self.shared
+            .counters
+            .fail_allocation_in
+            .swap(n, Ordering::Relaxed)
     }
 
     /// Reports a message through the debug messenger as a layer would (test support, feature

@@ -74,6 +74,13 @@ fn allocate(
     location: MemoryLocation,
     linear: bool,
 ) -> Result<Allocation, VkError> {
+    #[cfg(feature = "test-support")]
+    if shared.counters.injected_allocation_failure() {
+        return Err(VkError::Allocation {
+            name: name.to_string(),
+            reason: gpu_allocator::AllocationError::OutOfMemory.to_string(),
+        });
+    }
     shared
         .allocator()
         .allocate(&AllocationCreateDesc {

@@ -10,6 +10,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod allocation_faults;
 mod ambient_gpu;
 mod environment_scale;
 mod fast_frames;
