@@ -343,3 +343,70 @@ fn recorded_frames_free_what_they_used_once_declared_complete() {
     }
     host.finish().unwrap();
 }
+
+/// The resident set size of this process, from `/proc/self/status` (bytes).
+fn rss_bytes() -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap();
+    let kib: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmRSS in /proc/self/status");
+    kib * 1024
+}
+
+/// One scene rendered again and again in one process holds flat: after 100 frames of
+/// warm-up the Vulkan objects alive, the allocator's bytes and the renderer's counts are the
+/// same at every 100th frame, and the resident set grows by at most 4 MiB (allocator and
+/// driver pools settling). 500 frames in CI; `AMBIT_SOAK_FRAMES=10000` (`scripts/soak.sh`)
+/// for the full soak. Prints the figures.
+#[test]
+fn frames_of_one_scene_hold_flat() {
+    let frames: usize = std::env::var("AMBIT_SOAK_FRAMES")
+        .ok()
+        .map(|v| v.parse().expect("AMBIT_SOAK_FRAMES: a whole number"))
+        .unwrap_or(500);
+    common::with_gpu(|gpu| {
+        let mut s = scene(7);
+        s.width = 32;
+        s.height = 24;
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let first = renderer.render(&s).unwrap();
+        let mut warm = None;
+        let mut rss_max = 0;
+        for i in 1..frames {
+            let frame = renderer.render(&s).unwrap();
+            if i % 100 != 0 {
+                continue;
+            }
+            assert!(frame == first, "frame {i} differs from the first");
+            let (snap, rss) = (snapshot(&renderer, gpu), rss_bytes());
+            let Some((w, w_rss)) = warm else {
+                warm = Some((snap, rss));
+                continue;
+            };
+            let w: Snapshot = w;
+            assert_eq!(snap.live.buffers, w.live.buffers, "frame {i}");
+            assert_eq!(snap.live.images, w.live.images, "frame {i}");
+            assert_eq!(snap.live.descriptor_sets, w.live.descriptor_sets, "frame {i}");
+            assert_eq!(snap.live.pipelines, w.live.pipelines, "frame {i}");
+            assert_eq!(snap.memory.allocated_bytes, w.memory.allocated_bytes, "frame {i}");
+            assert_eq!(snap.memory.reserved_bytes, w.memory.reserved_bytes, "frame {i}");
+            assert_eq!(snap.stats.meshes, w.stats.meshes, "frame {i}");
+            assert_eq!(snap.stats.retired, 0, "frame {i}");
+            rss_max = rss_max.max(rss);
+            assert!(
+                rss <= w_rss + (4 << 20),
+                "frame {i}: resident set {rss} B, {w_rss} B after warm-up"
+            );
+        }
+        let (_, w_rss) = warm.expect("at least 200 frames");
+        print(&format!("{frames} frames"), &snapshot(&renderer, gpu));
+        eprintln!(
+            "resident set after warm-up {:.1} MiB, largest after {:.1} MiB (drift {:+.2} MiB)",
+            w_rss as f64 / 1048576.0,
+            rss_max as f64 / 1048576.0,
+            (rss_max as f64 - w_rss as f64) / 1048576.0
+        );
+    });
+}
