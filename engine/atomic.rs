@@ -112,6 +112,7 @@ pub fn write_with(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), WriteError> {
+    let _t = crate::timings::phase("write file");
     let fail = |cause: String| WriteError {
         path: path.to_owned(),
         cause,

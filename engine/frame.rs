@@ -85,6 +85,7 @@ impl DisplayImage {
             PngCompression::Default => (CompressionType::Default, FilterType::Adaptive),
             PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
         };
+        let _t = crate::timings::phase("encode PNG");
         let mut out = Vec::with_capacity(self.rgb.len() / 4);
         PngEncoder::new_with_quality(&mut out, level, filter)
             .write_image(
@@ -150,6 +151,7 @@ impl Frame {
 
     /// 32-bit float RGBA OpenEXR, linear, unclamped.
     pub fn save_exr(&self, path: &Path) -> Result<(), FrameError> {
+        let _t = crate::timings::phase("encode EXR");
         let data: Vec<f32> = self.pixels.iter().flat_map(|p| p.to_array()).collect();
         let img = image::Rgba32FImage::from_raw(self.width, self.height, data)
             .expect("buffer size matches the frame");

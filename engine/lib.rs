@@ -19,7 +19,8 @@
 //!   `study` feature).
 //! - [`cli`]: what every command of the `ambit` command line shares: exit statuses, the
 //!   guard against writing over an input, writes that stop quietly on a closed pipe.
-//! - [`timings`]: phase timings (`AMBIT_TIMINGS=1`).
+//! - [`timings`]: phase timings (`AMBIT_TIMINGS=1`); [`mod@trace`]: the same phases and the
+//!   GPU time of every pass as a Chrome trace (`--trace FILE`).
 //!
 //! Cargo features: `cli` (default) builds the `ambit` command line and pulls its
 //! dependencies (clap, indicatif, ctrlc, env_logger, anyhow); `study` (default) draws the
@@ -48,4 +49,5 @@ pub mod study;
 #[cfg(feature = "test-support")]
 pub mod testdata;
 pub mod timings;
+pub mod trace;
 pub mod vk;

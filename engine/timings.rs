@@ -1,6 +1,9 @@
 //! Phase timings for profiling whole processes: with `AMBIT_TIMINGS=1` every [`phase`] prints
 //! its name and wall time to stderr when it ends (and `ambit` prints the whole process's time
-//! at exit). Off, a phase costs one check of a cached flag.
+//! at exit). Each phase is also a `tracing` span (named `phase`, its `label` field the
+//! phase's name) on the current thread, which [`crate::trace`] turns into a timeline. Off
+//! (no variable, no subscriber), a phase costs one check of a cached flag and of the
+//! span's callsite.
 #![forbid(unsafe_code)]
 
 use std::sync::OnceLock;
@@ -16,6 +19,7 @@ fn enabled() -> bool {
 pub struct Phase {
     name: &'static str,
     start: Option<Instant>,
+    _span: tracing::span::EnteredSpan,
 }
 
 /// Starts timing phase `name`.
@@ -23,6 +27,7 @@ pub fn phase(name: &'static str) -> Phase {
     Phase {
         name,
         start: enabled().then(Instant::now),
+        _span: tracing::info_span!("phase", label = name).entered(),
     }
 }
 

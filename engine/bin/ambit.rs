@@ -66,6 +66,10 @@ pub(crate) fn progress() -> ProgressBar {
 struct Cli {
     #[command(flatten)]
     gpu: args::GpuArgs,
+    /// Write a Chrome trace of the run (open it in Perfetto or chrome://tracing): the CPU
+    /// span of every phase and the GPU time of every pass on the device's own track.
+    #[arg(long, global = true, value_name = "FILE")]
+    trace: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -146,14 +150,61 @@ fn main() -> ExitCode {
             std::process::exit(i32::from(Exit::Interrupted.code()));
         });
     }
-    let _t = ambit::timings::phase("whole process");
-    match run(&cli) {
-        Ok(code) => code,
+    let trace = match cli.trace.as_deref().map(|p| start_trace(p, &cli.command)) {
+        Some(Err(e)) => {
+            eprintln!("error: {}", one_line(&e));
+            return Exit::CouldNotAnswer.into();
+        }
+        Some(Ok(recorder)) => Some(recorder),
+        None => None,
+    };
+    let outcome = {
+        let _t = ambit::timings::phase("whole process");
+        run(&cli)
+    };
+    match outcome {
+        Ok(code) => match (trace, &cli.trace) {
+            // Written only when the command answered: a failed one writes nothing.
+            (Some(recorder), Some(path)) => match recorder.write(path) {
+                Ok(()) => code,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    Exit::CouldNotAnswer.into()
+                }
+            },
+            _ => code,
+        },
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
             Exit::CouldNotAnswer.into()
         }
     }
+}
+
+/// `--trace FILE`: checks that the file can be written (before any work), makes it an
+/// output every command's guard checks, and records the whole process from here on.
+fn start_trace(path: &Path, command: &Command) -> Result<ambit::trace::TraceRecorder> {
+    ambit::atomic::check_destination(path).map_err(|e| anyhow::anyhow!("--trace {e}"))?;
+    ambit::cli::guard::add_process_output("--trace", path);
+    let name = match command {
+        Command::Render(_) => "render",
+        Command::Bake(_) => "bake",
+        Command::Bench(_) => "bench",
+        Command::Compare(_) => "compare",
+        Command::Ambient(_) => "ambient",
+        Command::Info => "info",
+        Command::Regress(_) => "regress",
+        #[cfg(feature = "study")]
+        Command::Study(_) => "study",
+    };
+    let recorder = ambit::trace::TraceRecorder::new(&format!("ambit {name}"));
+    if !recorder.install_global() {
+        bail!(
+            "--trace {}: another tracing subscriber is installed",
+            path.display()
+        );
+    }
+    Ok(recorder)
 }
 
 /// The error and its causes on one line.

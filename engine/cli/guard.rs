@@ -72,10 +72,23 @@ pub struct Guard {
     folders: Vec<Entry>,
 }
 
+/// The outputs of the whole process rather than of one command ([`add_process_output`]).
+static PROCESS_OUTPUTS: std::sync::Mutex<Vec<(String, PathBuf)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// Declares an output of the whole process, not of one command (the command line's
+/// `--trace FILE`): every [`Guard`] made afterwards checks it like its own outputs.
+pub fn add_process_output(flag: &str, path: &Path) {
+    let mut list = PROCESS_OUTPUTS.lock().unwrap_or_else(|p| p.into_inner());
+    list.push((flag.to_string(), path.to_owned()));
+}
+
 impl Guard {
-    /// No paths yet.
+    /// No paths yet but the process's own outputs ([`add_process_output`]).
     pub fn new() -> Guard {
-        Guard::default()
+        let list = PROCESS_OUTPUTS.lock().unwrap_or_else(|p| p.into_inner());
+        list.iter()
+            .fold(Guard::default(), |g, (flag, path)| g.output(flag, path))
     }
 
     /// A file (or folder) the command reads, named `role` in messages (`A`, `--env`).

@@ -550,10 +550,37 @@ impl Renderer {
             if read_back {
                 passes.push(("readback", (t[2] - t[1]) / 1e6));
             }
+            if crate::trace::gpu_listening() {
+                self.trace_passes(&passes, &t, point.submission())?;
+            }
             self.last_times = PassTimes { passes };
         }
         self.finish_frame(scene, &frame, point);
         Ok(plan)
+    }
+}
+
+impl Renderer {
+    /// Emits the GPU time of each pass of submission `submission` (timestamps `t`, pass `i`
+    /// from `t[i]` to `t[i + 1]`) on the host clock, for the trace.
+    fn trace_passes(
+        &self,
+        passes: &[(&'static str, f64)],
+        t: &[f64],
+        submission: u64,
+    ) -> Result<(), RenderError> {
+        let last = t[passes.len()];
+        let place = self.gpu.place_timestamps(last)?;
+        let clock = match place.anchor {
+            crate::vk::Anchor::Calibrated => crate::trace::GpuClock::Calibrated,
+            crate::vk::Anchor::Fence => crate::trace::GpuClock::Fence,
+        };
+        let device = &self.gpu.info().name;
+        for (i, (name, _)) in passes.iter().enumerate() {
+            let span = (place.instant(t[i]), place.instant(t[i + 1]));
+            crate::trace::gpu_pass(device, name, submission, span, clock);
+        }
+        Ok(())
     }
 }
 

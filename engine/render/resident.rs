@@ -60,6 +60,7 @@ impl Default for CacheLimits {
 
 /// Uploads a CPU cubemap into a sampled RGBA32F cube image (left in `ShaderRead`).
 pub fn upload_cubemap(gpu: &Gpu, name: &str, map: &Cubemap) -> Result<Image, VkError> {
+    let _t = crate::timings::phase("upload cubemap");
     let image = Image::new(
         gpu,
         &ImageDesc::new_cube(
@@ -269,6 +270,7 @@ impl ResidentScene {
             entry.usage.frame = frame;
             return Ok(());
         }
+        let _t = crate::timings::phase("upload mesh");
         if let Some(&bad) = mesh
             .indices
             .iter()

@@ -138,6 +138,7 @@ impl Targets {
     /// [`Targets::record_readback`] (alpha = coverage). An 8-bit target is decoded from
     /// sRGB, so it holds only the display range [0, 1] at 8-bit precision.
     pub fn frame(&self) -> Frame {
+        let _t = crate::timings::phase("readback");
         let (width, height) = (self.width(), self.height());
         let pixels = match self.format {
             TargetFormat::Rgba32F => self.readback.texels(),
@@ -179,6 +180,7 @@ impl Targets {
     /// mapped buffer: an 8-bit target's own bytes less alpha; a half-float target through a
     /// table of every half's display code.
     pub fn display_image(&self) -> DisplayImage {
+        let _t = crate::timings::phase("readback");
         let (width, height) = (self.width(), self.height());
         match self.format {
             TargetFormat::Rgba8Srgb => {

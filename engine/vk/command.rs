@@ -119,6 +119,10 @@ impl Gpu {
         // nothing of it can run any more (waited for, never submitted, or waited idle).
         let serial = shared.timeline.begin_submission();
         let _complete = CompleteOnExit { shared, serial };
+        // The trace's spans (`ambit::trace`): the submission around its record, submit and
+        // wait; GPU pass events name the submission they ran in by its number.
+        let _span = tracing::info_span!("submission", label, submission = serial).entered();
+        let recording = tracing::info_span!("phase", label = "record").entered();
         let pool = state.pool;
         let discard = |cb, fence| {
             // SAFETY: the buffer is not pending (never submitted, or waited for, or the device
@@ -141,6 +145,7 @@ impl Gpu {
         let result = record(&mut rec);
         // SAFETY: the buffer is in the recording state.
         let ended = unsafe { device.end_command_buffer(cb) };
+        drop(recording);
         let value = match (result, ended) {
             (Ok(v), Ok(())) => v,
             (Err(e), _) => {
@@ -157,18 +162,21 @@ impl Gpu {
         let cbs = [cb];
         let submit = vk::SubmitInfo::default().command_buffers(&cbs);
         let queue = shared.queue.lock().unwrap_or_else(|p| p.into_inner());
+        let submitting = tracing::info_span!("phase", label = "submit").entered();
         // SAFETY: the queue is externally synchronized by its mutex; the command buffer is
         // executable; the fence is unsignalled; we wait on it before reusing anything.
-        let outcome = unsafe {
-            device
-                .queue_submit(*queue, &[submit], fence)
-                .check("vkQueueSubmit")
-                .and_then(|()| {
-                    device
-                        .wait_for_fences(&[fence], true, u64::MAX)
-                        .check("vkWaitForFences")
-                })
-        };
+        let outcome = unsafe { device.queue_submit(*queue, &[submit], fence) }
+            .check("vkQueueSubmit")
+            .and_then(|()| {
+                drop(submitting);
+                let _wait = tracing::info_span!("phase", label = "wait").entered();
+                // SAFETY: the fence was just submitted with the work.
+                let waited = unsafe { device.wait_for_fences(&[fence], true, u64::MAX) }
+                    .check("vkWaitForFences");
+                *shared.last_fence.lock().unwrap_or_else(|p| p.into_inner()) =
+                    Some(std::time::Instant::now());
+                waited
+            });
         drop(queue);
         // SAFETY: the submission has completed, so the fence can be reset.
         let reset =

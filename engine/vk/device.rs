@@ -237,6 +237,10 @@ pub(crate) struct Shared {
     pub timeline: Timeline,
     pub allocator: AllocatorRef,
     pub info: DeviceInfo,
+    /// `VK_EXT_calibrated_timestamps`, when enabled on ambit's own device (`calibrate`).
+    pub calibrator: std::sync::OnceLock<super::calibrate::Calibrator>,
+    /// When the last fence wait of [`Gpu::submit`] returned (`calibrate`'s fallback).
+    pub last_fence: Mutex<Option<std::time::Instant>>,
 }
 
 impl Shared {
@@ -297,7 +301,7 @@ impl Drop for Shared {
 }
 
 /// The device features ambit needs, all core Vulkan 1.3 (`VkPhysicalDeviceVulkan13Features`).
-/// No extension is needed.
+/// No extension is needed (`VK_EXT_calibrated_timestamps` is enabled when offered: traces).
 pub const REQUIRED_FEATURES: [&str; 2] = ["dynamicRendering", "synchronization2"];
 
 /// The Vulkan version ambit needs of the instance (`VkApplicationInfo::apiVersion`) and of the
@@ -518,10 +522,16 @@ impl Gpu {
     pub fn new(options: &GpuOptions) -> Result<Gpu, VkError> {
         let mut instance = Instance::new(options.validation)?;
         match Self::open_device(&instance, options) {
-            Ok((physical, device, family, info)) => {
+            Ok((physical, device, family, info, calibrated)) => {
                 // SAFETY: `family` was used to create the device with one queue.
                 let queue = unsafe { device.get_device_queue(family, 0) };
-                Self::finish(instance, physical, device, (family, queue), info, None)
+                let gpu = Self::finish(instance, physical, device, (family, queue), info, None)?;
+                if calibrated {
+                    let s = &gpu.shared;
+                    let c = super::calibrate::Calibrator::new(&s.instance, &s.device);
+                    let _ = s.calibrator.set(c);
+                }
+                Ok(gpu)
             }
             Err(e) => {
                 // SAFETY: no device was created from this instance.
@@ -568,7 +578,7 @@ impl Gpu {
     fn open_device(
         instance: &Instance,
         options: &GpuOptions,
-    ) -> Result<(vk::PhysicalDevice, ash::Device, u32, DeviceInfo), VkError> {
+    ) -> Result<(vk::PhysicalDevice, ash::Device, u32, DeviceInfo, bool), VkError> {
         let all = Self::candidates(instance)?;
         if all.is_empty() {
             return Err(VkError::NoDriver);
@@ -607,15 +617,19 @@ impl Gpu {
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
             .synchronization2(true);
+        // The one optional extension: GPU timestamps on the host clock (traces).
+        let calibrated = super::calibrate::extension(instance, c.physical);
+        let extensions: Vec<_> = calibrated.iter().map(|n| n.as_ptr()).collect();
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_extension_names(&extensions)
             .push_next(&mut features13);
         // SAFETY: `c.physical` belongs to `instance`; `info` and its chain live through the call.
         let device = unsafe { instance.raw.create_device(c.physical, &info, None) }
             .check("vkCreateDevice")?;
 
         let info = device_info(&instance.raw, c.physical, family, instance.validation);
-        Ok((c.physical, device, family, info))
+        Ok((c.physical, device, family, info, calibrated.is_some()))
     }
 
     /// Wraps a caller's instance, device and queue (see the README, "Embedding ambit"):
@@ -757,6 +771,8 @@ impl Gpu {
             timeline: Timeline::default(),
             allocator,
             info,
+            calibrator: std::sync::OnceLock::new(),
+            last_fence: Mutex::new(None),
         };
         if owns_device {
             shared.set_name(queue, "ambit queue");

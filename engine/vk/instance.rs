@@ -125,7 +125,7 @@ unsafe extern "system" fn debug_callback(
 /// The Vulkan instance with its optional messenger.
 pub(crate) struct Instance {
     /// Keeps the loader library loaded for as long as the instance lives.
-    _entry: ash::Entry,
+    pub entry: ash::Entry,
     pub raw: ash::Instance,
     pub debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub validation: bool,
@@ -243,7 +243,7 @@ impl Instance {
             None
         };
         Ok(Instance {
-            _entry: entry,
+            entry,
             raw,
             naming: debug.is_some(),
             debug,
@@ -264,7 +264,7 @@ impl Instance {
     ) -> Instance {
         let log = Arc::new(ValidationLog::default());
         Instance {
-            _entry: entry,
+            entry,
             raw,
             debug: None,
             validation,

@@ -22,6 +22,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+mod calibrate;
 mod command;
 mod descriptor;
 mod device;
@@ -37,6 +38,7 @@ pub mod sync;
 mod timeline;
 
 pub use ash::vk as raw;
+pub use calibrate::{Anchor, TimestampPlacement};
 pub use command::{Attachment, Recorder, RowPitch};
 pub use descriptor::{DescriptorSet, DescriptorWrite};
 pub use device::{

@@ -14,5 +14,6 @@ mod cli_bake;
 mod cli_bench;
 mod cli_contract;
 mod cli_errors;
+pub mod cli_trace;
 mod regress_suite;
 mod study;

@@ -329,7 +329,9 @@ fn auto_in_a_scene_file_and_on_the_command_line() {
 /// Runs `ambit study --quick` once on one probe (or the soft sky) and the procedural sun.
 fn quick_study(dir: &Path, data: Option<&Path>) -> serde_json::Value {
     let mut cmd = ambit();
+    // The trace rides along (one quick study is all the test budget allows).
     cmd.args(["study", "--quick", "--out"]).arg(dir);
+    cmd.arg("--trace").arg(dir.with_extension("trace.json"));
     if let Some(d) = data {
         cmd.env("AMBIT_TEST_DATA", d);
     }
@@ -343,6 +345,22 @@ fn quick_study_agrees_with_ambient_fit_and_writes_its_outputs() {
     let data = ambit::testdata::dir();
     let dir = temp_dir("quick");
     let doc = quick_study(&dir, data.as_deref());
+    let trace = crate::cli_trace::check_trace(&dir.with_extension("trace.json"), "ambit study");
+    for word in [
+        "decode",
+        "pyramid",
+        "fit",
+        "filter",
+        "forward frame",
+        "encode",
+        "write",
+    ] {
+        assert!(
+            trace.has_phase(word),
+            "the study's trace has no {word} span"
+        );
+    }
+    assert!(trace.gpu.iter().any(|g| g.name == "forward"));
     let envs = doc["environments"].as_array().unwrap();
     assert_eq!(envs.len(), 2);
     let rows = doc["rows"].as_array().unwrap();

@@ -102,6 +102,7 @@ pub fn fit_model_using(
     kind: AmbientKind,
     options: &FitOptions,
 ) -> Result<AmbientModel, FitError> {
+    let _t = crate::timings::phase("fit");
     let built;
     let pyramid = match (pyramid, kind) {
         (Some(p), _) => Some(p),
