@@ -4,7 +4,11 @@
 //! is not a positive finite number, or the passes of a frame add up to more than its wall
 //! time (the work is submitted and waited for inside the frame).
 //!
-//! `AMBIT_VALIDATION=require cargo run --release --example profile -- [SCENE.toml] [FRAMES]`
+//! The measured frames are recorded as a timeline too (`ambit::trace::TraceRecorder`, the
+//! subscriber behind `ambit --trace`): every phase's CPU span and every pass on the GPU's
+//! own track, written as a Chrome trace (open it in Perfetto or `chrome://tracing`).
+//!
+//! `AMBIT_VALIDATION=require cargo run --release --example profile -- [SCENE.toml] [FRAMES] [TRACE.json]`
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -12,6 +16,7 @@ use std::time::Instant;
 
 use ambit::render::{FrameOptions, OutputNeeds, Renderer};
 use ambit::scene::Scene;
+use ambit::trace::TraceRecorder;
 use ambit::vk::{Gpu, GpuOptions};
 use anyhow::{ensure, Context};
 
@@ -20,6 +25,10 @@ pub struct Profile {
     pub passes: BTreeMap<&'static str, f64>,
     pub frame_ms: f64,
     pub frames: usize,
+    /// The timeline of the measured frames.
+    pub trace: TraceRecorder,
+    /// Each measured frame's pass times, as `last_pass_times` gave them.
+    pub pass_times: Vec<Vec<(&'static str, f64)>>,
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -41,6 +50,10 @@ pub fn run(scene: &Scene, frames: usize) -> anyhow::Result<Profile> {
     renderer.render_with(scene, &options)?;
     let mut per_pass: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
     let mut wall = Vec::new();
+    let mut pass_times = Vec::new();
+    // The measured frames on a timeline: this thread's spans and the GPU's passes.
+    let trace = TraceRecorder::new("profile sample");
+    let recording = trace.scoped();
     for _ in 0..frames.max(1) {
         let start = Instant::now();
         renderer.render_with(scene, &options)?;
@@ -57,7 +70,9 @@ pub fn run(scene: &Scene, frames: usize) -> anyhow::Result<Profile> {
             "the passes took {gpu_ms:.3} ms of GPU time in a frame of {ms:.3} ms"
         );
         wall.push(ms);
+        pass_times.push(times.passes.clone());
     }
+    drop(recording);
     drop(renderer);
     drop(gpu);
     ensure!(
@@ -72,6 +87,8 @@ pub fn run(scene: &Scene, frames: usize) -> anyhow::Result<Profile> {
             .collect(),
         frame_ms: median(&mut wall),
         frames: frames.max(1),
+        trace,
+        pass_times,
     })
 }
 
@@ -97,5 +114,8 @@ fn main() -> anyhow::Result<()> {
     for (name, ms) in &p.passes {
         println!("  GPU {name:<9} median {ms:.3} ms");
     }
+    let path = args.get(2).map_or("profile.trace.json", String::as_str);
+    p.trace.write(Path::new(path))?;
+    println!("wrote {path} (open it in https://ui.perfetto.dev or chrome://tracing)");
     Ok(())
 }

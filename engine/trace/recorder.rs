@@ -124,7 +124,11 @@ impl TraceRecorder {
 
     /// Makes this recorder the current thread's subscriber until the guard is dropped.
     pub fn scoped(&self) -> tracing::subscriber::DefaultGuard {
-        tracing::subscriber::set_default(self.clone())
+        let guard = tracing::subscriber::set_default(self.clone());
+        // A callsite first reached by another thread while this dispatcher was being
+        // registered may have cached "no one listens"; ask every callsite again.
+        tracing_core::callsite::rebuild_interest_cache();
+        guard
     }
 
     fn state(&self) -> MutexGuard<'_, State> {

@@ -2,10 +2,14 @@
 //!
 //! With `VK_EXT_calibrated_timestamps` (enabled at device creation when the device offers
 //! it with both the `DEVICE` and the `CLOCK_MONOTONIC` time domains; lavapipe does) the
-//! device's timestamp clock and the host's are read at the same moment
-//! (`vkGetCalibratedTimestampsEXT`), bracketed by two reads of [`Instant`] (the same
-//! monotonic clock on Linux): the pair maps any timestamp of the device to an [`Instant`],
-//! within the driver's maximum deviation plus half the bracket. Without it (or on a caller's
+//! device's timestamp clock and `CLOCK_MONOTONIC` are read at the same moment
+//! (`vkGetCalibratedTimestampsEXT`, within the driver's maximum deviation). [`Instant`] is
+//! `CLOCK_MONOTONIC` on Linux, but opaque: the offset between the two is found from the
+//! reads of [`Instant`] that bracket each calibration (the monotonic value lies between
+//! them), the intersection of every bracket so far, so one thread preempted inside a bracket
+//! widens nothing (a single bracket's midpoint was off by 1.5 ms on a loaded machine). A
+//! device timestamp is then `CLOCK_MONOTONIC` of the same calibration plus its distance to
+//! the calibrated device value, and that minus the offset. Without it (or on a caller's
 //! device, whose extensions ambit does not know), a submission's last timestamp is placed at
 //! the moment its fence wait returned: the GPU finished no later, so its passes lie inside
 //! the submission on the host clock, shifted late by at most the wake-up latency.
@@ -21,6 +25,10 @@ use super::instance::Instance;
 /// The extension's device functions (in the device core when enabled).
 pub(crate) struct Calibrator {
     loader: ash::ext::calibrated_timestamps::Device,
+    /// The reference instant of `offset`.
+    origin: Instant,
+    /// Bounds (ns) on `CLOCK_MONOTONIC − (Instant − origin)`, narrowed by every calibration.
+    offset: std::sync::Mutex<Option<(i128, i128)>>,
 }
 
 /// Whether `physical` offers calibrated timestamps of its own clock against
@@ -53,8 +61,31 @@ impl Calibrator {
     pub(crate) fn new(instance: &Instance, device: &ash::Device) -> Calibrator {
         Calibrator {
             loader: ash::ext::calibrated_timestamps::Device::new(&instance.raw, device),
+            origin: Instant::now(),
+            offset: std::sync::Mutex::new(None),
         }
     }
+
+    /// Narrows the offset by a monotonic reading `mono` taken between `before` and `after`;
+    /// the offset's best value and half its width. A reading that contradicts the bounds
+    /// (an empty intersection: the clocks are not the same after all) restarts them.
+    fn narrow(&self, mono: u64, before: Instant, after: Instant) -> (i128, i128) {
+        let ns = |at: Instant| at.saturating_duration_since(self.origin).as_nanos() as i128;
+        let (lo, hi) = (mono as i128 - ns(after), mono as i128 - ns(before));
+        let mut bounds = self.offset.lock().unwrap_or_else(|p| p.into_inner());
+        intersect(&mut bounds, (lo, hi))
+    }
+}
+
+/// Intersects `bounds` with `[lo, hi]` (restarting at `[lo, hi]` when they are disjoint);
+/// the middle and half the width of the result.
+fn intersect(bounds: &mut Option<(i128, i128)>, (lo, hi): (i128, i128)) -> (i128, i128) {
+    let (lo, hi) = match *bounds {
+        Some((l, h)) if l.max(lo) <= h.min(hi) => (l.max(lo), h.min(hi)),
+        _ => (lo, hi),
+    };
+    *bounds = Some((lo, hi));
+    ((lo + hi) / 2, (hi - lo) / 2)
 }
 
 /// How [`TimestampPlacement`] was anchored.
@@ -75,7 +106,8 @@ pub struct TimestampPlacement {
     /// How the pair was found.
     pub anchor: Anchor,
     /// The uncertainty of the pair in nanoseconds (calibrated: the driver's maximum
-    /// deviation plus half the host bracket; fence: 0, the placement is an upper bound).
+    /// deviation plus half the narrowest bracket of the host clock's offset; fence: 0, the
+    /// placement is an upper bound).
     pub uncertainty_ns: f64,
 }
 
@@ -128,13 +160,35 @@ impl Gpu {
         let (ticks, deviation) = unsafe { calibrator.loader.get_calibrated_timestamps(&infos) }
             .check("vkGetCalibratedTimestampsEXT")?;
         let after = Instant::now();
-        let half = (after - before) / 2;
+        let (offset, half_width) = calibrator.narrow(ticks[1], before, after);
+        // The instant of `ticks[1]` (and so of `ticks[0]`): origin + (mono − offset).
+        let since_origin = (ticks[1] as i128 - offset).max(0) as u64;
         let period = shared.info.timestamp_period_ns.unwrap_or(1.0) as f64;
         Ok(TimestampPlacement {
             gpu_ns: ticks[0] as f64 * period,
-            at: before + half,
+            at: calibrator.origin + Duration::from_nanos(since_origin),
             anchor: Anchor::Calibrated,
-            uncertainty_ns: deviation as f64 + half.as_nanos() as f64,
+            uncertainty_ns: deviation as f64 + half_width as f64,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::intersect;
+
+    #[test]
+    fn a_wide_bracket_after_a_narrow_one_keeps_the_narrow_offset() {
+        let mut b = None;
+        // A preempted calibration: the bracket is 3 ms wide.
+        assert_eq!(
+            intersect(&mut b, (1_000, 3_001_000)),
+            (1_501_000, 1_500_000)
+        );
+        // A quick one pins the offset to 100 ns; a later wide one changes nothing.
+        assert_eq!(intersect(&mut b, (2_000_000, 2_000_100)), (2_000_050, 50));
+        assert_eq!(intersect(&mut b, (0, 5_000_000)), (2_000_050, 50));
+        // A contradicting bracket restarts the bounds.
+        assert_eq!(intersect(&mut b, (10, 30)), (20, 10));
     }
 }

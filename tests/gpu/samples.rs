@@ -62,6 +62,39 @@ fn sample_4_profile_reports_every_pass() {
     let p = profile::run(&scene, 5).unwrap();
     assert_eq!(p.passes.len(), 2);
     assert!(p.passes["forward"] > 0.0 && p.passes["readback"] > 0.0);
+    // The trace: per frame, the GPU passes of `last_pass_times` (same names, same durations
+    // to the nanosecond the trace keeps), each inside the CPU span of its submission.
+    let events = p.trace.events();
+    let gpu: Vec<_> = events
+        .iter()
+        .filter(|e| matches!(e.track, ambit::trace::Track::Gpu(_)))
+        .collect();
+    let want: Vec<(&str, f64)> = p.pass_times.iter().flatten().copied().collect();
+    assert_eq!(gpu.len(), want.len());
+    for (g, (name, ms)) in gpu.iter().zip(&want) {
+        assert_eq!(g.name, *name);
+        assert!(
+            (g.dur_ns as f64 / 1e6 - ms).abs() < 2e-6,
+            "{} {} vs {ms}",
+            g.name,
+            g.dur_ns
+        );
+        let sub = events
+            .iter()
+            .find(|e| {
+                matches!(e.track, ambit::trace::Track::Thread(_))
+                    && e.args.get("submission") == g.args.get("submission")
+            })
+            .expect("the submission's CPU span");
+        assert_eq!(sub.name, "forward frame");
+        assert!(sub.start_ns <= g.start_ns && g.start_ns + g.dur_ns <= sub.start_ns + sub.dur_ns);
+    }
+    let json = p.trace.to_json();
+    assert!(json["traceEvents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|e| e["name"] == "process_name" && e["args"]["name"] == "profile sample"));
 }
 
 #[test]
