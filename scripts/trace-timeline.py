@@ -76,7 +76,7 @@ def panel(y0, title, tracks, t0, t1):
             if b < t0 or a > t1:
                 continue
             x, w = LABEL + (a - t0) * scale, max((b - a) * scale, 1.0)
-            color = COLORS[hash(s["name"]) % len(COLORS)] if not gpu else "#e15759"
+            color = COLORS[sum(map(ord, s["name"])) % len(COLORS)]
             parts.append(f'<rect x="{x:.1f}" y="{y + d * ROW}" width="{w:.1f}" '
                          f'height="{ROW - 3}" fill="{color}" rx="2"/>')
             text = f'{s["name"]} {s["dur"] / 1e3:.2f} ms'
