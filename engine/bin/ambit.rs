@@ -253,6 +253,14 @@ fn info(options: &GpuOptions) -> Result<ExitCode> {
         Some(p) => println!("timestamps:          {p} ns per tick"),
         None => println!("timestamps:          unsupported"),
     }
+    println!(
+        "calibrated clock:    {}",
+        if gpu.has_calibrated_timestamps() {
+            "yes (VK_EXT_calibrated_timestamps: --trace places GPU passes exactly)"
+        } else {
+            "no (--trace places GPU passes at the fence)"
+        }
+    );
     Ok(ExitCode::SUCCESS)
 }
 

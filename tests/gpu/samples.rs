@@ -106,6 +106,56 @@ fn sample_5_scene_in_code_writes_png_and_exr() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// On a caller's device (whose extensions ambit does not know: no calibrated timestamps)
+/// the trace places a frame's GPU passes by its fence: the last one ends where the wait
+/// returned, both keep the durations of `last_pass_times` and lie inside their submission.
+#[test]
+fn a_callers_device_places_gpu_passes_at_the_fence() {
+    require_validation();
+    let host = host::Host::new().unwrap();
+    let gpu = Gpu::from_raw(host.raw_gpu()).unwrap();
+    assert!(!gpu.has_calibrated_timestamps());
+    let mut renderer = ambit::render::Renderer::new(&gpu).unwrap();
+    let mut scene = ambit::scene::default_scene();
+    (scene.width, scene.height) = (32, 24);
+    let options = ambit::render::FrameOptions::for_outputs(ambit::render::OutputNeeds::DISPLAY);
+    let trace = ambit::trace::TraceRecorder::new("fence");
+    {
+        let _on = trace.scoped();
+        renderer.render_with(&scene, &options).unwrap();
+    }
+    let times = renderer.last_pass_times().clone();
+    drop(renderer);
+    drop(gpu);
+    host.check_validation().unwrap();
+    host.finish().unwrap();
+    let events = trace.events();
+    let on_gpu: Vec<_> = events
+        .iter()
+        .filter(|e| matches!(e.track, ambit::trace::Track::Gpu(_)))
+        .collect();
+    assert_eq!(on_gpu.len(), times.passes.len());
+    let sub = events
+        .iter()
+        .find(|e| e.name == "forward frame")
+        .expect("the frame's submission");
+    let wait = events
+        .iter()
+        .filter(|e| e.name == "wait" && e.start_ns >= sub.start_ns)
+        .find(|e| e.start_ns + e.dur_ns <= sub.start_ns + sub.dur_ns)
+        .expect("its wait");
+    for (g, (name, ms)) in on_gpu.iter().zip(&times.passes) {
+        assert_eq!(g.name, *name);
+        assert_eq!(g.args["clock"], "fence");
+        assert_eq!(g.args["submission"], sub.args["submission"]);
+        assert!((g.dur_ns as f64 / 1e6 - ms).abs() < 2e-6);
+        assert!(sub.start_ns <= g.start_ns && g.start_ns + g.dur_ns <= sub.start_ns + sub.dur_ns);
+    }
+    let last = on_gpu.last().unwrap();
+    assert!(last.start_ns + last.dur_ns <= wait.start_ns + wait.dur_ns);
+    assert!(last.start_ns + last.dur_ns >= wait.start_ns);
+}
+
 /// `Gpu::from_raw` names the feature the caller did not enable, and wraps nothing.
 #[test]
 fn from_raw_names_a_missing_feature() {
