@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use std::time::Instant;
 
 use serde_json::{json, Map, Value};
@@ -123,12 +123,16 @@ impl TraceRecorder {
     }
 
     /// Makes this recorder the current thread's subscriber until the guard is dropped.
+    ///
+    /// Other threads may reach ambit's callsites for the first time while this recorder
+    /// listens. With a single dispatcher registered, `tracing` asks only the registering
+    /// thread's own dispatcher (none there) and caches "never" for every thread; a second,
+    /// silent dispatcher kept for the process makes it ask every registered one instead, and
+    /// this recorder answers "ask me each time".
     pub fn scoped(&self) -> tracing::subscriber::DefaultGuard {
-        let guard = tracing::subscriber::set_default(self.clone());
-        // A callsite first reached by another thread while this dispatcher was being
-        // registered may have cached "no one listens"; ask every callsite again.
-        tracing_core::callsite::rebuild_interest_cache();
-        guard
+        static SILENT: OnceLock<tracing::Dispatch> = OnceLock::new();
+        SILENT.get_or_init(|| tracing::Dispatch::new(tracing::subscriber::NoSubscriber::new()));
+        tracing::subscriber::set_default(self.clone())
     }
 
     fn state(&self) -> MutexGuard<'_, State> {
@@ -272,6 +276,16 @@ fn gpu_event(args: &Map<String, Value>) -> Option<TraceEvent> {
 }
 
 impl Subscriber for TraceRecorder {
+    fn register_callsite(&self, metadata: &'static Metadata<'static>) -> tracing_core::Interest {
+        // "Ask me each time" rather than a cached yes: scoped recorders listen on their own
+        // thread only, while other threads (tests) reach the same callsites.
+        if self.enabled(metadata) {
+            tracing_core::Interest::sometimes()
+        } else {
+            tracing_core::Interest::never()
+        }
+    }
+
     fn enabled(&self, metadata: &Metadata<'_>) -> bool {
         if metadata.is_span() {
             *metadata.level() <= Level::DEBUG

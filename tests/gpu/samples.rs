@@ -138,7 +138,7 @@ fn a_callers_device_places_gpu_passes_at_the_fence() {
     let sub = events
         .iter()
         .find(|e| e.name == "forward frame")
-        .expect("the frame's submission");
+        .unwrap_or_else(|| panic!("the frame's submission: {events:?}"));
     let wait = events
         .iter()
         .filter(|e| e.name == "wait" && e.start_ns >= sub.start_ns)
