@@ -18,7 +18,6 @@ use std::time::{Duration, Instant};
 
 use ash::vk;
 
-use super::device::Gpu;
 use super::error::{Check, VkError};
 use super::instance::Instance;
 
@@ -66,6 +65,31 @@ impl Calibrator {
         }
     }
 
+    /// Reads the device's clock and the host's together: the device's value in nanoseconds
+    /// (`period` ns per tick), the host [`Instant`] of the same moment, and the uncertainty
+    /// in nanoseconds.
+    pub(crate) fn read(&self, period: f64) -> Result<(f64, Instant, f64), VkError> {
+        let infos = [
+            vk::CalibratedTimestampInfoKHR::default().time_domain(vk::TimeDomainKHR::DEVICE),
+            vk::CalibratedTimestampInfoKHR::default()
+                .time_domain(vk::TimeDomainKHR::CLOCK_MONOTONIC),
+        ];
+        let before = Instant::now();
+        // SAFETY: the extension is enabled on this device (a calibrator exists only then)
+        // and both domains were reported calibrateable by its physical device.
+        let (ticks, deviation) = unsafe { self.loader.get_calibrated_timestamps(&infos) }
+            .check("vkGetCalibratedTimestampsEXT")?;
+        let after = Instant::now();
+        let (offset, half_width) = self.narrow(ticks[1], before, after);
+        // The instant of `ticks[1]` (and so of `ticks[0]`): origin + (mono − offset).
+        let since_origin = (ticks[1] as i128 - offset).max(0) as u64;
+        Ok((
+            ticks[0] as f64 * period,
+            self.origin + Duration::from_nanos(since_origin),
+            deviation as f64 + half_width as f64,
+        ))
+    }
+
     /// Narrows the offset by a monotonic reading `mono` taken between `before` and `after`;
     /// the offset's best value and half its width. A reading that contradicts the bounds
     /// (an empty intersection: the clocks are not the same after all) restarts them.
@@ -86,91 +110,6 @@ fn intersect(bounds: &mut Option<(i128, i128)>, (lo, hi): (i128, i128)) -> (i128
     };
     *bounds = Some((lo, hi));
     ((lo + hi) / 2, (hi - lo) / 2)
-}
-
-/// How [`TimestampPlacement`] was anchored.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Anchor {
-    /// The device's clock and the host's read at one moment (`VK_EXT_calibrated_timestamps`).
-    Calibrated,
-    /// The last timestamp placed where the last fence wait returned.
-    Fence,
-}
-
-/// Maps timestamps of the device (in nanoseconds, as [`super::TimestampPool::read_ns`]
-/// gives them) to host [`Instant`]s: one timestamp value and the instant it corresponds to.
-#[derive(Clone, Copy, Debug)]
-pub struct TimestampPlacement {
-    gpu_ns: f64,
-    at: Instant,
-    /// How the pair was found.
-    pub anchor: Anchor,
-    /// The uncertainty of the pair in nanoseconds (calibrated: the driver's maximum
-    /// deviation plus half the narrowest bracket of the host clock's offset; fence: 0, the
-    /// placement is an upper bound).
-    pub uncertainty_ns: f64,
-}
-
-impl TimestampPlacement {
-    /// The host instant of device timestamp `gpu_ns`.
-    pub fn instant(&self, gpu_ns: f64) -> Instant {
-        let d = gpu_ns - self.gpu_ns;
-        if d >= 0.0 {
-            self.at + Duration::from_nanos(d as u64)
-        } else {
-            self.at
-                .checked_sub(Duration::from_nanos((-d) as u64))
-                .unwrap_or(self.at)
-        }
-    }
-}
-
-impl Gpu {
-    /// Whether this device reads its clock against the host's (`VK_EXT_calibrated_timestamps`).
-    pub fn has_calibrated_timestamps(&self) -> bool {
-        self.shared.calibrator.get().is_some()
-    }
-
-    /// Where the timestamps of the last submission lie on the host clock: calibrated now when
-    /// the device can, else with `last_ns`, the submission's last timestamp, at the return of
-    /// the last fence wait ([`Gpu::submit`]). Call right after that submission.
-    pub fn place_timestamps(&self, last_ns: f64) -> Result<TimestampPlacement, VkError> {
-        let shared = &*self.shared;
-        let Some(calibrator) = shared.calibrator.get() else {
-            let at = shared
-                .last_fence
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .unwrap_or_else(Instant::now);
-            return Ok(TimestampPlacement {
-                gpu_ns: last_ns,
-                at,
-                anchor: Anchor::Fence,
-                uncertainty_ns: 0.0,
-            });
-        };
-        let infos = [
-            vk::CalibratedTimestampInfoKHR::default().time_domain(vk::TimeDomainKHR::DEVICE),
-            vk::CalibratedTimestampInfoKHR::default()
-                .time_domain(vk::TimeDomainKHR::CLOCK_MONOTONIC),
-        ];
-        let before = Instant::now();
-        // SAFETY: the extension is enabled on this device (the calibrator exists only then)
-        // and both domains were reported calibrateable by its physical device.
-        let (ticks, deviation) = unsafe { calibrator.loader.get_calibrated_timestamps(&infos) }
-            .check("vkGetCalibratedTimestampsEXT")?;
-        let after = Instant::now();
-        let (offset, half_width) = calibrator.narrow(ticks[1], before, after);
-        // The instant of `ticks[1]` (and so of `ticks[0]`): origin + (mono − offset).
-        let since_origin = (ticks[1] as i128 - offset).max(0) as u64;
-        let period = shared.info.timestamp_period_ns.unwrap_or(1.0) as f64;
-        Ok(TimestampPlacement {
-            gpu_ns: ticks[0] as f64 * period,
-            at: calibrator.origin + Duration::from_nanos(since_origin),
-            anchor: Anchor::Calibrated,
-            uncertainty_ns: deviation as f64 + half_width as f64,
-        })
-    }
 }
 
 #[cfg(test)]

@@ -38,7 +38,6 @@ pub mod sync;
 mod timeline;
 
 pub use ash::vk as raw;
-pub use calibrate::{Anchor, TimestampPlacement};
 pub use command::{Attachment, Recorder, RowPitch};
 pub use descriptor::{DescriptorSet, DescriptorWrite};
 pub use device::{
@@ -49,7 +48,7 @@ pub use error::VkError;
 pub use external::{ExternalCommandBuffer, ExternalImage, ExternalState};
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};
-pub use query::TimestampPool;
+pub use query::{Anchor, TimestampPlacement, TimestampPool};
 pub use resources::{
     texel_size, Buffer, BufferDesc, Image, ImageDesc, ImageKind, MemoryLocation, Sampler,
 };
