@@ -641,7 +641,9 @@ fn help_flags(sub: &[&str]) -> BTreeSet<String> {
     assert!(o.status.success(), "{sub:?}");
     flags_in(&text(&o.stdout))
         .into_iter()
-        .filter(|f| !["--help", "--version", "--validation", "--device"].contains(&f.as_str()))
+        .filter(|f| {
+            !["--help", "--version", "--validation", "--device", "--trace"].contains(&f.as_str())
+        })
         .collect()
 }
 
