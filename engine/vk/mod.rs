@@ -22,6 +22,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+mod calibrate;
 mod command;
 mod descriptor;
 mod device;
@@ -47,7 +48,7 @@ pub use error::VkError;
 pub use external::{ExternalCommandBuffer, ExternalImage, ExternalState};
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};
-pub use query::TimestampPool;
+pub use query::{Anchor, TimestampPlacement, TimestampPool};
 pub use resources::{
     texel_size, Buffer, BufferDesc, Image, ImageDesc, ImageKind, MemoryLocation, Sampler,
 };

@@ -15,5 +15,6 @@ mod cli_bench;
 mod cli_contract;
 mod cli_errors;
 mod cli_faults;
+pub mod cli_trace;
 mod regress_suite;
 mod study;
