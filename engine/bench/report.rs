@@ -329,6 +329,8 @@ mod tests {
             api_version: "1.3".into(),
             max_image_dimension_2d: 1,
             max_image_dimension_cube: 1,
+            max_image_dimension_3d: 1,
+            linear_filter_rgba32f: true,
             max_push_constants_size: 1,
             max_uniform_buffer_range: 1,
             max_compute_work_group_invocations: 1,

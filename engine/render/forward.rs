@@ -24,7 +24,7 @@ use super::deletion::DeletionQueue;
 use super::gpu_layout::{DrawPush, FrameUniforms, GpuMaterial};
 use super::resident::{CubeId, GpuMesh};
 use super::shaders;
-use super::volume::VolumeId;
+use super::volume::{GpuVolume, VolumeId};
 use crate::scene::Scene;
 use crate::vk::shader::ShaderModuleInfo;
 use crate::vk::sync::BufferState;
@@ -58,7 +58,8 @@ struct PipelineKey {
 /// the renderer's empty cube) and the probe volume (volume variants only).
 type SetKey = (PipelineKey, Option<CubeId>, Option<VolumeId>);
 
-/// The binding of the probe-volume storage buffer (`shaders/include/volume.glsl`).
+/// The binding of the probe volume's uniform block (`shaders/include/volume.glsl`); its 3D
+/// texture and sampler follow at the next two.
 pub(crate) const VOLUME_BINDING: u32 = 4;
 
 /// Whether `module` samples a probe volume.
@@ -76,8 +77,8 @@ pub(crate) struct FrameInputs<'s> {
     pub depth: Option<vk::Format>,
     /// The irradiance cube bound (its identity, `None` for the empty cube, and the image).
     pub cube: (Option<CubeId>, &'s Image),
-    /// The probe volume's buffer, when the scene has a volume.
-    pub volume: Option<(VolumeId, &'s Buffer)>,
+    /// The probe volume's block and texture, when the scene has a volume.
+    pub volume: Option<(VolumeId, &'s GpuVolume)>,
     /// The frame's uniform block.
     pub uniforms: FrameUniforms,
     /// The scene: its objects' materials and its background.
@@ -196,8 +197,10 @@ impl ForwardPass {
                 (2, DescriptorWrite::Sampler(&self.sampler)),
                 (3, DescriptorWrite::StorageBuffer(&self.materials)),
             ];
-            if let Some((_, buffer)) = volume {
-                writes.push((VOLUME_BINDING, DescriptorWrite::StorageBuffer(buffer)));
+            if let Some((_, v)) = volume {
+                writes.push((VOLUME_BINDING, DescriptorWrite::UniformBuffer(&v.header)));
+                writes.push((VOLUME_BINDING + 1, DescriptorWrite::SampledImage(&v.slots)));
+                writes.push((VOLUME_BINDING + 2, DescriptorWrite::Sampler(&self.sampler)));
             }
             let set = DescriptorSet::new(gpu, &self.pipelines[&key], &writes)?;
             self.sets.insert(set_key, (set, UsePoint::NONE));

@@ -294,57 +294,98 @@ impl FrameUniforms {
     }
 }
 
-/// The header of the probe-volume storage buffer (set 0, binding 4, std430; `ProbeVolume` in
-/// `shaders/include/volume.glsl`, one `vec4 data[]` whose first three entries are this
-/// header), followed at [`GpuVolumeHeader::SLOTS_OFFSET`] by each probe's
-/// [`crate::lighting::volume::linear_slots`] as `vec4`s (xyz), probes x fastest.
+/// The probe volume's uniform block (set 0, binding 4, std140; `ProbeVolume` in
+/// `shaders/include/volume.glsl`): how a world point becomes a coordinate in the volume's
+/// 3D texture (binding 5, [`pack_volume`]), which the sampler (binding 6, linear,
+/// clamp-to-edge) filters trilinearly.
+///
+/// The texture holds each probe's [`crate::lighting::volume::linear_slots`] as RGBA32F
+/// texels (xyz; w = 0), probe `(i, j, k)` at texel `(i, j, k)`, slot `s` of it `s·N_a`
+/// texels further along the stacking axis `a` (the axis with the fewest probes, so the
+/// texture stays within the device's 3D size limit longest). In texel units of one slot's
+/// block the probe centres sit at `i + ½` (the texel-centre rule), so the shader clamps the
+/// coordinate to `[½, N − ½]` per axis, which is the clamp to the box of the outermost probe
+/// centres (conventions.md), and the filter never reaches a neighbouring slot's block.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuVolumeHeader {
-    /// xyz: the centre of probe `(0, 0, 0)`.
-    pub first: [f32; 4],
-    /// xyz: `(max − min) / counts`, the distance between neighbouring probes.
-    pub spacing: [f32; 4],
-    /// xyz: probes per axis; w: slots per probe (whole numbers as floats: the shader reads
-    /// one `vec4` array).
-    pub counts: [f32; 4],
+    /// xyz: the volume box's low corner `min` (world); w: slots per probe.
+    pub box_min: [f32; 4],
+    /// xyz: `counts / (max − min)`, world metres to texels of one slot's block; w: 0.
+    pub scale: [f32; 4],
+    /// xyz: `counts − ½`, the upper clamp of the texel coordinate (the lower is ½); w: 0.
+    pub upper: [f32; 4],
+    /// xyz: `1 / extent`, texels to normalized texture coordinates; w: 0.
+    pub inv_extent: [f32; 4],
+    /// xyz: the normalized coordinate step from one slot's block to the next
+    /// (`N_a / extent_a` on the stacking axis, 0 on the others); w: 0.
+    pub slot_step: [f32; 4],
 }
 
 const _: () = {
-    assert!(std::mem::offset_of!(GpuVolumeHeader, first) == 0);
-    assert!(std::mem::offset_of!(GpuVolumeHeader, spacing) == 16);
-    assert!(std::mem::offset_of!(GpuVolumeHeader, counts) == 32);
-    assert!(std::mem::size_of::<GpuVolumeHeader>() == GpuVolumeHeader::SLOTS_OFFSET);
+    assert!(std::mem::offset_of!(GpuVolumeHeader, box_min) == 0);
+    assert!(std::mem::offset_of!(GpuVolumeHeader, scale) == 16);
+    assert!(std::mem::offset_of!(GpuVolumeHeader, upper) == 32);
+    assert!(std::mem::offset_of!(GpuVolumeHeader, inv_extent) == 48);
+    assert!(std::mem::offset_of!(GpuVolumeHeader, slot_step) == 64);
+    assert!(std::mem::size_of::<GpuVolumeHeader>() == 80);
 };
 
-impl GpuVolumeHeader {
-    /// Byte offset of the slots array (`slots[]`, stride 16).
-    pub const SLOTS_OFFSET: usize = 48;
+/// A probe volume packed for the GPU ([`pack_volume`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PackedVolume {
+    /// The uniform block.
+    pub header: GpuVolumeHeader,
+    /// The 3D texture's size in texels, `(Nx, Ny, Nz)` with the stacking axis times the slots.
+    pub extent: [u32; 3],
+    /// The stacking axis (0, 1, 2 for x, y, z).
+    pub axis: usize,
+    /// The texels, x fastest, then y, then z (the layout `vkCmdCopyBufferToImage` reads
+    /// with a tight row pitch).
+    pub texels: Vec<[f32; 4]>,
 }
 
-/// The bytes of the probe-volume storage buffer for `volume`: the header, then every probe's
-/// linear slots.
-pub fn pack_volume(volume: &crate::lighting::ProbeVolume) -> Vec<u8> {
+/// The stacking axis of a volume with `counts` probes per axis: the one with the fewest
+/// probes (z, then y, then x on ties).
+pub fn stacking_axis(counts: [u32; 3]) -> usize {
+    [2, 1, 0]
+        .into_iter()
+        .min_by_key(|&a| counts[a])
+        .expect("three axes")
+}
+
+/// The uniform block and the 3D texture of `volume` ([`GpuVolumeHeader`]).
+pub fn pack_volume(volume: &crate::lighting::ProbeVolume) -> PackedVolume {
     use crate::lighting::volume::{linear_slots, slot_count};
     let g = volume.grid;
     let n = glam::UVec3::from(g.counts).as_vec3();
-    let spacing = (g.max - g.min) / n;
-    let slots = slot_count(volume.kind());
+    let slots = slot_count(volume.kind()).max(1);
+    let axis = stacking_axis(g.counts);
+    let mut extent = g.counts;
+    extent[axis] *= slots as u32;
+    let mut step = [0.0f32; 4];
+    step[axis] = g.counts[axis] as f32 / extent[axis] as f32;
     let header = GpuVolumeHeader {
-        first: v4(g.first_centre(), 0.0),
-        spacing: v4(spacing, 0.0),
-        counts: [
-            g.counts[0] as f32,
-            g.counts[1] as f32,
-            g.counts[2] as f32,
-            slots as f32,
-        ],
+        box_min: v4(g.min, slots as f32),
+        scale: v4(n / (g.max - g.min), 0.0),
+        upper: v4(n - 0.5, 0.0),
+        inv_extent: v4(Vec3::ONE / glam::UVec3::from(extent).as_vec3(), 0.0),
+        slot_step: step,
     };
-    let mut bytes = bytemuck::bytes_of(&header).to_vec();
-    for p in &volume.probes {
-        for s in &linear_slots(p)[..slots] {
-            bytes.extend(bytemuck::bytes_of(&v4(*s, 0.0)));
+    let [ex, ey, ez] = extent.map(|e| e as usize);
+    let mut texels = vec![[0.0f32; 4]; ex * ey * ez];
+    for (p, model) in volume.probes.iter().enumerate() {
+        let cell = g.cell(p);
+        for (s, slot) in linear_slots(model)[..slots].iter().enumerate() {
+            let mut t = cell.map(|c| c as usize);
+            t[axis] += s * g.counts[axis] as usize;
+            texels[t[0] + ex * (t[1] + ey * t[2])] = v4(*slot, 0.0);
         }
     }
-    bytes
+    PackedVolume {
+        header,
+        extent,
+        axis,
+        texels,
+    }
 }

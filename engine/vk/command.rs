@@ -415,7 +415,7 @@ impl<'a> Recorder<'a> {
 
     fn layer_copy(image: &Image, pitch: RowPitch) -> Vec<vk::BufferImageCopy> {
         let texel = texel_size(image.desc().format);
-        let layer_bytes = pitch.bytes as u64 * image.height() as u64;
+        let layer_bytes = pitch.bytes as u64 * image.height() as u64 * image.depth() as u64;
         (0..image.desc().layers())
             .map(|layer| {
                 vk::BufferImageCopy::default()
@@ -432,7 +432,7 @@ impl<'a> Recorder<'a> {
                     .image_extent(vk::Extent3D {
                         width: image.width(),
                         height: image.height(),
-                        depth: 1,
+                        depth: image.depth(),
                     })
             })
             .collect()
@@ -446,7 +446,10 @@ impl<'a> Recorder<'a> {
             pitch.bytes,
             image.width()
         );
-        let needed = pitch.bytes as u64 * image.height() as u64 * image.desc().layers() as u64;
+        let needed = pitch.bytes as u64
+            * image.height() as u64
+            * image.depth() as u64
+            * image.desc().layers() as u64;
         assert!(
             buffer.size() >= needed,
             "copy needs {needed} bytes, buffer has {}",
@@ -476,8 +479,8 @@ impl<'a> Recorder<'a> {
         };
     }
 
-    /// Copies `buffer` (rows `pitch` apart, layers one after the other) into every layer of
-    /// `image` (in `TransferDst`).
+    /// Copies `buffer` (rows `pitch` apart, a 3D image's slices and then layers one after the
+    /// other) into every layer of `image` (in `TransferDst`).
     ///
     /// # Panics
     /// If the buffer is too small for the pitch (a programming error).

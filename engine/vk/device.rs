@@ -46,6 +46,11 @@ pub struct DeviceInfo {
     pub max_image_dimension_2d: u32,
     /// `maxImageDimensionCube`.
     pub max_image_dimension_cube: u32,
+    /// `maxImageDimension3D`.
+    pub max_image_dimension_3d: u32,
+    /// Whether `R32G32B32A32_SFLOAT` images can be sampled with linear filtering
+    /// (`SAMPLED_IMAGE_FILTER_LINEAR` in optimal tiling; optional in Vulkan).
+    pub linear_filter_rgba32f: bool,
     /// `maxPushConstantsSize`, bytes.
     pub max_push_constants_size: u32,
     /// `maxUniformBufferRange`, bytes.
@@ -464,8 +469,10 @@ fn device_info(
     validation: bool,
 ) -> DeviceInfo {
     // SAFETY: `physical` belongs to `instance` (both live); the chain lives through the call.
-    let (props, driver, families) = unsafe {
+    let (props, driver, families, rgba32f) = unsafe {
         let props = instance.get_physical_device_properties(physical);
+        let rgba32f = instance
+            .get_physical_device_format_properties(physical, vk::Format::R32G32B32A32_SFLOAT);
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
         let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
         instance.get_physical_device_properties2(physical, &mut props2);
@@ -476,7 +483,12 @@ fn device_info(
             .to_string_lossy()
             .into_owned();
         let families = instance.get_physical_device_queue_family_properties(physical);
-        (props, format!("{name} {ver}").trim().to_string(), families)
+        (
+            props,
+            format!("{name} {ver}").trim().to_string(),
+            families,
+            rgba32f,
+        )
     };
     let limits = &props.limits;
     DeviceInfo {
@@ -489,6 +501,10 @@ fn device_info(
         api_version: version_name(props.api_version),
         max_image_dimension_2d: limits.max_image_dimension2_d,
         max_image_dimension_cube: limits.max_image_dimension_cube,
+        max_image_dimension_3d: limits.max_image_dimension3_d,
+        linear_filter_rgba32f: rgba32f
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR),
         max_push_constants_size: limits.max_push_constants_size,
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
         max_compute_work_group_invocations: limits.max_compute_work_group_invocations,

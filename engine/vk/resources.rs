@@ -192,7 +192,7 @@ impl Drop for Buffer {
     }
 }
 
-/// 2D image or cubemap.
+/// 2D image, cubemap or 3D image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ImageKind {
     /// One 2D layer.
@@ -200,6 +200,12 @@ pub enum ImageKind {
     /// Six layers, `+X, −X, +Y, −Y, +Z, −Z`, with a cube view (and a 2D-array view for
     /// storage writes, since naga cannot write `imageCube`).
     Cube,
+    /// A 3D image `depth` texels deep (one layer, a 3D view): sampled with trilinear
+    /// filtering, e.g. a probe volume's parameters.
+    D3 {
+        /// Depth in texels.
+        depth: u32,
+    },
 }
 
 /// Description of an image (one mip level).
@@ -255,11 +261,36 @@ impl ImageDesc {
         }
     }
 
+    /// A 3D image of `width × height × depth` texels.
+    pub fn new_3d(
+        name: impl Into<String>,
+        format: vk::Format,
+        [width, height, depth]: [u32; 3],
+        usage: vk::ImageUsageFlags,
+    ) -> ImageDesc {
+        ImageDesc {
+            name: name.into(),
+            kind: ImageKind::D3 { depth },
+            format,
+            width,
+            height,
+            usage,
+        }
+    }
+
     /// Array layers.
     pub fn layers(&self) -> u32 {
         match self.kind {
-            ImageKind::D2 => 1,
+            ImageKind::D2 | ImageKind::D3 { .. } => 1,
             ImageKind::Cube => 6,
+        }
+    }
+
+    /// Depth in texels (1 but for a 3D image).
+    pub fn depth(&self) -> u32 {
+        match self.kind {
+            ImageKind::D3 { depth } => depth,
+            ImageKind::D2 | ImageKind::Cube => 1,
         }
     }
 
@@ -311,8 +342,13 @@ impl Image {
         let limit = match desc.kind {
             ImageKind::D2 => info_limits.max_image_dimension_2d,
             ImageKind::Cube => info_limits.max_image_dimension_cube,
+            ImageKind::D3 { .. } => info_limits.max_image_dimension_3d,
         };
-        for (what, v) in [("image width", desc.width), ("image height", desc.height)] {
+        for (what, v) in [
+            ("image width", desc.width),
+            ("image height", desc.height),
+            ("image depth", desc.depth()),
+        ] {
             if v == 0 {
                 return Err(VkError::Zero { what });
             }
@@ -325,18 +361,22 @@ impl Image {
             }
         }
         let shared = gpu.shared.clone();
-        let flags = match desc.kind {
-            ImageKind::D2 => vk::ImageCreateFlags::empty(),
-            ImageKind::Cube => vk::ImageCreateFlags::CUBE_COMPATIBLE,
+        let (flags, image_type) = match desc.kind {
+            ImageKind::D2 => (vk::ImageCreateFlags::empty(), vk::ImageType::TYPE_2D),
+            ImageKind::Cube => (
+                vk::ImageCreateFlags::CUBE_COMPATIBLE,
+                vk::ImageType::TYPE_2D,
+            ),
+            ImageKind::D3 { .. } => (vk::ImageCreateFlags::empty(), vk::ImageType::TYPE_3D),
         };
         let info = vk::ImageCreateInfo::default()
             .flags(flags)
-            .image_type(vk::ImageType::TYPE_2D)
+            .image_type(image_type)
             .format(desc.format)
             .extent(vk::Extent3D {
                 width: desc.width,
                 height: desc.height,
-                depth: 1,
+                depth: desc.depth(),
             })
             .mip_levels(1)
             .array_layers(desc.layers())
@@ -345,7 +385,8 @@ impl Image {
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
-        // SAFETY: valid device; extent checked against limits above.
+        // SAFETY: valid device; extent checked against limits above (a 3D image has one
+        // layer and no cube flag, as VUID-VkImageCreateInfo-imageType-00961 asks).
         let raw = unsafe { shared.device.create_image(&info, None) }.check("vkCreateImage")?;
         Counters::bump(&shared.counters.images);
         let mut image = Image {
@@ -379,6 +420,7 @@ impl Image {
         let view_type = match desc.kind {
             ImageKind::D2 => vk::ImageViewType::TYPE_2D,
             ImageKind::Cube => vk::ImageViewType::CUBE,
+            ImageKind::D3 { .. } => vk::ImageViewType::TYPE_3D,
         };
         let viewable = vk::ImageUsageFlags::SAMPLED
             | vk::ImageUsageFlags::STORAGE
@@ -443,6 +485,11 @@ impl Image {
     /// Height in texels.
     pub fn height(&self) -> u32 {
         self.desc.height
+    }
+
+    /// Depth in texels (1 but for a 3D image).
+    pub fn depth(&self) -> u32 {
+        self.desc.depth()
     }
 }
 

@@ -1,30 +1,35 @@
 // A probe volume (conventions.md, "Ambient from the scene"), mirrored from
-// engine/render/gpu_layout.rs (`GpuVolumeHeader`, checked against the reflected SPIR-V in
-// tests/cpu/gpu_layout.rs). std430, set 0, binding 4: the header, then each probe's slots
-// (lighting::volume::linear_slots: constant 1, hemispheric 4 in its SH4 form, sh4 4, sh9 9,
-// six-direction 6), probes x fastest.
+// engine/render/gpu_layout.rs (`GpuVolumeHeader`, `pack_volume`; checked against the
+// reflected SPIR-V in tests/cpu/gpu_layout.rs): a std140 block at set 0, binding 4, and the
+// probes' slots (lighting::volume::linear_slots: constant 1, hemispheric 4 in its SH4 form,
+// sh4 4, sh9 9, six-direction 6) in one RGBA32F 3D texture at binding 5, each slot's block
+// of Nx × Ny × Nz texels stacked along one axis, sampled through binding 6 (linear,
+// clamp-to-edge).
 //
-// volume_blend(x) fills volume_params with the trilinear blend of the eight probes around x,
-// x clamped to the box of the outermost probe centres (Bevy's texel-centre rule); the model
-// is then evaluated on the blended parameters (AMBIENT_PARAMS = volume_params), which equals
-// blending l_A since every model is linear in its slots.
-
-// The header is the first VOLUME_HEADER vec4s of the array (naga's GLSL front end cannot load
-// the members of a storage block that also holds a runtime array):
-//   data[0].xyz: the centre of probe (0, 0, 0)
-//   data[1].xyz: (max - min) / counts, the distance between neighbouring probes
-//   data[2]:     probes per axis (xyz) and slots per probe (w), whole numbers as floats
-// then the slots from data[VOLUME_HEADER] on.
-layout(std430, set = 0, binding = 4) readonly buffer ProbeVolume {
-    vec4 data[];
+// volume_blend(x) fills volume_params with the trilinear blend of the eight probes around x:
+// one hardware-filtered fetch per slot. In texel units of a block the probe centres are at
+// i + 1/2 (the texel-centre rule), so clamping the coordinate to [1/2, N - 1/2] is the clamp
+// to the box of the outermost probe centres, and the filter never reaches the next block.
+// The model is then evaluated on the blended parameters (AMBIENT_PARAMS = volume_params),
+// which equals blending l_A since every model is linear in its slots.
+//
+// (The slots used to be read from a storage buffer, eight corners per slot at per-pixel
+// indices: llvmpipe gathers each lane, and an SH9 frame took 10x the global model's.)
+layout(std140, set = 0, binding = 4) uniform ProbeVolume {
+    vec4 box_min;    // xyz: the box's low corner (world); w: slots per probe
+    vec4 scale;      // xyz: counts / (max - min), metres to texels of one block
+    vec4 upper;      // xyz: counts - 1/2, the upper clamp (the lower is 1/2)
+    vec4 inv_extent; // xyz: 1 / texture size in texels
+    vec4 slot_step;  // xyz: normalized step from one slot's block to the next
 } volume;
 
-#define VOLUME_HEADER 3u
+layout(set = 0, binding = 5) uniform texture3D volume_slots;
+layout(set = 0, binding = 6) uniform sampler volume_sampler;
 
 vec4 volume_params[9];
 
 // Slots per probe: fixed by the model in a specialized variant (the blend below then reads
-// exactly those), read from the header in uber_volume.
+// exactly those), read from the block in uber_volume.
 #ifdef AMBIENT_MODEL
 #if AMBIENT_MODEL == 1
 #define VOLUME_SLOTS_N 1
@@ -37,67 +42,33 @@ vec4 volume_params[9];
 #endif
 #endif
 
-// Slot k blended over the eight corners (bases b0..b7, weights w0..w7 in volume_blend).
-#define VOLUME_SLOT(k) (w0 * volume.data[b0 + k] + w1 * volume.data[b1 + k] \
-    + w2 * volume.data[b2 + k] + w3 * volume.data[b3 + k] + w4 * volume.data[b4 + k] \
-    + w5 * volume.data[b5 + k] + w6 * volume.data[b6 + k] + w7 * volume.data[b7 + k])
+// Slot k, filtered between the eight probes around the point (tc: slot 0's coordinate).
+#define VOLUME_SLOT(k) textureLod(sampler3D(volume_slots, volume_sampler), \
+    tc + float(k) * step, 0.0)
 
-// Written without loops or dynamically indexed arrays: llvmpipe keeps volume_params in
-// registers only when every index is a constant (a loop over the corners and slots measured
-// ~10x the frame time of the global model at 1080p).
 void volume_blend(vec3 x) {
-    vec4 first = volume.data[0];
-    vec4 spacing = volume.data[1];
-    uvec4 counts = uvec4(volume.data[2]);
-    uvec3 n = counts.xyz;
-#ifdef VOLUME_SLOTS_N
-    uint slots = uint(VOLUME_SLOTS_N);
-#else
-    uint slots = counts.w;
-#endif
-    vec3 u = clamp((x - first.xyz) / spacing.xyz, vec3(0.0), vec3(n - uvec3(1u)));
-    uvec3 lo = min(uvec3(floor(u)), max(n, uvec3(2u)) - uvec3(2u));
-    uvec3 hi = min(lo + uvec3(1u), n - uvec3(1u));
-    vec3 t = u - vec3(lo);
-    vec3 s = vec3(1.0) - t;
-    uint y0 = n.x * (lo.y + n.y * lo.z);
-    uint y1 = n.x * (hi.y + n.y * lo.z);
-    uint y2 = n.x * (lo.y + n.y * hi.z);
-    uint y3 = n.x * (hi.y + n.y * hi.z);
-    uint b0 = VOLUME_HEADER + (lo.x + y0) * slots;
-    uint b1 = VOLUME_HEADER + (hi.x + y0) * slots;
-    uint b2 = VOLUME_HEADER + (lo.x + y1) * slots;
-    uint b3 = VOLUME_HEADER + (hi.x + y1) * slots;
-    uint b4 = VOLUME_HEADER + (lo.x + y2) * slots;
-    uint b5 = VOLUME_HEADER + (hi.x + y2) * slots;
-    uint b6 = VOLUME_HEADER + (lo.x + y3) * slots;
-    uint b7 = VOLUME_HEADER + (hi.x + y3) * slots;
-    float w0 = s.x * s.y * s.z;
-    float w1 = t.x * s.y * s.z;
-    float w2 = s.x * t.y * s.z;
-    float w3 = t.x * t.y * s.z;
-    float w4 = s.x * s.y * t.z;
-    float w5 = t.x * s.y * t.z;
-    float w6 = s.x * t.y * t.z;
-    float w7 = t.x * t.y * t.z;
-    volume_params[0] = VOLUME_SLOT(0u);
+    vec3 u = clamp((x - volume.box_min.xyz) * volume.scale.xyz, vec3(0.5), volume.upper.xyz);
+    vec3 tc = u * volume.inv_extent.xyz;
+    vec3 step = volume.slot_step.xyz;
+    volume_params[0] = VOLUME_SLOT(0);
 #ifdef VOLUME_SLOTS_N
 #if VOLUME_SLOTS_N > 1
-    volume_params[1] = VOLUME_SLOT(1u);
-    volume_params[2] = VOLUME_SLOT(2u);
-    volume_params[3] = VOLUME_SLOT(3u);
+    volume_params[1] = VOLUME_SLOT(1);
+    volume_params[2] = VOLUME_SLOT(2);
+    volume_params[3] = VOLUME_SLOT(3);
 #endif
 #if VOLUME_SLOTS_N > 4
-    volume_params[4] = VOLUME_SLOT(4u);
-    volume_params[5] = VOLUME_SLOT(5u);
+    volume_params[4] = VOLUME_SLOT(4);
+    volume_params[5] = VOLUME_SLOT(5);
 #endif
 #if VOLUME_SLOTS_N > 6
-    volume_params[6] = VOLUME_SLOT(6u);
-    volume_params[7] = VOLUME_SLOT(7u);
-    volume_params[8] = VOLUME_SLOT(8u);
+    volume_params[6] = VOLUME_SLOT(6);
+    volume_params[7] = VOLUME_SLOT(7);
+    volume_params[8] = VOLUME_SLOT(8);
 #endif
 #else
     // uber_volume: the slots the model has (unread slots stay 0).
+    uint slots = uint(volume.box_min.w);
     volume_params[1] = vec4(0.0);
     volume_params[2] = vec4(0.0);
     volume_params[3] = vec4(0.0);
@@ -107,18 +78,18 @@ void volume_blend(vec3 x) {
     volume_params[7] = vec4(0.0);
     volume_params[8] = vec4(0.0);
     if (slots > 1u) {
-        volume_params[1] = VOLUME_SLOT(1u);
-        volume_params[2] = VOLUME_SLOT(2u);
-        volume_params[3] = VOLUME_SLOT(3u);
+        volume_params[1] = VOLUME_SLOT(1);
+        volume_params[2] = VOLUME_SLOT(2);
+        volume_params[3] = VOLUME_SLOT(3);
     }
     if (slots > 4u) {
-        volume_params[4] = VOLUME_SLOT(4u);
-        volume_params[5] = VOLUME_SLOT(5u);
+        volume_params[4] = VOLUME_SLOT(4);
+        volume_params[5] = VOLUME_SLOT(5);
     }
     if (slots > 6u) {
-        volume_params[6] = VOLUME_SLOT(6u);
-        volume_params[7] = VOLUME_SLOT(7u);
-        volume_params[8] = VOLUME_SLOT(8u);
+        volume_params[6] = VOLUME_SLOT(6);
+        volume_params[7] = VOLUME_SLOT(7);
+        volume_params[8] = VOLUME_SLOT(8);
     }
 #endif
 }

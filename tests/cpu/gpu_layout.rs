@@ -232,48 +232,54 @@ fn every_module_is_valid_spirv_with_the_magic_number() {
     }
 }
 
-/// The probe-volume buffer (`ProbeVolume` in shaders/include/volume.glsl, set 0, binding 4):
-/// one `vec4` array whose first entries are `GpuVolumeHeader` (`VOLUME_HEADER` = 3 in the
-/// shader) and then the probes' slots, in every volume variant and no other.
+/// The probe volume (shaders/include/volume.glsl): the `ProbeVolume` uniform block at set 0,
+/// binding 4 equal to `GpuVolumeHeader` member by member, its 3D texture at binding 5 and
+/// sampler at 6, in every volume variant and no other.
 #[test]
-fn the_probe_volume_buffer_matches_every_module_that_declares_it() {
+fn the_probe_volume_block_matches_every_module_that_declares_it() {
     use ambit::render::gpu_layout::GpuVolumeHeader;
-    assert_eq!(size_of::<GpuVolumeHeader>(), GpuVolumeHeader::SLOTS_OFFSET);
-    assert_eq!(GpuVolumeHeader::SLOTS_OFFSET, 3 * 16);
-    let source = include_str!("../../shaders/include/volume.glsl");
-    assert!(source.contains("#define VOLUME_HEADER 3u"));
+    let members = [
+        ("box_min", offset_of!(GpuVolumeHeader, box_min)),
+        ("scale", offset_of!(GpuVolumeHeader, scale)),
+        ("upper", offset_of!(GpuVolumeHeader, upper)),
+        ("inv_extent", offset_of!(GpuVolumeHeader, inv_extent)),
+        ("slot_step", offset_of!(GpuVolumeHeader, slot_step)),
+    ];
     let mut seen = 0;
     for module in generated::ALL {
         let volume = module.define("AMBIENT_VOLUME").is_some();
+        let who = format!("{} ({})", module.file, module.variant);
         let block = module
-            .storage_blocks
+            .uniform_blocks
             .iter()
             .find(|(_, _, b)| b.type_name == "ProbeVolume");
-        assert_eq!(
-            block.is_some(),
-            volume,
-            "{} ({})",
-            module.file,
-            module.variant
-        );
+        assert_eq!(block.is_some(), volume, "{who}");
         let Some((set, binding, block)) = block else {
             continue;
         };
         seen += 1;
-        assert_eq!((*set, *binding), (0, 4));
-        let data = block.member("data[]").expect("data array");
-        assert_eq!((data.offset, data.stride), (0, 16));
+        assert_eq!((*set, *binding), (0, 4), "{who}");
+        check(block, size_of::<GpuVolumeHeader>(), &members, &who);
+        let kinds: Vec<_> = module
+            .bindings
+            .iter()
+            .map(|b| (b.set, b.binding, b.kind))
+            .collect();
+        assert!(kinds.contains(&(0, 5, BindingKind::SampledImage)), "{who}");
+        assert!(kinds.contains(&(0, 6, BindingKind::Sampler)), "{who}");
     }
     // 5 grid models × specular × emission × projection (generic light loop), and uber_volume.
     assert_eq!(seen, 5 * 8 + 1);
 }
 
-/// `pack_volume` writes the header the shader reads and each probe's linear slots.
+/// `pack_volume` writes the block the shader reads (worked by hand for this grid) and each
+/// probe's linear slots at its texel of each slot's block, stacked along the axis with the
+/// fewest probes.
 #[test]
-fn pack_volume_writes_the_header_and_the_slots() {
+fn pack_volume_writes_the_block_and_the_slot_texture() {
     use ambit::lighting::volume::linear_slots;
     use ambit::lighting::{AmbientModel, ProbeGrid, ProbeVolume};
-    use ambit::render::gpu_layout::{pack_volume, GpuVolumeHeader};
+    use ambit::render::gpu_layout::{pack_volume, stacking_axis};
     use glam::Vec3;
     let grid = ProbeGrid {
         min: Vec3::new(-1.0, 0.0, 2.0),
@@ -288,19 +294,28 @@ fn pack_volume_writes_the_header_and_the_slots() {
         })
         .collect();
     let volume = ProbeVolume { grid, probes };
-    let bytes = pack_volume(&volume);
-    let floats: Vec<f32> = bytes
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
-        .collect();
-    assert_eq!(&floats[0..3], &[-0.5, 0.5, 3.0]); // first centre
-    assert_eq!(&floats[4..7], &[1.0, 1.0, 2.0]); // spacing
-    assert_eq!(&floats[8..12], &[2.0, 3.0, 1.0, 4.0]); // counts, slots (SH4 form)
-    assert_eq!(bytes.len(), GpuVolumeHeader::SLOTS_OFFSET + 6 * 4 * 16);
+    let packed = pack_volume(&volume);
+    let h = packed.header;
+    assert_eq!(h.box_min, [-1.0, 0.0, 2.0, 4.0]); // slots (SH4 form) in w
+    assert_eq!(h.scale, [1.0, 1.0, 0.5, 0.0]); // counts / (max - min)
+    assert_eq!(h.upper, [1.5, 2.5, 0.5, 0.0]);
+    // Stacked along z (one probe): a 2 × 3 × 4 texture.
+    assert_eq!(packed.axis, 2);
+    assert_eq!(packed.extent, [2, 3, 4]);
+    assert_eq!(h.inv_extent, [0.5, 1.0 / 3.0, 0.25, 0.0]);
+    assert_eq!(h.slot_step, [0.0, 0.0, 0.25, 0.0]);
+    assert_eq!(packed.texels.len(), 2 * 3 * 4);
     for (p, model) in volume.probes.iter().enumerate() {
+        let [i, j, _] = grid.cell(p).map(|c| c as usize);
         for (s, slot) in linear_slots(model)[..4].iter().enumerate() {
-            let at = 12 + (p * 4 + s) * 4;
-            assert_eq!(&floats[at..at + 3], &slot.to_array());
+            let texel = packed.texels[i + 2 * (j + 3 * s)];
+            assert_eq!(&texel[..3], &slot.to_array(), "probe {p} slot {s}");
+            assert_eq!(texel[3], 0.0);
         }
     }
+    // The axis with the fewest probes, z before y before x on ties.
+    assert_eq!(stacking_axis([4, 4, 4]), 2);
+    assert_eq!(stacking_axis([1, 3, 3]), 0);
+    assert_eq!(stacking_axis([3, 2, 2]), 2);
+    assert_eq!(stacking_axis([5, 2, 9]), 1);
 }

@@ -308,3 +308,65 @@ fn baked_volume_frames_match_the_reference() {
         common::assert_linear_match("baked volume", &frame, &reference);
     });
 }
+
+/// The sampler's trilinear filtering of the RGBA32F volume texture against the CPU trilinear
+/// blend ([`ProbeVolume::eval`]) at each pixel's world point, computed from the orthographic
+/// camera by hand: a floor below the lowest probe layer (so the coordinate is clamped to the
+/// lower edge of each slot's block, where a filter that leaked into the next block would
+/// show), reaching past the outermost probes in x and z (the clamp), under a six-direction
+/// volume of high-contrast probes stacked along y; the floor shows the `+Y` slot, the third
+/// of six blocks. The error is stated as a fraction of the largest difference between probes
+/// (what a quantized filter weight multiplies).
+#[test]
+fn hardware_filtering_matches_the_cpu_trilinear_blend() {
+    let (w, h, half_height) = (65usize, 41usize, 1.2f32);
+    let mut scene = parse(&format!(
+        "[camera]\nprojection = \"orthographic\"\nposition = [0.0, 5.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         up = [0.0, 0.0, -1.0]\nhalf_height = {half_height}\n[output]\nwidth = {w}\nheight = {h}\n\
+         [[objects]]\nmesh = \"plane\"\ntranslation = [0.0, -0.9, 0.0]\nscale = [2.5, 1.0, 1.5]\n\
+         [objects.material]\ndiffuse = [0.0, 0.0, 0.0]\nambient = [1.0, 1.0, 1.0]\n"
+    ));
+    let grid = ProbeGrid {
+        min: Vec3::new(-2.0, -1.0, -1.5),
+        max: Vec3::new(2.0, 1.0, 1.5),
+        counts: [4, 2, 3],
+    };
+    // Colours between 0.02 and ~2, differing wildly between neighbours and between slots.
+    let colour = |p: usize, k: usize| {
+        let v = |s: usize| 0.02 + ((p * 7 + k * 3 + s * 5) % 11) as f32 * 0.2;
+        Vec3::new(v(0), v(1), v(2))
+    };
+    let probes: Vec<AmbientModel> = (0..grid.len())
+        .map(|p| AmbientModel::SixDirection(std::array::from_fn(|k| colour(p, k))))
+        .collect();
+    let volume = ProbeVolume { grid, probes };
+    assert_eq!(ambit::render::gpu_layout::pack_volume(&volume).axis, 1);
+    let spread = (0..grid.len())
+        .flat_map(|a| (0..grid.len()).map(move |b| (colour(a, 2) - colour(b, 2)).abs()))
+        .fold(0.0f32, |m, d| m.max(d.max_element()));
+    scene.ambient = Ambient::Volume(Arc::new(volume.clone()));
+    common::with_gpu(|gpu| {
+        let frame = Renderer::new(gpu).unwrap().render(&scene).unwrap();
+        let half_width = half_height * w as f32 / h as f32;
+        let mut worst = 0.0f32;
+        for py in 0..h {
+            for px in 0..w {
+                let x = Vec3::new(
+                    -half_width + (px as f32 + 0.5) / w as f32 * 2.0 * half_width,
+                    -0.9,
+                    -half_height + (py as f32 + 0.5) / h as f32 * 2.0 * half_height,
+                );
+                let want = volume.eval(x, Vec3::Y);
+                let got = frame.pixels[py * w + px];
+                assert_eq!(got.w, 1.0, "pixel ({px}, {py}) not covered");
+                worst = worst.max((got.truncate() - want).abs().max_element());
+            }
+        }
+        eprintln!(
+            "trilinear filter vs CPU blend: max |difference| {worst:.2e}, {:.2e} of the probes' spread {spread}",
+            worst / spread
+        );
+        // A filter weight quantized to 8 bits would be off by up to 2·10⁻³ of the spread.
+        assert!(worst / spread < 1e-5, "{worst} against a spread of {spread}");
+    });
+}
