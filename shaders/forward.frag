@@ -11,10 +11,11 @@
 // @variants AMBIENT_MODEL=0|1|2|3|4|5|6 LIGHT_SET=-|0|100|200|10|20|1|2|110|101|11 SPECULAR=0|1 EMISSION=0|1 ORTHOGRAPHIC=0|1
 // Probe volumes (AMBIENT_VOLUME, include/volume.glsl): l_A(x, n) blended from the eight
 // probes around the shaded point; the grid models only (a hemispheric volume is stored and
-// evaluated in its SH4 form). `uber_volume` decides the model at run time. They keep the
-// generic light loop: the eight probe fetches cost far more than the loop (measured), and
-// unrolled light sets would add 400 variants to every build.
-// @variants AMBIENT_VOLUME=1 AMBIENT_MODEL=1|2|3|4|6 SPECULAR=0|1 EMISSION=0|1 ORTHOGRAPHIC=0|1
+// evaluated in its SH4 form). `uber_volume` decides the model at run time. They unroll the
+// light loop for no light and one directional or point light (llvmpipe pays for the generic
+// loop about as much as for the volume's fetches, measured) and leave the projection to run
+// time: 80 variants.
+// @variants AMBIENT_VOLUME=1 AMBIENT_MODEL=1|2|3|4|6 LIGHT_SET=-|0|100|10 SPECULAR=0|1 EMISSION=0|1
 // @variant floor FLOOR=1
 // @variant uber_volume AMBIENT_VOLUME=1
 #include "features.glsl"

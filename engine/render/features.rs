@@ -473,7 +473,8 @@ pub struct VariantChoice {
 }
 
 /// The defines of the specialized variant that fits `f` exactly (`LIGHT_SET` omitted when
-/// `light_set` is false).
+/// `light_set` is false). Probe-volume variants leave the projection to run time (a uniform
+/// branch), which halves their count.
 pub fn specialized_defines(f: &FeatureSet, light_set: bool) -> Vec<(&'static str, String)> {
     let bit = |b: bool| if b { "1" } else { "0" }.to_string();
     let mut d = vec![("AMBIENT_MODEL", (f.ambient as u32).to_string())];
@@ -485,7 +486,9 @@ pub fn specialized_defines(f: &FeatureSet, light_set: bool) -> Vec<(&'static str
     }
     d.push(("SPECULAR", bit(f.specular)));
     d.push(("EMISSION", bit(f.emission)));
-    d.push(("ORTHOGRAPHIC", bit(f.orthographic)));
+    if f.volume_probes == 0 {
+        d.push(("ORTHOGRAPHIC", bit(f.orthographic)));
+    }
     d
 }
 
@@ -534,9 +537,12 @@ pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoi
                     Some(m)
                 }
                 None if f.volume_probes > 0 => {
-                    reasons.push(
-                        "generic light loop (probe-volume variants unroll no light set)".into(),
-                    );
+                    reasons.push(format!(
+                        "no unrolled light loop for {} directional, {} point, {} spot \
+                         (probe-volume variants exist for no light or one directional or \
+                         point light): generic light loop",
+                        f.directional_lights, f.point_lights, f.spot_lights
+                    ));
                     lookup(&specialized_defines(f, false))
                 }
                 None => {
@@ -567,14 +573,18 @@ pub fn choose_variant(f: &FeatureSet, selection: ShaderSelection) -> VariantChoi
                     f.volume_probes
                 ));
             }
-            reasons.push(format!(
-                "projection fixed: {}",
-                if f.orthographic {
-                    "orthographic (ω_r = −view direction)"
-                } else {
-                    "perspective"
-                }
-            ));
+            if f.volume_probes > 0 {
+                reasons.push("projection decided at run time (probe-volume variant)".into());
+            } else {
+                reasons.push(format!(
+                    "projection fixed: {}",
+                    if f.orthographic {
+                        "orthographic (ω_r = −view direction)"
+                    } else {
+                        "perspective"
+                    }
+                ));
+            }
             let mut skipped = Vec::new();
             if !f.specular {
                 skipped.push(if f.lights() == 0 {

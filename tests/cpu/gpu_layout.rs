@@ -268,8 +268,9 @@ fn the_probe_volume_block_matches_every_module_that_declares_it() {
         assert!(kinds.contains(&(0, 5, BindingKind::SampledImage)), "{who}");
         assert!(kinds.contains(&(0, 6, BindingKind::Sampler)), "{who}");
     }
-    // 5 grid models × specular × emission × projection (generic light loop), and uber_volume.
-    assert_eq!(seen, 5 * 8 + 1);
+    // 5 grid models × 4 light sets (generic, none, one directional, one point) × specular ×
+    // emission (the projection decided at run time), and uber_volume.
+    assert_eq!(seen, 5 * 4 * 2 * 2 + 1);
 }
 
 /// `pack_volume` writes the block the shader reads (worked by hand for this grid) and each
