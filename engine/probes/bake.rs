@@ -3,14 +3,18 @@
 //! raster), then each capture reduced to the volume's model by fitting it like any
 //! environment ([`crate::lighting::fit::fit_model`], default options), bounce after bounce.
 //!
-//! Bounce 1 renders the captures with `l_A = 0` (direct light, emission, background); bounce
-//! `n` renders them with the volume of bounce `n − 1` as the scene's ambient.
+//! Bounce 1 renders the captures with `l_A = 0` (direct light, emission, background, or the
+//! scene's environment where nothing is hit: composited after the capture,
+//! [`super::capture::composite_environment`]); bounce `n` renders them with the volume of
+//! bounce `n − 1` as the scene's ambient.
 #![forbid(unsafe_code)]
 
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::capture::{back_face_fraction, face_scene, faces_to_cubemap};
+use super::capture::{
+    back_face_fraction, composite_environment, face_scene, faces_coverage, faces_to_cubemap,
+};
 use crate::frame::Frame;
 use crate::lighting::fit::{fit_model, FitError, FitOptions};
 use crate::lighting::image::cubemap::Cubemap;
@@ -119,7 +123,11 @@ pub fn bake<E: std::error::Error + 'static>(
                 })?);
             }
             let frames: [Frame; 6] = frames.try_into().expect("six faces");
-            captures.push(Arc::new(faces_to_cubemap(&frames)));
+            let mut cube = faces_to_cubemap(&frames);
+            if let Some(env) = &bake.environment {
+                composite_environment(&mut cube, &faces_coverage(&frames), scene.background, env);
+            }
+            captures.push(Arc::new(cube));
         }
         capture_ms += start.elapsed().as_secs_f64() * 1e3;
         let start = Instant::now();

@@ -6,6 +6,10 @@
 //! pointing left (cube faces are seen from inside), so texel `(i, j)` is pixel
 //! `(resolution − 1 − i, j)` ([`faces_to_cubemap`]).
 //!
+//! Where a face sees no surface it shows the background colour (alpha 0); a scene
+//! environment goes there afterwards ([`composite_environment`]), on the CPU, for the GPU
+//! and the reference captures alike.
+//!
 //! The back-face fraction of a probe ([`back_face_fraction`]) is counted by casting rays on the
 //! CPU through the texel centres of a cube of at most [`BACK_FACE_RESOLUTION`]² per face.
 #![forbid(unsafe_code)]
@@ -77,6 +81,39 @@ pub fn faces_to_cubemap(frames: &[Frame; 6]) -> Cubemap {
         }
     }
     cube
+}
+
+/// Puts `environment` (a cube of the capture's face size) behind the surfaces of `capture`,
+/// whose faces were rendered over `background` with alpha = coverage: each texel becomes
+/// `rgb + (1 − alpha)·(environment − background)`, the environment where nothing is hit.
+/// `alphas` holds each texel's coverage in the cube's texel order.
+pub fn composite_environment(
+    capture: &mut Cubemap,
+    alphas: &[Vec<f32>; 6],
+    background: Vec3,
+    environment: &Cubemap,
+) {
+    debug_assert_eq!(capture.size, environment.size);
+    for face in 0..6 {
+        for (k, texel) in capture.faces[face].iter_mut().enumerate() {
+            let uncovered = 1.0 - alphas[face][k].clamp(0.0, 1.0);
+            *texel += (environment.faces[face][k] - background) * uncovered;
+        }
+    }
+}
+
+/// The coverage (alpha) of six face frames in the texel order of [`faces_to_cubemap`].
+pub fn faces_coverage(frames: &[Frame; 6]) -> [Vec<f32>; 6] {
+    std::array::from_fn(|face| {
+        let frame = &frames[face];
+        let size = frame.width;
+        (0..size * size)
+            .map(|k| {
+                let (i, j) = (k % size, k / size);
+                frame.pixels[(j * size + (size - 1 - i)) as usize].w
+            })
+            .collect()
+    })
 }
 
 /// The fraction of directions from `position` (cube texel centres, at most

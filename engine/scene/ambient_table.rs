@@ -23,7 +23,7 @@ use std::path::PathBuf;
 use glam::Vec3;
 
 use super::check::{color, only_fields, required, unit, vec3, Ctx};
-use super::{AmbientDesc, SceneError};
+use super::{AmbientDesc, ProbesDesc, SceneError};
 use crate::lighting::AmbientKind;
 use crate::lighting::{SH_KEYS, SIX_DIRECTION_KEYS};
 
@@ -295,7 +295,7 @@ impl AmbientTable {
         };
         self.only(
             ctx,
-            &[Key::Probes],
+            &[Key::Probes, Key::Environment],
             &format!(
                 "the \"{}\" ambient model with [ambient.probes]",
                 kind.name()
@@ -303,7 +303,10 @@ impl AmbientTable {
         )?;
         Ok(AmbientDesc::Probes {
             kind,
-            probes: table.desc(ctx, kind)?,
+            probes: ProbesDesc {
+                environment: self.environment.clone(),
+                ..table.desc(ctx, kind)?
+            },
         })
     }
 
@@ -425,6 +428,7 @@ impl From<&AmbientDesc> for AmbientTable {
             },
             AmbientDesc::Probes { kind, probes } => AmbientTable {
                 probes: Some(ProbesTable::from(probes)),
+                environment: probes.environment.clone(),
                 ..model(kind.name())
             },
             AmbientDesc::Auto {

@@ -183,6 +183,10 @@ pub struct ProbesDesc {
     /// A volume baked before (`ambit bake`), relative to [`SceneDesc::base_dir`]: read instead
     /// of baking.
     pub file: Option<PathBuf>,
+    /// `[ambient] environment` beside `[ambient.probes]`: the environment image the probes
+    /// see where no surface is hit (instead of the background colour), relative to
+    /// [`SceneDesc::base_dir`]. Frames still show the background colour there.
+    pub environment: Option<PathBuf>,
 }
 
 impl ProbesDesc {
@@ -207,6 +211,15 @@ impl ProbesDesc {
             resolution: Self::DEFAULT_RESOLUTION,
             bounces: 1,
             file: None,
+            environment: None,
+        }
+    }
+
+    /// The same volume whose probes see `environment` where no surface is hit.
+    pub fn with_environment(self, environment: impl Into<PathBuf>) -> ProbesDesc {
+        ProbesDesc {
+            environment: Some(environment.into()),
+            ..self
         }
     }
 }

@@ -169,6 +169,10 @@ pub struct ProbeBake {
     /// Bounces: `1` the captures see direct light, emission and the background; `n` the
     /// surfaces they see carry the ambient of bounce `n − 1`.
     pub bounces: u32,
+    /// What the captures see where no surface is hit: the scene's environment resampled to
+    /// the capture's face size (`EnvironmentImage::to_cubemap`: a box filter of 4 × 4
+    /// bilinear samples per texel); `None`: the background colour.
+    pub environment: Option<Arc<crate::lighting::image::cubemap::Cubemap>>,
 }
 
 /// One drawable: a mesh, its model-to-world transform and its material.

@@ -150,15 +150,27 @@ impl SceneDesc {
                 model(fitted)
             }
             AmbientDesc::Probes { kind, probes } => match &probes.file {
-                None => Ok((
-                    Ambient::Bake(Arc::new(ProbeBake {
-                        kind: *kind,
-                        grid: probes.grid,
-                        resolution: probes.resolution,
-                        bounces: probes.bounces,
-                    })),
-                    None,
-                )),
+                None => {
+                    let environment = match &probes.environment {
+                        Some(file) => {
+                            let path = self.base_dir.join(file);
+                            let image = crate::lighting::io::load(&path)
+                                .map_err(|e| ctx.err(Key::Environment.field(), e.to_string()))?;
+                            Some(Arc::new(image.to_cubemap(probes.resolution)))
+                        }
+                        None => None,
+                    };
+                    Ok((
+                        Ambient::Bake(Arc::new(ProbeBake {
+                            kind: *kind,
+                            grid: probes.grid,
+                            resolution: probes.resolution,
+                            bounces: probes.bounces,
+                            environment,
+                        })),
+                        None,
+                    ))
+                }
                 Some(file) => {
                     let path = self.base_dir.join(file);
                     let field = "ambient.probes.file";

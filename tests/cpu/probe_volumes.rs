@@ -335,3 +335,96 @@ fn the_reference_shades_the_midpoint_of_two_probes_with_their_average() {
     let mid = r.frame.pixels[(8 * 33 + 16) as usize].truncate();
     assert!((mid - (a + b) * 0.5).abs().max_element() < 1e-6, "{mid}");
 }
+
+/// `[ambient] environment` beside `[ambient.probes]`: a probe in an open scene (no geometry)
+/// sees only the environment, so its parameters equal the global fit of that environment
+/// (every grid model; the reference's bake). One of the shared HDR probes (skipped without
+/// the shared data). Exactly (f32) the fit of the environment resampled to the 32² capture
+/// cube (a box filter of 4 × 4 bilinear samples per texel); within the resampling's error
+/// (1.6-2.8·10⁻² of the largest parameter on Grace, whose small bright windows a 32² cube
+/// blurs) the global fit of the full-resolution image.
+#[test]
+fn a_probe_in_an_open_scene_sees_the_environment_as_the_global_fit() {
+    let Some(data) = ambit::testdata::dir() else {
+        return;
+    };
+    let path = data.join("probulator/probes/grace.hdr");
+    let image = ambit::lighting::io::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let env = image.environment();
+    let cube = ambit::lighting::Environment::from_cubemap(&image.to_cubemap(32));
+    let mut worst = Vec::new();
+    for kind in [
+        AmbientKind::Constant,
+        AmbientKind::Hemispheric,
+        AmbientKind::Sh4,
+        AmbientKind::Sh9,
+        AmbientKind::SixDirection,
+    ] {
+        let text = format!(
+            "{CAMERA}[ambient]\nmodel = \"{}\"\nenvironment = \"{}\"\n[ambient.probes]\n\
+             min = [-1.0, -1.0, -1.0]\nmax = [1.0, 1.0, 1.0]\ncounts = [1, 1, 1]\nresolution = 32\n",
+            kind.name(),
+            path.display()
+        );
+        let scene = parse(&text).unwrap_or_else(|e| panic!("{e}"));
+        let out = ambit::reference::bake(&scene, &ReferenceOptions::default())
+            .unwrap()
+            .unwrap();
+        let fit = |e| ambit::lighting::fit::fit_model(e, kind, &Default::default()).unwrap();
+        let probe = linear_slots(&out.baked.volume.probes[0]);
+        let error = |b: [Vec3; 9]| {
+            let scale = b.iter().fold(0.0f32, |m, c| m.max(c.abs().max_element()));
+            probe
+                .iter()
+                .zip(&b)
+                .fold(0.0f32, |m, (x, y)| m.max((*x - *y).abs().max_element()))
+                / scale
+        };
+        let (exact, global) = (
+            error(linear_slots(&fit(&cube))),
+            error(linear_slots(&fit(&env))),
+        );
+        worst.push(format!("{kind} {exact:.1e} / {global:.1e}"));
+        assert!(
+            exact < 1e-5,
+            "{kind}: {exact} against the fit of the capture-size cube"
+        );
+        assert!(global < 4e-2, "{kind}: {global} against the global fit");
+        assert_eq!(out.back_faces, vec![0.0]);
+    }
+    eprintln!(
+        "open-scene probe vs the fit of grace.hdr at 32² / at full size, max parameter error / largest: {}",
+        worst.join(", ")
+    );
+}
+
+/// Where a capture sees a surface, the environment does not show through: a probe inside a
+/// closed box with an environment bakes what it does without one.
+#[test]
+fn the_environment_shows_only_where_nothing_is_hit() {
+    let Some(data) = ambit::testdata::dir() else {
+        return;
+    };
+    let path = data.join("probulator/probes/grace.hdr");
+    let text = |env: bool| {
+        format!(
+            "{CAMERA}[[objects]]\nmesh = \"cube\"\nscale = 2.0\ntwo_sided = true\n\
+             [objects.material]\ndiffuse = [0.5, 0.5, 0.5]\nemission = [0.3, 0.2, 0.1]\n\
+             [ambient]\nmodel = \"sh9\"\n{}[ambient.probes]\nmin = [-0.5, -0.5, -0.5]\n\
+             max = [0.5, 0.5, 0.5]\ncounts = [2, 1, 1]\nresolution = 8\n",
+            if env {
+                format!("environment = \"{}\"\n", path.display())
+            } else {
+                String::new()
+            }
+        )
+    };
+    let bake = |env| {
+        ambit::reference::bake(&parse(&text(env)).unwrap(), &ReferenceOptions::default())
+            .unwrap()
+            .unwrap()
+            .baked
+            .volume
+    };
+    assert_eq!(bake(true), bake(false));
+}

@@ -367,6 +367,50 @@ fn hardware_filtering_matches_the_cpu_trilinear_blend() {
             worst / spread
         );
         // A filter weight quantized to 8 bits would be off by up to 2·10⁻³ of the spread.
-        assert!(worst / spread < 1e-5, "{worst} against a spread of {spread}");
+        assert!(
+            worst / spread < 1e-5,
+            "{worst} against a spread of {spread}"
+        );
+    });
+}
+
+/// The GPU bake puts the scene's environment behind the surfaces as the reference's does: an
+/// open scene's probe (nothing to hit) and a probe in a half-open room (a floor and one wall)
+/// under one of the shared HDR probes (skipped without the shared data), against the
+/// reference's bake of the same scene.
+#[test]
+fn gpu_captures_see_the_environment_where_nothing_is_hit() {
+    let Some(data) = ambit::testdata::dir() else {
+        return;
+    };
+    let path = data.join("probulator/probes/grace.hdr");
+    let objects = "[[objects]]\nmesh = \"plane\"\ntranslation = [0.0, -0.5, 0.0]\n\
+                   [[objects]]\nmesh = \"plane\"\ntranslation = [-0.5, 0.0, 0.0]\n\
+                   rotation_degrees = [0.0, 0.0, -90.0]\n[objects.material]\n\
+                   diffuse = [0.8, 0.1, 0.1]\n";
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        for body in ["", objects] {
+            let scene = parse(&format!(
+                "{CAMERA}{body}[[lights]]\ntype = \"directional\"\ncolor = [1.0, 1.0, 1.0]\n\
+                 direction = [0.3, 1.0, 0.2]\n[ambient]\nmodel = \"sh9\"\nenvironment = \"{}\"\n\
+                 [ambient.probes]\nmin = [-0.3, -0.3, -0.3]\nmax = [0.3, 0.3, 0.3]\n\
+                 counts = [2, 1, 1]\nresolution = 16\n",
+                path.display()
+            ));
+            let a = renderer.bake(&scene).unwrap().unwrap();
+            let b = ambit::reference::bake(&scene, &ReferenceOptions::default())
+                .unwrap()
+                .unwrap();
+            let mut worst = 0.0f32;
+            for (x, y) in a.baked.volume.probes.iter().zip(&b.baked.volume.probes) {
+                for (s, t) in linear_slots(x).iter().zip(linear_slots(y)) {
+                    worst =
+                        worst.max((*s - t).abs().max_element() / t.abs().max_element().max(0.1));
+                }
+            }
+            eprintln!("environment behind the captures, GPU vs reference bake: {worst:.1e}");
+            assert!(worst < 1e-3, "{worst}");
+        }
     });
 }

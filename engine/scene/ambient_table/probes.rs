@@ -10,7 +10,8 @@
 //! | `file` | a volume baked before (`ambit bake`) to read instead of baking |
 //!
 //! The model (`[ambient] model`) must be a grid model (constant, hemispheric, sh4, sh9,
-//! six_direction); `cubemap` only with `counts = [1, 1, 1]`.
+//! six_direction); `cubemap` only with `counts = [1, 1, 1]`. `[ambient] environment` beside
+//! the table is what the probes see where no surface is hit.
 #![forbid(unsafe_code)]
 
 use std::path::PathBuf;
@@ -121,6 +122,7 @@ impl ProbesTable {
             resolution,
             bounces,
             file: self.file.as_ref().map(PathBuf::from),
+            environment: None,
         })
     }
 }
