@@ -299,10 +299,14 @@ impl FrameUniforms {
 /// 3D texture (binding 5, [`pack_volume`]), which the sampler (binding 6, linear,
 /// clamp-to-edge) filters trilinearly.
 ///
-/// The texture holds each probe's [`crate::lighting::volume::linear_slots`] as RGBA32F
-/// texels (xyz; w = 0), probe `(i, j, k)` at texel `(i, j, k)`, slot `s` of it `s·N_a`
-/// texels further along the stacking axis `a` (the axis with the fewest probes, so the
-/// texture stays within the device's 3D size limit longest). In texel units of one slot's
+/// The texture holds each probe's [`crate::lighting::volume::linear_slots`] packed without
+/// gaps, RGB after RGB, into [`texels_per_probe`] RGBA32F texels (slot `s`'s channel `c` is
+/// float `3s + c`, texel `⌊(3s + c)/4⌋`, component `(3s + c) mod 4`; the tail is 0): probe
+/// `(i, j, k)` at texel `(i, j, k)` of each texel's block, block `t` `t·N_a` texels further
+/// along the stacking axis `a` (the axis with the fewest probes, so the texture stays
+/// within the device's 3D size limit longest). Packing saves fetches (SH9 7 instead of 9,
+/// six-direction 5 instead of 6, SH4 3 instead of 4), and a filtered fetch is what a volume
+/// frame pays for on llvmpipe. In texel units of one slot's
 /// block the probe centres sit at `i + ½` (the texel-centre rule), so the shader clamps the
 /// coordinate to `[½, N − ½]` per axis, which is the clamp to the box of the outermost probe
 /// centres (conventions.md), and the filter never reaches a neighbouring slot's block.
@@ -317,7 +321,7 @@ pub struct GpuVolumeHeader {
     pub upper: [f32; 4],
     /// xyz: `1 / extent`, texels to normalized texture coordinates; w: 0.
     pub inv_extent: [f32; 4],
-    /// xyz: the normalized coordinate step from one slot's block to the next
+    /// xyz: the normalized coordinate step from one texel's block to the next
     /// (`N_a / extent_a` on the stacking axis, 0 on the others); w: 0.
     pub slot_step: [f32; 4],
 }
@@ -336,13 +340,20 @@ const _: () = {
 pub struct PackedVolume {
     /// The uniform block.
     pub header: GpuVolumeHeader,
-    /// The 3D texture's size in texels, `(Nx, Ny, Nz)` with the stacking axis times the slots.
+    /// The 3D texture's size in texels, `(Nx, Ny, Nz)` with the stacking axis times
+    /// [`texels_per_probe`].
     pub extent: [u32; 3],
     /// The stacking axis (0, 1, 2 for x, y, z).
     pub axis: usize,
     /// The texels, x fastest, then y, then z (the layout `vkCmdCopyBufferToImage` reads
     /// with a tight row pitch).
     pub texels: Vec<[f32; 4]>,
+}
+
+/// RGBA texels per probe for `slots` RGB slots: `⌈3·slots / 4⌉` (constant 1, hemispheric
+/// and SH4 3, six-direction 5, SH9 7).
+pub fn texels_per_probe(slots: usize) -> usize {
+    (3 * slots).div_ceil(4)
 }
 
 /// The stacking axis of a volume with `counts` probes per axis: the one with the fewest
@@ -361,8 +372,9 @@ pub fn pack_volume(volume: &crate::lighting::ProbeVolume) -> PackedVolume {
     let n = glam::UVec3::from(g.counts).as_vec3();
     let slots = slot_count(volume.kind()).max(1);
     let axis = stacking_axis(g.counts);
+    let per_probe = texels_per_probe(slots);
     let mut extent = g.counts;
-    extent[axis] *= slots as u32;
+    extent[axis] *= per_probe as u32;
     let mut step = [0.0f32; 4];
     step[axis] = g.counts[axis] as f32 / extent[axis] as f32;
     let header = GpuVolumeHeader {
@@ -376,10 +388,15 @@ pub fn pack_volume(volume: &crate::lighting::ProbeVolume) -> PackedVolume {
     let mut texels = vec![[0.0f32; 4]; ex * ey * ez];
     for (p, model) in volume.probes.iter().enumerate() {
         let cell = g.cell(p);
-        for (s, slot) in linear_slots(model)[..slots].iter().enumerate() {
+        let floats: Vec<f32> = linear_slots(model)[..slots]
+            .iter()
+            .flat_map(|s| s.to_array())
+            .collect();
+        for (k, chunk) in floats.chunks(4).enumerate() {
             let mut t = cell.map(|c| c as usize);
-            t[axis] += s * g.counts[axis] as usize;
-            texels[t[0] + ex * (t[1] + ey * t[2])] = v4(*slot, 0.0);
+            t[axis] += k * g.counts[axis] as usize;
+            let texel = &mut texels[t[0] + ex * (t[1] + ey * t[2])];
+            texel[..chunk.len()].copy_from_slice(chunk);
         }
     }
     PackedVolume {

@@ -274,13 +274,13 @@ fn the_probe_volume_block_matches_every_module_that_declares_it() {
 }
 
 /// `pack_volume` writes the block the shader reads (worked by hand for this grid) and each
-/// probe's linear slots at its texel of each slot's block, stacked along the axis with the
-/// fewest probes.
+/// probe's linear slots packed RGB after RGB into its texel of each texel's block, stacked
+/// along the axis with the fewest probes.
 #[test]
 fn pack_volume_writes_the_block_and_the_slot_texture() {
     use ambit::lighting::volume::linear_slots;
     use ambit::lighting::{AmbientModel, ProbeGrid, ProbeVolume};
-    use ambit::render::gpu_layout::{pack_volume, stacking_axis};
+    use ambit::render::gpu_layout::{pack_volume, stacking_axis, texels_per_probe};
     use glam::Vec3;
     let grid = ProbeGrid {
         min: Vec3::new(-1.0, 0.0, 2.0),
@@ -300,20 +300,23 @@ fn pack_volume_writes_the_block_and_the_slot_texture() {
     assert_eq!(h.box_min, [-1.0, 0.0, 2.0, 4.0]); // slots (SH4 form) in w
     assert_eq!(h.scale, [1.0, 1.0, 0.5, 0.0]); // counts / (max - min)
     assert_eq!(h.upper, [1.5, 2.5, 0.5, 0.0]);
-    // Stacked along z (one probe): a 2 × 3 × 4 texture.
+    // Four RGB slots in three texels, stacked along z (one probe): a 2 × 3 × 3 texture.
     assert_eq!(packed.axis, 2);
-    assert_eq!(packed.extent, [2, 3, 4]);
-    assert_eq!(h.inv_extent, [0.5, 1.0 / 3.0, 0.25, 0.0]);
-    assert_eq!(h.slot_step, [0.0, 0.0, 0.25, 0.0]);
-    assert_eq!(packed.texels.len(), 2 * 3 * 4);
+    assert_eq!(packed.extent, [2, 3, 3]);
+    assert_eq!(h.inv_extent, [0.5, 1.0 / 3.0, 1.0 / 3.0, 0.0]);
+    assert_eq!(h.slot_step, [0.0, 0.0, 1.0 / 3.0, 0.0]);
+    assert_eq!(packed.texels.len(), 2 * 3 * 3);
     for (p, model) in volume.probes.iter().enumerate() {
         let [i, j, _] = grid.cell(p).map(|c| c as usize);
-        for (s, slot) in linear_slots(model)[..4].iter().enumerate() {
-            let texel = packed.texels[i + 2 * (j + 3 * s)];
-            assert_eq!(&texel[..3], &slot.to_array(), "probe {p} slot {s}");
-            assert_eq!(texel[3], 0.0);
-        }
+        let texel = |t: usize| packed.texels[i + 2 * (j + 3 * t)];
+        let s = linear_slots(model);
+        // Slot s channel c is float 3s + c: (s0 s0 s0 s1) (s1 s1 s2 s2) (s2 s3 s3 s3).
+        assert_eq!(texel(0), [s[0].x, s[0].y, s[0].z, s[1].x], "probe {p}");
+        assert_eq!(texel(1), [s[1].y, s[1].z, s[2].x, s[2].y], "probe {p}");
+        assert_eq!(texel(2), [s[2].z, s[3].x, s[3].y, s[3].z], "probe {p}");
     }
+    let per_model = [1, 4, 6, 9].map(texels_per_probe);
+    assert_eq!(per_model, [1, 3, 5, 7]);
     // The axis with the fewest probes, z before y before x on ties.
     assert_eq!(stacking_axis([4, 4, 4]), 2);
     assert_eq!(stacking_axis([1, 3, 3]), 0);
