@@ -94,10 +94,9 @@ pub fn composite_environment(
     environment: &Cubemap,
 ) {
     debug_assert_eq!(capture.size, environment.size);
-    for face in 0..6 {
-        for (k, texel) in capture.faces[face].iter_mut().enumerate() {
-            let uncovered = 1.0 - alphas[face][k].clamp(0.0, 1.0);
-            *texel += (environment.faces[face][k] - background) * uncovered;
+    for ((texels, alpha), env) in capture.faces.iter_mut().zip(alphas).zip(&environment.faces) {
+        for ((texel, a), e) in texels.iter_mut().zip(alpha).zip(env) {
+            *texel += (*e - background) * (1.0 - a.clamp(0.0, 1.0));
         }
     }
 }
