@@ -33,7 +33,7 @@
 //! - layer 3: `environment`, `io/error`
 //! - layer 4: `io/load`, `procedural`, `sh`, `pyramid/build`
 //! - layer 5: `pyramid/cut`, `window_spec`
-//! - layer 6: `pyramid/walk`
+//! - layer 6: `pyramid/walk`, `pyramid/flat`
 //! - layer 7: `irradiance`
 //! - layer 8: `model`, `fit/nnls`
 //! - layer 9: `fit/models`, `volume`

@@ -2,12 +2,20 @@
 //! clamped cosine (`shaders/irradiance_filter.comp`), the GPU twin of
 //! [`crate::lighting::irradiance::irradiance_cubemap`].
 //!
-//! The environment travels as nodes (per channel the first moment `Σ L ΔΩ ω` and a sign):
-//! either every sample (exact) or the nodes of a pyramid cut (the fast path for large
-//! environments, [`crate::lighting::pyramid`], error bound in its docs). The sum is split into
-//! dispatches of at most [`CHUNK`] nodes that accumulate in the output image, and the nodes
-//! into storage buffers of at most [`NODES_PER_BUFFER`], so any environment size is summed
-//! completely on any driver.
+//! The default ([`FilterMode::Walk`]) walks the environment's pyramid per output texel
+//! (`shaders/irradiance_walk.comp`): the tree of the pyramid cut the CPU uses
+//! ([`crate::lighting::pyramid::WalkTree`], same start level, threshold and error bound,
+//! ≤ [`crate::lighting::pyramid::CUT_TOLERANCE`] of the mean radiance), flattened in pre-order;
+//! a texel visits the cells along its horizon, not every sample. Each dispatch walks at most
+//! [`WALK_STEPS`] nodes per texel and the host dispatches again while a texel is pending; trees
+//! larger than [`WALK_NODES_PER_BUFFER`] are split into whole subtrees, one storage buffer each.
+//!
+//! The brute force (`shaders/irradiance_filter.comp`, the walk's test oracle) sums nodes (per
+//! channel the first moment `Σ L ΔΩ ω` and a sign) at every texel: either every sample
+//! ([`FilterMode::Exact`]) or every node of the cut ([`FilterMode::Pyramid`]). The sum is
+//! split into dispatches of at most [`CHUNK`] nodes that accumulate in the output image, and
+//! the nodes into storage buffers of at most [`NODES_PER_BUFFER`], so any environment size is
+//! summed completely on any driver.
 #![forbid(unsafe_code)]
 
 use ash::vk;
@@ -16,12 +24,12 @@ use bytemuck::{Pod, Zeroable};
 use super::readback::Readback;
 use super::shaders;
 use crate::lighting::image::cubemap::Cubemap;
-use crate::lighting::pyramid::{Node, Pyramid};
+use crate::lighting::pyramid::{Node, Pyramid, WalkTree};
 use crate::lighting::{Environment, Sample};
-use crate::vk::sync::ImageState;
+use crate::vk::sync::{BufferState, ImageState};
 use crate::vk::{
-    Buffer, DescriptorSet, DescriptorWrite, ExternalImage, ExternalState, Gpu, Image, ImageDesc,
-    Program, Recorder, VkError,
+    Buffer, BufferDesc, DescriptorSet, DescriptorWrite, ExternalImage, ExternalState, Gpu, Image,
+    ImageDesc, MemoryLocation, Program, Recorder, VkError,
 };
 
 /// Push constants of the filter (mirrors `FilterPush` in irradiance_filter.comp).
@@ -91,24 +99,193 @@ pub const CHUNK: u32 = 16384;
 /// `maxStorageBufferRange` (and every driver's guaranteed 128 MiB).
 pub const NODES_PER_BUFFER: usize = 1 << 21;
 
-/// Above this many `samples × output texels`, [`IrradianceFilter::run`] sums a pyramid cut
-/// instead of every sample.
+/// Push constants of the walk (mirrors `WalkPush` in irradiance_walk.comp).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct WalkPush {
+    /// Cube face size in texels.
+    pub resolution: u32,
+    /// Nodes in the bound tree buffer.
+    pub count: u32,
+    /// Most nodes one texel walks in this dispatch.
+    pub steps: u32,
+    /// [`WALK_FIRST`] | [`WALK_ADD`].
+    pub flags: u32,
+}
+
+/// [`WalkPush::flags`]: the tree's first dispatch (every texel starts at node 0).
+pub const WALK_FIRST: u32 = 1;
+/// [`WalkPush::flags`]: add to the sum in the image (an earlier dispatch's).
+pub const WALK_ADD: u32 = 2;
+
+/// One node of the flattened walk tree (mirrors `WalkNode` in irradiance_walk.comp, std430,
+/// 80 bytes; [`crate::lighting::pyramid::WalkNode`] in f32).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuWalkNode {
+    /// Cone axis in xyz, the sine of its half-angle (rounded up by [`CONE_MARGIN`]) in w.
+    pub cone: [f32; 4],
+    /// Red: first moment `Σ L ΔΩ ω / π` in xyz, sign of the radiance in w (leaves).
+    pub r: [f32; 4],
+    /// Green, likewise.
+    pub g: [f32; 4],
+    /// Blue, likewise.
+    pub b: [f32; 4],
+    /// x: index (within its buffer) of the first node after this node's subtree; yzw zero.
+    pub link: [u32; 4],
+}
+
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<WalkPush>() == 16);
+    assert!(offset_of!(WalkPush, count) == 4);
+    assert!(offset_of!(WalkPush, steps) == 8);
+    assert!(offset_of!(WalkPush, flags) == 12);
+    assert!(size_of::<GpuWalkNode>() == 80);
+    assert!(offset_of!(GpuWalkNode, r) == 16);
+    assert!(offset_of!(GpuWalkNode, g) == 32);
+    assert!(offset_of!(GpuWalkNode, b) == 48);
+    assert!(offset_of!(GpuWalkNode, link) == 64);
+    assert!(size_of::<FilterPush>() == 16);
+    assert!(size_of::<EnvNode>() == 48);
+};
+
+/// Added to every cone's sine for the GPU: the f32 axis and dot product err by ~1e-7, so a
+/// cell the horizon barely cuts is still taken as cut (the value is the same either way: a
+/// cut leaf on one side of the horizon adds what a whole one adds).
+pub const CONE_MARGIN: f64 = 1e-6;
+
+/// Nodes one texel walks per dispatch: far below llvmpipe's 65535 loop iterations.
+pub const WALK_STEPS: u32 = 16384;
+
+/// Walk-tree nodes per storage buffer: 2²⁰ × 80 bytes = 80 MiB, under the guaranteed 128 MiB
+/// `maxStorageBufferRange`.
+pub const WALK_NODES_PER_BUFFER: usize = 1 << 20;
+
+impl GpuWalkNode {
+    /// Node `node` of a walk tree, its subtree ending at `skip` (within its buffer).
+    pub fn of(node: &crate::lighting::pyramid::WalkNode, skip: u32) -> GpuWalkNode {
+        let signs = node.moments.signs();
+        let ch = |c: usize| {
+            let m = node.moments.first[c] / std::f64::consts::PI;
+            [m.x as f32, m.y as f32, m.z as f32, signs[c] as f32]
+        };
+        GpuWalkNode {
+            cone: [
+                node.axis.x as f32,
+                node.axis.y as f32,
+                node.axis.z as f32,
+                (node.sin_r + CONE_MARGIN).min(1.0) as f32,
+            ],
+            r: ch(0),
+            g: ch(1),
+            b: ch(2),
+            link: [skip, 0, 0, 0],
+        }
+    }
+}
+
+/// The walk tree for the GPU, in buffers of at most `max` nodes: each buffer holds whole
+/// subtrees, its links relative to its start. A subtree larger than `max` is left out and its
+/// children's subtrees placed instead (walking the children sums what walking it sums), down
+/// to single leaves.
+pub fn walk_buffers(tree: &WalkTree, max: usize) -> Vec<Vec<GpuWalkNode>> {
+    fn place(tree: &WalkTree, root: usize, max: usize, out: &mut Vec<Vec<GpuWalkNode>>) {
+        let end = tree.nodes[root].skip as usize;
+        if end - root > max {
+            let mut child = root + 1;
+            while child < end {
+                place(tree, child, max, out);
+                child = tree.nodes[child].skip as usize;
+            }
+            return;
+        }
+        if out.last().is_none_or(|b| b.len() + (end - root) > max) {
+            out.push(Vec::new());
+        }
+        let buffer = out.last_mut().expect("pushed above");
+        let base = buffer.len();
+        for (k, node) in tree.nodes[root..end].iter().enumerate() {
+            let skip = node.skip as usize - (root + k) + base + k;
+            buffer.push(GpuWalkNode::of(node, skip as u32));
+        }
+    }
+    let max = max.max(1);
+    let mut out = Vec::new();
+    let mut root = 0;
+    while root < tree.nodes.len() {
+        place(tree, root, max, &mut out);
+        root = tree.nodes[root].skip as usize;
+    }
+    out
+}
+
+/// Above this many `samples × output texels` the renderer filtered on the CPU on a CPU device.
 pub const EXACT_WORK_LIMIT: u64 = 64 << 20;
+
+/// How many texels one invocation of the walk walks together (`irradiance_walk.comp`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WalkBlock {
+    /// One texel per invocation.
+    Texel,
+    /// A 4 × 2 block per invocation (the `wide` variant): each node is loaded once for eight
+    /// texels.
+    Wide,
+}
+
+/// Face sizes from which the walk takes [`WalkBlock::Wide`]: below, a block spans so wide an
+/// angle that its texels' walks share few nodes (measured: `ambit ambient filter`, README).
+pub const WIDE_FROM: u32 = 32;
+
+impl WalkBlock {
+    /// The block the walk uses for a `resolution`² cube.
+    pub fn for_resolution(resolution: u32) -> WalkBlock {
+        if resolution >= WIDE_FROM {
+            WalkBlock::Wide
+        } else {
+            WalkBlock::Texel
+        }
+    }
+
+    /// Texels per invocation along x and y.
+    pub fn size(self) -> (u32, u32) {
+        match self {
+            WalkBlock::Texel => (1, 1),
+            WalkBlock::Wide => (4, 2),
+        }
+    }
+}
 
 /// How the filter sums the environment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FilterMode {
-    /// Every sample, exactly.
+    /// The brute force: every sample at every texel, exactly (the test oracle).
     Exact,
-    /// The pyramid cut of [`crate::lighting::pyramid::Pyramid::cut`] (error bound in its docs).
+    /// Every node of the pyramid cut of [`crate::lighting::pyramid::Pyramid::cut`] at every
+    /// texel (error bound in its docs).
     Pyramid,
-    /// Exact when `samples × texels` ≤ [`EXACT_WORK_LIMIT`], otherwise the pyramid.
+    /// The walk through the pyramid: the cut's value and bound, visiting only the cells along
+    /// each texel's horizon (module docs).
+    Walk,
+    /// The default: [`FilterMode::Walk`].
     Auto,
 }
 
 /// The compiled filter, reusable for any environment and resolution.
 pub struct IrradianceFilter {
     program: Program,
+    walk: Program,
+    walk_wide: Program,
+}
+
+/// Where the walk writes: a cube of ambit's, or a caller's with its states.
+enum WalkTarget<'t> {
+    Own(&'t Image),
+    External {
+        image: &'t ExternalImage,
+        from: ExternalState,
+        to: ExternalState,
+    },
 }
 
 impl IrradianceFilter {
@@ -125,6 +302,16 @@ impl IrradianceFilter {
                 gpu,
                 "irradiance filter",
                 shaders::module("irradiance_filter.comp", variant),
+            )?,
+            walk: Program::compute(
+                gpu,
+                "irradiance walk",
+                shaders::module("irradiance_walk.comp", "default"),
+            )?,
+            walk_wide: Program::compute(
+                gpu,
+                "irradiance walk (4 × 2 texels)",
+                shaders::module("irradiance_walk.comp", "wide"),
             )?,
         })
     }
@@ -143,9 +330,216 @@ impl IrradianceFilter {
         resolution: u32,
         mode: FilterMode,
     ) -> Result<Image, VkError> {
+        if matches!(mode, FilterMode::Walk | FilterMode::Auto) {
+            let tree = Self::tree(env, resolution)?;
+            let _t = crate::timings::phase("filter on GPU");
+            return self.run_walk(
+                gpu,
+                &tree,
+                resolution,
+                WALK_STEPS,
+                WalkBlock::for_resolution(resolution),
+            );
+        }
         let nodes = Self::nodes(env, resolution, mode)?;
         let _t = crate::timings::phase("filter on GPU");
         self.run_nodes(gpu, &nodes, resolution, CHUNK)
+    }
+
+    /// The walk tree of `env` for a `resolution`² cube ([`Pyramid::walk_tree`]).
+    fn tree(env: &Environment, resolution: u32) -> Result<WalkTree, VkError> {
+        if env.is_empty() {
+            return Err(VkError::Zero {
+                what: "environment sample count",
+            });
+        }
+        let tree = Pyramid::new(env).walk_tree(resolution);
+        log::info!(
+            "irradiance walk: {} samples -> {} tree nodes, {} of the cut (from face size {})",
+            env.len(),
+            tree.nodes.len(),
+            tree.leaves,
+            tree.level
+        );
+        Ok(tree)
+    }
+
+    /// Walks `tree` into a new `resolution`² cube, at most `steps` nodes per invocation and
+    /// dispatch (everything else uses [`WALK_STEPS`]; a small `steps` exercises the resumed
+    /// dispatches), `block` texels per invocation. Left in `ShaderRead`.
+    pub fn run_walk(
+        &self,
+        gpu: &Gpu,
+        tree: &WalkTree,
+        resolution: u32,
+        steps: u32,
+        block: WalkBlock,
+    ) -> Result<Image, VkError> {
+        let cube = Image::new(
+            gpu,
+            &ImageDesc::new_cube(
+                "irradiance cube",
+                vk::Format::R32G32B32A32_SFLOAT,
+                resolution,
+                vk::ImageUsageFlags::STORAGE
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
+            ),
+        )?;
+        self.walk_into(gpu, tree, resolution, steps, block, WalkTarget::Own(&cube))?;
+        Ok(cube)
+    }
+
+    /// The walk's dispatches: per tree buffer, dispatches of at most `steps` nodes per texel
+    /// until no texel is pending (one submission each, the `pending` word read back).
+    fn walk_into(
+        &self,
+        gpu: &Gpu,
+        tree: &WalkTree,
+        resolution: u32,
+        steps: u32,
+        block: WalkBlock,
+        target: WalkTarget<'_>,
+    ) -> Result<(), VkError> {
+        let program = match block {
+            WalkBlock::Texel => &self.walk,
+            WalkBlock::Wide => &self.walk_wide,
+        };
+        if resolution == 0 {
+            return Err(VkError::Zero {
+                what: "cube resolution",
+            });
+        }
+        let parts = walk_buffers(tree, WALK_NODES_PER_BUFFER);
+        if parts.is_empty() {
+            return Err(VkError::Zero {
+                what: "environment node count",
+            });
+        }
+        let buffers = parts
+            .iter()
+            .enumerate()
+            .map(|(k, part)| {
+                Buffer::with_data(
+                    gpu,
+                    &format!("walk tree {k}"),
+                    vk::BufferUsageFlags::STORAGE_BUFFER,
+                    bytemuck::cast_slice(part),
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let texels = 6 * resolution as u64 * resolution as u64;
+        let progress = Buffer::new(
+            gpu,
+            &BufferDesc::new(
+                "walk progress",
+                4 * texels,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+            ),
+        )?;
+        let mut pending = Buffer::new(
+            gpu,
+            &BufferDesc::new(
+                "walk pending",
+                4,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuToCpu,
+            ),
+        )?;
+        let image = match &target {
+            WalkTarget::Own(cube) => DescriptorWrite::StorageImage(cube),
+            WalkTarget::External { image, .. } => DescriptorWrite::ExternalStorageImage(image),
+        };
+        let sets = buffers
+            .iter()
+            .map(|buffer| {
+                let image = match &image {
+                    DescriptorWrite::StorageImage(i) => DescriptorWrite::StorageImage(i),
+                    DescriptorWrite::ExternalStorageImage(e) => {
+                        DescriptorWrite::ExternalStorageImage(e)
+                    }
+                    _ => unreachable!("the walk writes a storage image"),
+                };
+                DescriptorSet::new(
+                    gpu,
+                    program,
+                    &[
+                        (0, DescriptorWrite::StorageBuffer(buffer)),
+                        (1, DescriptorWrite::StorageBuffer(&progress)),
+                        (2, DescriptorWrite::StorageBuffer(&pending)),
+                        (3, image),
+                    ],
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        // 8 × 8 invocations of a block each.
+        let (bx, by) = block.size();
+        let (gx, gy) = (resolution.div_ceil(8 * bx), resolution.div_ceil(8 * by));
+        let write = ExternalState::from(ImageState::ComputeWrite);
+        let mut started = false;
+        for (k, part) in parts.iter().enumerate() {
+            let mut first = true;
+            loop {
+                pending.write(0, &0u32.to_ne_bytes());
+                let flags = if first { WALK_FIRST } else { 0 } | if started { WALK_ADD } else { 0 };
+                gpu.submit("irradiance walk", |rec| {
+                    match (&target, started) {
+                        (WalkTarget::Own(cube), false) => rec.barrier(
+                            &[(cube, ImageState::Undefined, ImageState::ComputeWrite)],
+                            &[],
+                        ),
+                        (WalkTarget::Own(cube), true) => rec.transition(
+                            &[(cube, ImageState::ComputeWrite)],
+                            &[(&progress, BufferState::ComputeWrite, BufferState::ComputeWrite)],
+                        ),
+                        (WalkTarget::External { image, from, .. }, false) => {
+                            rec.external_barrier(image, *from, write)
+                        }
+                        (WalkTarget::External { image, .. }, true) => {
+                            rec.external_barrier(image, write, write);
+                            rec.barrier(
+                                &[],
+                                &[(
+                                    &progress,
+                                    BufferState::ComputeWrite,
+                                    BufferState::ComputeWrite,
+                                )],
+                            );
+                        }
+                    }
+                    rec.bind_program(program);
+                    rec.bind_set(&sets[k]);
+                    rec.push_constants(&WalkPush {
+                        resolution,
+                        count: part.len() as u32,
+                        steps,
+                        flags,
+                    });
+                    rec.dispatch(gx, gy, 6);
+                    rec.barrier(
+                        &[],
+                        &[(&pending, BufferState::ComputeWrite, BufferState::HostRead)],
+                    );
+                    Ok(())
+                })?;
+                started = true;
+                first = false;
+                let word: [u8; 4] = pending.read()[..4].try_into().expect("4 bytes");
+                if u32::from_ne_bytes(word) == 0 {
+                    break;
+                }
+            }
+        }
+        gpu.submit("irradiance walk done", |rec| {
+            match &target {
+                WalkTarget::Own(cube) => rec.transition(&[(cube, ImageState::ShaderRead)], &[]),
+                WalkTarget::External { image, to, .. } => {
+                    rec.external_barrier(image, write, *to)
+                }
+            }
+            Ok(())
+        })
     }
 
     /// The nodes of `env` for a `resolution`² cube in `mode` (every sample, or a pyramid cut).
@@ -159,12 +553,7 @@ impl IrradianceFilter {
                 what: "environment sample count",
             });
         }
-        let texels = 6 * resolution as u64 * resolution as u64;
-        let exact = match mode {
-            FilterMode::Exact => true,
-            FilterMode::Pyramid => false,
-            FilterMode::Auto => env.len() as u64 * texels <= EXACT_WORK_LIMIT,
-        };
+        let exact = mode == FilterMode::Exact;
         let _t = crate::timings::phase("filter nodes");
         Ok(if exact {
             env.iter().map(|s| EnvNode::sample(&s)).collect()
@@ -180,7 +569,7 @@ impl IrradianceFilter {
         })
     }
 
-    /// Filters `env` ([`FilterMode::Auto`]) into the caller's cube image: six
+    /// Filters `env` (the walk, [`FilterMode::Auto`]) into the caller's cube image: six
     /// `size × size` layers of `R32G32B32A32_SFLOAT` with `STORAGE` usage, given with a
     /// `TYPE_2D_ARRAY` view ([`ExternalImage::new_cube`]), taken from state `from` and left
     /// in `to` (e.g. `SHADER_READ_ONLY_OPTIMAL` to sample it with linear, seamless filtering
@@ -210,18 +599,19 @@ impl IrradianceFilter {
             });
         }
         let resolution = extent.width;
-        let nodes = Self::nodes(env, resolution, FilterMode::Auto)?;
-        let (buffers, dispatches) = Self::node_buffers(gpu, &nodes, CHUNK)?;
-        let sets = self.sets(gpu, &buffers, DescriptorWrite::ExternalStorageImage(target))?;
-        let write = ExternalState::from(ImageState::ComputeWrite);
-        gpu.submit("irradiance filter into caller's cube", |rec| {
-            rec.external_barrier(target, from, write);
-            self.record_dispatches(rec, &sets, &dispatches, resolution, |rec| {
-                rec.external_barrier(target, write, write)
-            });
-            rec.external_barrier(target, write, to);
-            Ok(())
-        })
+        let tree = Self::tree(env, resolution)?;
+        self.walk_into(
+            gpu,
+            &tree,
+            resolution,
+            WALK_STEPS,
+            WalkBlock::for_resolution(resolution),
+            WalkTarget::External {
+                image: target,
+                from,
+                to,
+            },
+        )
     }
 
     /// Storage buffers of at most [`NODES_PER_BUFFER`] nodes, and every `(buffer, first,

@@ -25,13 +25,13 @@ use super::deletion::DeletionQueue;
 use super::error::RenderError;
 use super::features::is_convex;
 use super::gpu_layout::{pack_ambient, PackedAmbient};
-use super::irradiance::{IrradianceFilter, EXACT_WORK_LIMIT};
+use super::irradiance::IrradianceFilter;
 use crate::lighting::image::cubemap::Cubemap;
 use crate::lighting::Environment;
 use crate::lighting::{AmbientKind, AmbientModel};
 use crate::scene::{Ambient, Mesh, Scene};
 use crate::vk::sync::ImageState;
-use crate::vk::{Buffer, DeviceType, Gpu, Image, ImageDesc, RowPitch, UsePoint, VkError};
+use crate::vk::{Buffer, Gpu, Image, ImageDesc, RowPitch, UsePoint, VkError};
 
 /// How much the renderer keeps on the GPU for scenes it may draw again: at most this many
 /// meshes and irradiance cubes, and this many bytes of them together, whose scenes are still
@@ -96,16 +96,6 @@ pub fn upload_cubemap(gpu: &Gpu, name: &str, map: &Cubemap) -> Result<Image, VkE
         Ok(())
     })?;
     Ok(image)
-}
-
-/// Whether the renderer filters an environment's irradiance cube on the CPU rather than with
-/// the compute pass: on a CPU device (lavapipe) when the pass would sum a pyramid cut
-/// ([`EXACT_WORK_LIMIT`]), where the CPU walk
-/// ([`crate::lighting::irradiance::irradiance_cubemap`], same error bound) is faster than the
-/// shader's loop over every node at every texel (README, "Real-size environments").
-fn filters_on_the_cpu(gpu: &Gpu, env: &Environment, resolution: u32) -> bool {
-    let texels = 6 * resolution as u64 * resolution as u64;
-    gpu.info().device_type == DeviceType::Cpu && env.len() as u64 * texels > EXACT_WORK_LIMIT
 }
 
 /// A mesh on the GPU: interleaved position + normal vertices and `u32` indices.
@@ -319,8 +309,8 @@ impl ResidentScene {
     }
 
     /// Makes sure the cubemap `ambient` samples (if any) is on the GPU: uploaded from the
-    /// CPU, or filtered from an environment, by the compute pass or (see
-    /// [`filters_on_the_cpu`]) on the CPU. Re-rendering a scene filters nothing again.
+    /// CPU, or filtered from an environment by the compute pass (the pyramid walk,
+    /// [`IrradianceFilter`]). Re-rendering a scene filters nothing again.
     fn prepare_cube(&mut self, ambient: &Ambient, frame: u64) -> Result<(), RenderError> {
         let Some(source) = CubeSource::of(ambient) else {
             return Ok(());
@@ -334,14 +324,6 @@ impl ResidentScene {
                 upload_cubemap(&self.gpu, "irradiance", map)?
             }
             Ambient::Model(_) | Ambient::Volume(_) | Ambient::Bake(_) => return Ok(()),
-            Ambient::FilteredCubemap {
-                environment,
-                resolution,
-            } if filters_on_the_cpu(&self.gpu, environment, *resolution) => {
-                let _t = crate::timings::phase("filter on the CPU");
-                let map = crate::lighting::irradiance::irradiance_cubemap(environment, *resolution);
-                upload_cubemap(&self.gpu, "irradiance", &map)?
-            }
             Ambient::FilteredCubemap {
                 environment,
                 resolution,

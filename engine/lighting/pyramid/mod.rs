@@ -42,13 +42,15 @@
 //!
 //! Files, lowest first: `build` (the cells, their moments and cones, built from the samples),
 //! `cut` (the cut and the rule that keeps a cell whole), `walk` (the one tree walk behind the
-//! exact and the bounded irradiance).
+//! exact and the bounded irradiance), `flat` (the cut's walk flattened for the GPU filter).
 #![forbid(unsafe_code)]
 
 mod build;
 mod cut;
+mod flat;
 mod walk;
 
 pub use build::{finest_size, Moments, Pyramid, MAX_FINEST};
 pub use cut::{cut_level, Cut, Node, CUT_TOLERANCE};
+pub use flat::{WalkNode, WalkTree};
 pub use walk::{EXACT_WALK_LIMIT, WALK_RESOLUTION};

@@ -1,0 +1,306 @@
+#version 450
+// Irradiance cubemap filter through the environment's pyramid: for the centre direction n of
+// each output texel, l_A(n) = E(n)/π walked over the pyramid flattened in pre-order
+// (engine/lighting/pyramid/flat.rs, which has the same walk in f64: WalkTree::irradiance).
+// At node i (cone axis a, sine sin r, first moments M/π per channel, sign s in w):
+//   n·a >=  sin r: wholly above the horizon, adds n·M, goes past its subtree (skip);
+//   n·a <= -sin r: wholly below, goes past its subtree;
+//   otherwise a leaf (skip == i + 1) adds s·max(0, s·n·M), an inner node goes to its first
+//   child i + 1.
+// The value is that of the pyramid cut the CPU uses (same start level, threshold and error
+// bound). irradiance_filter.comp, the brute force over every sample, is its test oracle.
+//
+// The `wide` variant walks the eight texels of a 4 × 2 block in one invocation: each texel
+// keeps the index of the next node it needs (`until`), the block steps to the smallest, and a
+// node is loaded once for the eight (neighbouring texels visit nearly the same nodes when a
+// block is no wider than the pyramid's finest cells, and the gathers are what costs on
+// llvmpipe). Each texel's sum is exactly its own walk's. The default variant walks one texel.
+//
+// One dispatch walks at most params.steps nodes per block, then leaves where it stopped in
+// `progress` and the running sum in the image, and raises `pending` when it has not reached
+// the end: the host dispatches again until no texel is pending (llvmpipe ends every loop
+// after 65535 iterations without a word). Mirrors WalkPush and GpuWalkNode in
+// engine/render/irradiance.rs. The cube is written through a 2D-array view.
+#include "cube.glsl"
+// @variant wide WIDE=1u
+
+#ifdef WIDE
+#define BLOCK_X 4u
+#define BLOCK_Y 2u
+#else
+#define BLOCK_X 1u
+#define BLOCK_Y 1u
+#endif
+
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+
+struct WalkNode {
+    vec4 cone;
+    vec4 r;
+    vec4 g;
+    vec4 b;
+    uvec4 link;
+};
+
+layout(std430, set = 0, binding = 0) readonly buffer Tree {
+    WalkNode nodes[];
+} tree;
+
+layout(std430, set = 0, binding = 1) buffer Progress {
+    uint next[];
+} progress;
+
+layout(std430, set = 0, binding = 2) buffer Pending {
+    uint pending;
+} status;
+
+layout(rgba32f, set = 0, binding = 3) uniform image2DArray irradiance;
+
+layout(push_constant) uniform WalkPush {
+    uint resolution;
+    uint count;
+    uint steps;
+    uint flags;
+} params;
+
+// One texel's step at node i (loaded into cone, r, g, b, skip): when the texel needs node i
+// (until == i), adds what the walk adds there and moves `until` on.
+void visit(vec3 n, inout vec3 sum, inout uint until, uint i, vec4 cone, vec4 r, vec4 g,
+           vec4 b, uint skip) {
+    if (until != i) {
+        return;
+    }
+    float d = dot(n, cone.xyz);
+    bool above = d >= cone.w;
+    bool cut = !above && d > -cone.w;
+    bool leaf = skip == i + 1u;
+    vec3 x = vec3(dot(n, r.xyz), dot(n, g.xyz), dot(n, b.xyz));
+    vec3 s = vec3(r.w, g.w, b.w);
+    if (above) {
+        sum += x;
+    } else if (cut && leaf) {
+        sum += s * max(s * x, vec3(0.0));
+    }
+    if (cut && !leaf) {
+        until = i + 1u;
+    } else {
+        until = skip;
+    }
+}
+
+vec3 texel_dir(uvec3 t) {
+    float size = float(params.resolution);
+    return cube_face_dir(t.z, (float(t.x) + 0.5) / size, (float(t.y) + 0.5) / size);
+}
+
+uint texel_index(uvec3 t) {
+    return (t.z * params.resolution + t.y) * params.resolution + t.x;
+}
+
+void main() {
+    uvec3 id = gl_GlobalInvocationID;
+    uint res = params.resolution;
+    if (BLOCK_X * id.x >= res || BLOCK_Y * id.y >= res) {
+        return;
+    }
+    uvec3 t0 = uvec3(BLOCK_X * id.x, BLOCK_Y * id.y, id.z);
+    // flags bit 0: this tree's first dispatch (start at node 0); bit 1: add to the sums in
+    // the image (an earlier tree's, or this tree's earlier dispatch).
+    bool first = (params.flags & 1u) != 0u;
+    bool add = (params.flags & 2u) != 0u;
+    uint count = params.count;
+    // A texel past the edge (a resolution not a multiple of the block) is done from the start
+    // and never stored.
+    bool in0 = t0.x < res && t0.y < res;
+    uint u0 = in0 ? 0u : count;
+    vec3 s0 = vec3(0.0);
+    vec3 n0 = texel_dir(t0);
+    if (in0 && !first) {
+        u0 = progress.next[texel_index(t0)];
+    }
+    if (in0 && add) {
+        s0 = imageLoad(irradiance, ivec3(t0)).rgb;
+    }
+#ifdef WIDE
+    uvec3 t1 = t0 + uvec3(1u, 0u, 0u);
+    bool in1 = t1.x < res && t1.y < res;
+    uint u1 = in1 ? 0u : count;
+    vec3 s1 = vec3(0.0);
+    vec3 n1 = texel_dir(t1);
+    if (in1 && !first) {
+        u1 = progress.next[texel_index(t1)];
+    }
+    if (in1 && add) {
+        s1 = imageLoad(irradiance, ivec3(t1)).rgb;
+    }
+#endif
+#ifdef WIDE
+    uvec3 t2 = t0 + uvec3(2u, 0u, 0u);
+    bool in2 = t2.x < res && t2.y < res;
+    uint u2 = in2 ? 0u : count;
+    vec3 s2 = vec3(0.0);
+    vec3 n2 = texel_dir(t2);
+    if (in2 && !first) {
+        u2 = progress.next[texel_index(t2)];
+    }
+    if (in2 && add) {
+        s2 = imageLoad(irradiance, ivec3(t2)).rgb;
+    }
+#endif
+#ifdef WIDE
+    uvec3 t3 = t0 + uvec3(3u, 0u, 0u);
+    bool in3 = t3.x < res && t3.y < res;
+    uint u3 = in3 ? 0u : count;
+    vec3 s3 = vec3(0.0);
+    vec3 n3 = texel_dir(t3);
+    if (in3 && !first) {
+        u3 = progress.next[texel_index(t3)];
+    }
+    if (in3 && add) {
+        s3 = imageLoad(irradiance, ivec3(t3)).rgb;
+    }
+#endif
+#ifdef WIDE
+    uvec3 t4 = t0 + uvec3(0u, 1u, 0u);
+    bool in4 = t4.x < res && t4.y < res;
+    uint u4 = in4 ? 0u : count;
+    vec3 s4 = vec3(0.0);
+    vec3 n4 = texel_dir(t4);
+    if (in4 && !first) {
+        u4 = progress.next[texel_index(t4)];
+    }
+    if (in4 && add) {
+        s4 = imageLoad(irradiance, ivec3(t4)).rgb;
+    }
+#endif
+#ifdef WIDE
+    uvec3 t5 = t0 + uvec3(1u, 1u, 0u);
+    bool in5 = t5.x < res && t5.y < res;
+    uint u5 = in5 ? 0u : count;
+    vec3 s5 = vec3(0.0);
+    vec3 n5 = texel_dir(t5);
+    if (in5 && !first) {
+        u5 = progress.next[texel_index(t5)];
+    }
+    if (in5 && add) {
+        s5 = imageLoad(irradiance, ivec3(t5)).rgb;
+    }
+#endif
+#ifdef WIDE
+    uvec3 t6 = t0 + uvec3(2u, 1u, 0u);
+    bool in6 = t6.x < res && t6.y < res;
+    uint u6 = in6 ? 0u : count;
+    vec3 s6 = vec3(0.0);
+    vec3 n6 = texel_dir(t6);
+    if (in6 && !first) {
+        u6 = progress.next[texel_index(t6)];
+    }
+    if (in6 && add) {
+        s6 = imageLoad(irradiance, ivec3(t6)).rgb;
+    }
+#endif
+#ifdef WIDE
+    uvec3 t7 = t0 + uvec3(3u, 1u, 0u);
+    bool in7 = t7.x < res && t7.y < res;
+    uint u7 = in7 ? 0u : count;
+    vec3 s7 = vec3(0.0);
+    vec3 n7 = texel_dir(t7);
+    if (in7 && !first) {
+        u7 = progress.next[texel_index(t7)];
+    }
+    if (in7 && add) {
+        s7 = imageLoad(irradiance, ivec3(t7)).rgb;
+    }
+#endif
+#ifdef WIDE
+    uint i = min(min(min(u0, u1), min(u2, u3)), min(min(u4, u5), min(u6, u7)));
+#else
+    uint i = u0;
+#endif
+    if (i >= count) {
+        return;
+    }
+    for (uint step = 0u; step < params.steps; step++) {
+        if (i >= count) {
+            break;
+        }
+        WalkNode node = tree.nodes[i];
+        uint skip = node.link.x;
+        visit(n0, s0, u0, i, node.cone, node.r, node.g, node.b, skip);
+#ifdef WIDE
+        visit(n1, s1, u1, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDE
+        visit(n2, s2, u2, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDE
+        visit(n3, s3, u3, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDE
+        visit(n4, s4, u4, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDE
+        visit(n5, s5, u5, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDE
+        visit(n6, s6, u6, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDE
+        visit(n7, s7, u7, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDE
+        i = min(min(min(u0, u1), min(u2, u3)), min(min(u4, u5), min(u6, u7)));
+#else
+        i = u0;
+#endif
+    }
+    if (i < count) {
+        status.pending = 1u;
+    }
+    if (in0) {
+        progress.next[texel_index(t0)] = u0;
+        imageStore(irradiance, ivec3(t0), vec4(s0, 1.0));
+    }
+#ifdef WIDE
+    if (in1) {
+        progress.next[texel_index(t1)] = u1;
+        imageStore(irradiance, ivec3(t1), vec4(s1, 1.0));
+    }
+#endif
+#ifdef WIDE
+    if (in2) {
+        progress.next[texel_index(t2)] = u2;
+        imageStore(irradiance, ivec3(t2), vec4(s2, 1.0));
+    }
+#endif
+#ifdef WIDE
+    if (in3) {
+        progress.next[texel_index(t3)] = u3;
+        imageStore(irradiance, ivec3(t3), vec4(s3, 1.0));
+    }
+#endif
+#ifdef WIDE
+    if (in4) {
+        progress.next[texel_index(t4)] = u4;
+        imageStore(irradiance, ivec3(t4), vec4(s4, 1.0));
+    }
+#endif
+#ifdef WIDE
+    if (in5) {
+        progress.next[texel_index(t5)] = u5;
+        imageStore(irradiance, ivec3(t5), vec4(s5, 1.0));
+    }
+#endif
+#ifdef WIDE
+    if (in6) {
+        progress.next[texel_index(t6)] = u6;
+        imageStore(irradiance, ivec3(t6), vec4(s6, 1.0));
+    }
+#endif
+#ifdef WIDE
+    if (in7) {
+        progress.next[texel_index(t7)] = u7;
+        imageStore(irradiance, ivec3(t7), vec4(s7, 1.0));
+    }
+#endif
+}
