@@ -13,6 +13,8 @@ use ambit::lighting::sh::Window;
 use ambit::lighting::window_spec::WindowSpec;
 use ambit::lighting::AmbientKind;
 use ambit::lighting::Environment;
+use ambit::render::filter_bench;
+use ambit::render::irradiance::FilterMode;
 #[cfg(feature = "study")]
 use ambit::render::probe::AmbientProbe;
 use ambit::render::probe_env::{self, ProbeSubject};
@@ -70,6 +72,26 @@ pub enum AmbientCommand {
         #[command(flatten)]
         resolution: ResolutionArgs,
     },
+    /// Measure the GPU irradiance filter: wall time per cube size and mode (the first run,
+    /// with the driver's shader compilation, apart) and the largest error against the
+    /// brute-force quadrature, relative to the mean radiance.
+    Filter {
+        #[command(flatten)]
+        env: EnvArgs,
+        /// Face sizes, comma-separated (each 1 to 256).
+        #[arg(long, value_delimiter = ',', default_value = "16,32,64,128")]
+        resolutions: Vec<u32>,
+        /// Modes, comma-separated: walk (the default filter, through the pyramid), brute
+        /// (every sample at every texel: slow), cut (every node of the cut at every texel).
+        #[arg(long, value_delimiter = ',', default_value = "walk")]
+        mode: Vec<FilterModeArg>,
+        /// Measured runs per case after the first (0 to 100).
+        #[arg(long, default_value_t = 3, value_parser = crate::args::whole_u32)]
+        runs: u32,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Render l_A(n) on the GPU over a W x W/2 equirect image of directions.
     Probe {
         /// Take the ambient model of this scene file.
@@ -99,6 +121,27 @@ pub enum AmbientCommand {
         #[arg(long, requires = "scene", value_parser = parse_point, allow_hyphen_values = true)]
         at: Option<glam::Vec3>,
     },
+}
+
+/// `ambient filter --mode`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum FilterModeArg {
+    /// Through the pyramid (the renderer's filter).
+    Walk,
+    /// Every sample at every texel.
+    Brute,
+    /// Every node of the pyramid cut at every texel.
+    Cut,
+}
+
+impl FilterModeArg {
+    fn mode(self) -> FilterMode {
+        match self {
+            FilterModeArg::Walk => FilterMode::Walk,
+            FilterModeArg::Brute => FilterMode::Exact,
+            FilterModeArg::Cut => FilterMode::Pyramid,
+        }
+    }
 }
 
 /// `X,Y,Z`: three finite numbers.
@@ -162,6 +205,13 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
             width,
             resolution,
         } => ambient_strips(gpu, &env.env, out, *width, *resolution),
+        AmbientCommand::Filter {
+            env,
+            resolutions,
+            mode,
+            runs,
+            json,
+        } => ambient_filter(gpu, &env.env, resolutions, mode, *runs, *json),
         AmbientCommand::Probe {
             scene,
             env,
@@ -186,6 +236,63 @@ pub fn run(command: &AmbientCommand, gpu: &GpuOptions) -> Result<ExitCode> {
             },
         ),
     }
+}
+
+fn ambient_filter(
+    gpu_options: &GpuOptions,
+    env: &Path,
+    resolutions: &[u32],
+    modes: &[FilterModeArg],
+    runs: u32,
+    json: bool,
+) -> Result<ExitCode> {
+    ambit::cli::Guard::new().input("--env", env).check()?;
+    if let Some(r) = resolutions.iter().find(|r| !(1..=256).contains(*r)) {
+        bail!("--resolutions: {r} must be in 1..=256");
+    }
+    if runs > 100 {
+        bail!("--runs {runs}: must be in 0..=100");
+    }
+    let bar = progress();
+    bar.set_message(format!("loading {}", env.display()));
+    let environment = load_environment(env)?;
+    let gpu = Gpu::new(gpu_options)?;
+    let modes: Vec<FilterMode> = modes.iter().map(|m| m.mode()).collect();
+    let rows = filter_bench::measure(
+        &gpu,
+        &environment,
+        resolutions,
+        &modes,
+        runs as usize,
+        |r, m| bar.set_message(format!("{r}² {}", filter_bench::mode_name(m))),
+    )?;
+    bar.finish_and_clear();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "{} samples, {}, runs after the first: {runs}",
+        environment.len(),
+        gpu.info().name
+    );
+    println!("face  mode   first ms  median ms  median CPU ms  checked texels  max error / mean");
+    for r in &rows {
+        let cpu = r
+            .median_cpu_ms
+            .map_or("-".to_string(), |c| format!("{c:.0}"));
+        println!(
+            "{:>4}  {:<5} {:>9.1} {:>10.1} {:>14} {:>15} {:>17.2e}",
+            r.resolution,
+            r.mode,
+            r.first_ms,
+            r.median_ms,
+            cpu,
+            r.checked_texels,
+            r.max_error_over_mean
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn load_environment(path: &Path) -> Result<Environment> {

@@ -220,8 +220,10 @@ pub fn walk_buffers(tree: &WalkTree, max: usize) -> Vec<Vec<GpuWalkNode>> {
     out
 }
 
-/// Above this many `samples × output texels` the renderer filtered on the CPU on a CPU device.
-pub const EXACT_WORK_LIMIT: u64 = 64 << 20;
+/// Up to this many `samples × output texels`, [`FilterMode::Auto`] takes the brute force (as
+/// the CPU filter does for small environments): exact, and on lavapipe about as fast as the
+/// walk at this size (~0.1 s).
+pub const EXACT_WORK_LIMIT: u64 = 1 << 22;
 
 /// How many texels one invocation of the walk walks together (`irradiance_walk.comp`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -236,6 +238,29 @@ pub enum WalkBlock {
 /// Face sizes from which the walk takes [`WalkBlock::Wide`]: below, a block spans so wide an
 /// angle that its texels' walks share few nodes (measured: `ambit ambient filter`, README).
 pub const WIDE_FROM: u32 = 32;
+
+/// How [`IrradianceFilter::run_walk`] runs: what the renderer uses
+/// ([`WalkOptions::for_resolution`]), or smaller pieces for tests.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WalkOptions {
+    /// Most nodes one invocation walks per dispatch ([`WALK_STEPS`]).
+    pub steps: u32,
+    /// Texels per invocation.
+    pub block: WalkBlock,
+    /// Most nodes per storage buffer ([`WALK_NODES_PER_BUFFER`]).
+    pub nodes_per_buffer: usize,
+}
+
+impl WalkOptions {
+    /// The renderer's options for a `resolution`² cube.
+    pub fn for_resolution(resolution: u32) -> WalkOptions {
+        WalkOptions {
+            steps: WALK_STEPS,
+            block: WalkBlock::for_resolution(resolution),
+            nodes_per_buffer: WALK_NODES_PER_BUFFER,
+        }
+    }
+}
 
 impl WalkBlock {
     /// The block the walk uses for a `resolution`² cube.
@@ -267,7 +292,8 @@ pub enum FilterMode {
     /// The walk through the pyramid: the cut's value and bound, visiting only the cells along
     /// each texel's horizon (module docs).
     Walk,
-    /// The default: [`FilterMode::Walk`].
+    /// The default: [`FilterMode::Exact`] up to [`EXACT_WORK_LIMIT`] `samples × texels`, else
+    /// [`FilterMode::Walk`].
     Auto,
 }
 
@@ -330,20 +356,30 @@ impl IrradianceFilter {
         resolution: u32,
         mode: FilterMode,
     ) -> Result<Image, VkError> {
-        if matches!(mode, FilterMode::Walk | FilterMode::Auto) {
+        let mode = Self::resolve(env, resolution, mode);
+        if mode == FilterMode::Walk {
             let tree = Self::tree(env, resolution)?;
             let _t = crate::timings::phase("filter on GPU");
             return self.run_walk(
                 gpu,
                 &tree,
                 resolution,
-                WALK_STEPS,
-                WalkBlock::for_resolution(resolution),
+                WalkOptions::for_resolution(resolution),
             );
         }
         let nodes = Self::nodes(env, resolution, mode)?;
         let _t = crate::timings::phase("filter on GPU");
         self.run_nodes(gpu, &nodes, resolution, CHUNK)
+    }
+
+    /// What [`FilterMode::Auto`] means for `env` and a `resolution`² cube.
+    fn resolve(env: &Environment, resolution: u32, mode: FilterMode) -> FilterMode {
+        let texels = 6 * resolution as u64 * resolution as u64;
+        match mode {
+            FilterMode::Auto if env.len() as u64 * texels <= EXACT_WORK_LIMIT => FilterMode::Exact,
+            FilterMode::Auto => FilterMode::Walk,
+            other => other,
+        }
     }
 
     /// The walk tree of `env` for a `resolution`² cube ([`Pyramid::walk_tree`]).
@@ -364,16 +400,15 @@ impl IrradianceFilter {
         Ok(tree)
     }
 
-    /// Walks `tree` into a new `resolution`² cube, at most `steps` nodes per invocation and
-    /// dispatch (everything else uses [`WALK_STEPS`]; a small `steps` exercises the resumed
-    /// dispatches), `block` texels per invocation. Left in `ShaderRead`.
+    /// Walks `tree` into a new `resolution`² cube (`options`: the renderer's are
+    /// [`WalkOptions::for_resolution`]; a small `steps` or `nodes_per_buffer` exercises the
+    /// resumed dispatches and the split tree). Left in `ShaderRead`.
     pub fn run_walk(
         &self,
         gpu: &Gpu,
         tree: &WalkTree,
         resolution: u32,
-        steps: u32,
-        block: WalkBlock,
+        options: WalkOptions,
     ) -> Result<Image, VkError> {
         let cube = Image::new(
             gpu,
@@ -386,7 +421,7 @@ impl IrradianceFilter {
                     | vk::ImageUsageFlags::TRANSFER_SRC,
             ),
         )?;
-        self.walk_into(gpu, tree, resolution, steps, block, WalkTarget::Own(&cube))?;
+        self.walk_into(gpu, tree, resolution, options, WalkTarget::Own(&cube))?;
         Ok(cube)
     }
 
@@ -397,10 +432,14 @@ impl IrradianceFilter {
         gpu: &Gpu,
         tree: &WalkTree,
         resolution: u32,
-        steps: u32,
-        block: WalkBlock,
+        options: WalkOptions,
         target: WalkTarget<'_>,
     ) -> Result<(), VkError> {
+        let WalkOptions {
+            steps,
+            block,
+            nodes_per_buffer,
+        } = options;
         let program = match block {
             WalkBlock::Texel => &self.walk,
             WalkBlock::Wide => &self.walk_wide,
@@ -410,7 +449,7 @@ impl IrradianceFilter {
                 what: "cube resolution",
             });
         }
-        let parts = walk_buffers(tree, WALK_NODES_PER_BUFFER);
+        let parts = walk_buffers(tree, nodes_per_buffer.min(WALK_NODES_PER_BUFFER));
         if parts.is_empty() {
             return Err(VkError::Zero {
                 what: "environment node count",
@@ -491,7 +530,11 @@ impl IrradianceFilter {
                         ),
                         (WalkTarget::Own(cube), true) => rec.transition(
                             &[(cube, ImageState::ComputeWrite)],
-                            &[(&progress, BufferState::ComputeWrite, BufferState::ComputeWrite)],
+                            &[(
+                                &progress,
+                                BufferState::ComputeWrite,
+                                BufferState::ComputeWrite,
+                            )],
                         ),
                         (WalkTarget::External { image, from, .. }, false) => {
                             rec.external_barrier(image, *from, write)
@@ -534,9 +577,7 @@ impl IrradianceFilter {
         gpu.submit("irradiance walk done", |rec| {
             match &target {
                 WalkTarget::Own(cube) => rec.transition(&[(cube, ImageState::ShaderRead)], &[]),
-                WalkTarget::External { image, to, .. } => {
-                    rec.external_barrier(image, write, *to)
-                }
+                WalkTarget::External { image, to, .. } => rec.external_barrier(image, write, *to),
             }
             Ok(())
         })
@@ -569,7 +610,7 @@ impl IrradianceFilter {
         })
     }
 
-    /// Filters `env` (the walk, [`FilterMode::Auto`]) into the caller's cube image: six
+    /// Filters `env` ([`FilterMode::Auto`]) into the caller's cube image: six
     /// `size × size` layers of `R32G32B32A32_SFLOAT` with `STORAGE` usage, given with a
     /// `TYPE_2D_ARRAY` view ([`ExternalImage::new_cube`]), taken from state `from` and left
     /// in `to` (e.g. `SHADER_READ_ONLY_OPTIMAL` to sample it with linear, seamless filtering
@@ -599,13 +640,26 @@ impl IrradianceFilter {
             });
         }
         let resolution = extent.width;
+        if Self::resolve(env, resolution, FilterMode::Auto) == FilterMode::Exact {
+            let nodes = Self::nodes(env, resolution, FilterMode::Exact)?;
+            let (buffers, dispatches) = Self::node_buffers(gpu, &nodes, CHUNK)?;
+            let sets = self.sets(gpu, &buffers, DescriptorWrite::ExternalStorageImage(target))?;
+            let write = ExternalState::from(ImageState::ComputeWrite);
+            return gpu.submit("irradiance filter into caller's cube", |rec| {
+                rec.external_barrier(target, from, write);
+                self.record_dispatches(rec, &sets, &dispatches, resolution, |rec| {
+                    rec.external_barrier(target, write, write)
+                });
+                rec.external_barrier(target, write, to);
+                Ok(())
+            });
+        }
         let tree = Self::tree(env, resolution)?;
         self.walk_into(
             gpu,
             &tree,
             resolution,
-            WALK_STEPS,
-            WalkBlock::for_resolution(resolution),
+            WalkOptions::for_resolution(resolution),
             WalkTarget::External {
                 image: target,
                 from,
@@ -764,4 +818,83 @@ pub fn read_cube(gpu: &Gpu, cube: &Image) -> Result<Cubemap, VkError> {
         size: cube.width(),
         faces,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lighting::util::fibonacci_sphere;
+    use crate::lighting::Procedural;
+    use glam::DVec3;
+
+    /// The walk of `irradiance_walk.comp` over one buffer, on the CPU in f64 from the f32
+    /// nodes: `E/π` per channel.
+    fn walk(part: &[GpuWalkNode], n: DVec3) -> DVec3 {
+        let v = |a: [f32; 4]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+        let mut sum = DVec3::ZERO;
+        let mut i = 0usize;
+        while i < part.len() {
+            let node = &part[i];
+            let skip = node.link[0] as usize;
+            assert!(skip > i && skip <= part.len(), "link {skip} of node {i}");
+            let d = n.dot(v(node.cone));
+            let w = node.cone[3] as f64;
+            let x = DVec3::new(n.dot(v(node.r)), n.dot(v(node.g)), n.dot(v(node.b)));
+            let s = DVec3::new(node.r[3] as f64, node.g[3] as f64, node.b[3] as f64);
+            let leaf = skip == i + 1;
+            if d >= w {
+                sum += x;
+            } else if d > -w && leaf {
+                sum += s * (s * x).max(DVec3::ZERO);
+            }
+            i = if d < w && d > -w && !leaf {
+                i + 1
+            } else {
+                skip
+            };
+        }
+        sum
+    }
+
+    #[test]
+    fn a_tree_split_into_buffers_sums_what_the_whole_tree_sums() {
+        let env = Procedural::Sun {
+            sky: glam::Vec3::new(0.2, 0.3, 0.5),
+            sun: glam::Vec3::splat(800.0),
+            direction: glam::Vec3::new(-0.4, 0.8, 0.3),
+            angular_radius: 0.08,
+        }
+        .environment(16);
+        let pyramid = Pyramid::new(&env);
+        let tree = pyramid.walk_tree(8);
+        let whole = walk_buffers(&tree, usize::MAX);
+        assert_eq!(whole.len(), 1);
+        assert_eq!(whole[0].len(), tree.nodes.len());
+        let scale = pyramid.mean_abs_radiance().max_element();
+        for max in [1usize, 2, 7, 50, tree.nodes.len() / 3] {
+            let parts = walk_buffers(&tree, max);
+            assert!(parts.len() > 1, "max {max}");
+            // Every leaf is in exactly one part; only inner nodes are left out.
+            let leaves = |p: &[GpuWalkNode]| {
+                (0..p.len())
+                    .filter(|&i| p[i].link[0] as usize == i + 1)
+                    .count()
+            };
+            assert_eq!(parts.iter().map(|p| leaves(p)).sum::<usize>(), tree.leaves);
+            for p in &parts {
+                assert!(!p.is_empty() && p.len() <= max, "max {max}: {}", p.len());
+            }
+            for n in fibonacci_sphere(20) {
+                let want = walk(&whole[0], n);
+                let got: DVec3 = parts.iter().map(|p| walk(p, n)).sum();
+                assert!(
+                    (got - want).abs().max_element() <= 1e-6 * scale,
+                    "max {max}, {n}: {got} vs {want}"
+                );
+                // And the f32 tree is the f64 one.
+                let (exact, _) = tree.irradiance(n);
+                assert!((want - exact).abs().max_element() <= 1e-5 * scale);
+            }
+        }
+    }
 }

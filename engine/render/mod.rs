@@ -26,6 +26,7 @@ mod deletion;
 mod error;
 mod explain;
 mod features;
+pub mod filter_bench;
 mod forward;
 pub mod gpu_layout;
 pub mod irradiance;

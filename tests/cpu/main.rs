@@ -13,6 +13,7 @@ mod common;
 
 mod bad_input;
 mod compare_metrics;
+mod filter_layout;
 mod fixed_arrays;
 mod gltf_accessors;
 mod gltf_import;

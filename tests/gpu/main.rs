@@ -15,6 +15,7 @@ mod environment_scale;
 mod fast_frames;
 mod gpu_vs_reference;
 mod independent_checks;
+mod irradiance_walk;
 mod probe_volumes;
 mod renderer_memory;
 mod samples;
