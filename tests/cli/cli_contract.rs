@@ -718,7 +718,7 @@ fn one_argument_contract() {
         .into_iter()
         .filter(|s| s != "ambient")
         .map(|s| {
-            if ["fit", "probe", "strips"].contains(&s.as_str()) {
+            if ["fit", "filter", "probe", "strips"].contains(&s.as_str()) {
                 format!("ambient {s}")
             } else {
                 s
