@@ -10,6 +10,8 @@
 //! - [`mod@reference`]: the CPU rasterizer and shader, the oracle for the GPU path.
 //! - [`probes`]: ambient from the scene itself: probe captures and the bake, over a capture
 //!   function (the renderer's forward pass, or the reference's raster).
+//! - [`truth`]: the true indirect light `E_ind/π`, traced on the CPU through a BVH, and the
+//!   frame with it in place of the ambient term (what probes are graded against).
 //! - [`compare`], [`frame`], [`color`]: metrics, difference images, PNG/EXR output, sRGB;
 //!   [`atomic`]: the one way files are written (temporary sibling, flushed, renamed).
 //! - [`mod@bench`], [`stats`]: interleaved frame benchmarks and their statistics.
@@ -48,4 +50,5 @@ pub mod study;
 #[cfg(feature = "test-support")]
 pub mod testdata;
 pub mod timings;
+pub mod truth;
 pub mod vk;

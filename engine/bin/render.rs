@@ -1,4 +1,5 @@
-//! `ambit render`: one scene to PNG (and EXR) on the GPU or with the CPU reference, with
+//! `ambit render`: one scene to PNG (and EXR) on the GPU, with the CPU reference, or with the
+//! truth in place of the ambient term (`--truth`, [`ambit::truth`]), with
 //! `--explain` to show what the frame simulates and what it skips.
 
 use std::path::PathBuf;
@@ -31,6 +32,15 @@ pub struct RenderArgs {
     /// Render with the CPU reference renderer instead of the GPU.
     #[arg(long)]
     reference: bool,
+    /// Render with the truth in place of the ambient term: `E_ind/π` traced on the CPU (the
+    /// scene's probe bounce count, its background for escaping rays); prints the standard
+    /// error of the frame's mean.
+    #[arg(long, conflicts_with = "reference")]
+    truth: bool,
+    /// Samples per pixel of `--truth` (a square number gives a jittered grid).
+    #[arg(long, requires = "truth", default_value_t = ambit::truth::DEFAULT_SAMPLES,
+          value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    samples: u32,
     /// Print the scene's feature set, the shader variant chosen and why, the target format
     /// and what the frame skips, then render.
     #[arg(long)]
@@ -124,7 +134,13 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
                 );
             }
         }
-        if args.reference {
+        if args.truth {
+            println!(
+                "truth: CPU path tracing of the ambient term, {} samples per pixel, {} bounce(s)",
+                args.samples,
+                ambit::truth::bounces_of(&scene)
+            );
+        } else if args.reference {
             println!("CPU reference: f64 shading of every term, no variants");
         } else {
             let mut plan = Renderer::plan(&scene, &frame_options);
@@ -137,7 +153,24 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
     }
 
     let start = Instant::now();
-    let (display, float) = if args.reference {
+    let mut truth_line = None;
+    let (display, float) = if args.truth {
+        bar.set_message("tracing the truth on the CPU");
+        let _t = phase("truth render");
+        let options = ambit::truth::TruthOptions::for_scene(&scene, args.samples);
+        let t = ambit::truth::render(&scene, &options)?;
+        truth_line = Some(format!(
+            "truth: {} samples per pixel, {} bounce(s); frame mean {:.6} {:.6} {:.6}, standard error {:.3} % of the mean ({:.3} % of the ambient term's mean)",
+            t.samples,
+            t.bounces,
+            t.mean.x,
+            t.mean.y,
+            t.mean.z,
+            100.0 * t.relative_std_error(),
+            100.0 * t.term_relative_std_error()
+        ));
+        (DisplayImage::from_frame(&t.frame), Some(t.frame))
+    } else if args.reference {
         bar.set_message("rendering with the CPU reference");
         let _t = phase("reference render");
         let r = ambit::reference::render(&scene, &ambit::reference::ReferenceOptions::default())?;
@@ -207,13 +240,18 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
         "rendered {name} at {}x{} with the {} in {:.1} ms",
         scene.width,
         scene.height,
-        if args.reference {
+        if args.truth {
+            "truth (CPU)"
+        } else if args.reference {
             "CPU reference"
         } else {
             "GPU"
         },
         elapsed.as_secs_f64() * 1e3
     );
+    if let Some(line) = truth_line {
+        println!("{line}");
+    }
     println!("wrote {}", out.display());
     if let Some(e) = exr {
         println!("wrote {}", e.display());

@@ -28,7 +28,9 @@ use crate::lighting::irradiance::irradiance_cubemap;
 use crate::lighting::AmbientModel;
 use crate::scene::{Ambient, Object, Scene};
 use raster::{Band, Fragment, Viewport, NO_OBJECT};
+pub use shade::radiance;
 use shade::{Shading, ShadingAmbient};
+pub(crate) use vertex::normal_matrix;
 use vertex::VertexOut;
 
 /// `object_id` of pixels that no object covers.
@@ -104,6 +106,90 @@ pub fn render(scene: &Scene, options: &ReferenceOptions) -> Result<ReferenceFram
         RefAmbient::Model(m) => ShadingAmbient::Model(m),
         RefAmbient::Volume(v) => ShadingAmbient::Volume(v),
     };
+    let raster = rasterize_scene(scene, options)?;
+    let shading = Shading {
+        camera: &scene.camera,
+        lights: &scene.lights,
+        ambient,
+    };
+    let pixels = shade_parallel(
+        scene,
+        &shading,
+        &raster.vertices,
+        &raster.fragments,
+        raster.threads,
+    );
+    let object_id: Vec<u32> = raster.fragments.iter().map(|f| f.object).collect();
+    let edge_mask = edge_mask(&object_id, raster.vp.width, raster.vp.height);
+    Ok(ReferenceFrame {
+        frame: Frame {
+            width: raster.vp.width,
+            height: raster.vp.height,
+            pixels,
+        },
+        object_id,
+        edge_mask,
+    })
+}
+
+/// The surface point a pixel sees: what the shading stage starts from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Index into `scene.objects`.
+    pub object: u32,
+    /// Index of the triangle in the object's index buffer (`indices[3t..3t+3]`).
+    pub triangle: u32,
+    /// World position (the vertices' world positions interpolated), metres.
+    pub position: DVec3,
+    /// Unit world normal: the interpolated vertex normals, renormalized, turned toward the
+    /// viewer on the back face of a two-sided object (the normal the pixel is shaded with).
+    pub normal: DVec3,
+}
+
+/// What each pixel of `scene`'s frame sees (row-major, `None` for background pixels): the
+/// reference's own raster, without shading (no ambient is evaluated, no volume baked).
+pub fn surfaces(
+    scene: &Scene,
+    options: &ReferenceOptions,
+) -> Result<Vec<Option<SurfacePoint>>, ReferenceError> {
+    let raster = rasterize_scene(scene, options)?;
+    Ok(raster
+        .fragments
+        .iter()
+        .map(|f| {
+            (f.object != NO_OBJECT).then(|| {
+                let (position, normal) = interpolate(scene, &raster.vertices, f);
+                SurfacePoint {
+                    object: f.object,
+                    triangle: f.triangle,
+                    position,
+                    normal: normal.normalize(),
+                }
+            })
+        })
+        .collect())
+}
+
+/// The reference pixel of surface point `s` with the ambient radiance `l_a` in place of the
+/// scene's `l_A(x, n)`: the shading equation seen from `scene`'s camera, saturated at the
+/// largest `f32` like every reference pixel, alpha 1.
+pub fn shade_surface(scene: &Scene, s: &SurfacePoint, l_a: DVec3) -> Vec4 {
+    let material = &scene.objects[s.object as usize].material;
+    let eye = shade::to_eye(&scene.camera, s.position);
+    let v = radiance(&scene.lights, material, s.position, s.normal, eye, l_a);
+    v.min(DVec3::splat(f32::MAX as f64)).as_vec3().extend(1.0)
+}
+
+/// The rasterized frame: every object's vertices and each pixel's winning fragment.
+struct Raster {
+    vp: Viewport,
+    vertices: Vec<Vec<VertexOut>>,
+    fragments: Vec<Fragment>,
+    threads: usize,
+}
+
+/// Validates the framebuffer and the meshes and rasterizes every object in scene order.
+fn rasterize_scene(scene: &Scene, options: &ReferenceOptions) -> Result<Raster, ReferenceError> {
     let vp = viewport(scene, options)?;
     let guard = guard_band(&vp)?;
     for (index, object) in scene.objects.iter().enumerate() {
@@ -128,22 +214,11 @@ pub fn render(scene: &Scene, options: &ReferenceOptions) -> Result<ReferenceFram
         rasterize_parallel(&vp, &tris, &mut fragments, threads);
         vertices.push(verts);
     }
-    let shading = Shading {
-        camera: &scene.camera,
-        lights: &scene.lights,
-        ambient,
-    };
-    let pixels = shade_parallel(scene, &shading, &vertices, &fragments, threads);
-    let object_id: Vec<u32> = fragments.iter().map(|f| f.object).collect();
-    let edge_mask = edge_mask(&object_id, vp.width, vp.height);
-    Ok(ReferenceFrame {
-        frame: Frame {
-            width: vp.width,
-            height: vp.height,
-            pixels,
-        },
-        object_id,
-        edge_mask,
+    Ok(Raster {
+        vp,
+        vertices,
+        fragments,
+        threads,
     })
 }
 
@@ -299,6 +374,17 @@ fn shade_pixel(
         return scene.background.extend(0.0);
     }
     let object = &scene.objects[f.object as usize];
+    let (x, n) = interpolate(scene, vertices, f);
+    // Radiance past the largest f32 saturates there instead of becoming Inf in the frame
+    // (README, stress suite: the frame is RGBA32F).
+    let v = shading.shade(&object.material, x, n);
+    v.min(DVec3::splat(f32::MAX as f64)).as_vec3().extend(1.0)
+}
+
+/// The world position and the (unnormalized) normal of fragment `f`, the normal turned
+/// toward the viewer on a back face.
+fn interpolate(scene: &Scene, vertices: &[Vec<VertexOut>], f: &Fragment) -> (DVec3, DVec3) {
+    let object = &scene.objects[f.object as usize];
     let verts = &vertices[f.object as usize];
     let base = 3 * f.triangle as usize;
     let corner = |k: usize| verts[object.mesh.indices[base + k] as usize];
@@ -311,10 +397,7 @@ fn shade_pixel(
     if !f.front {
         n = -n;
     }
-    // Radiance past the largest f32 saturates there instead of becoming Inf in the frame
-    // (README, stress suite: the frame is RGBA32F).
-    let v = shading.shade(&object.material, x, n);
-    v.min(DVec3::splat(f32::MAX as f64)).as_vec3().extend(1.0)
+    (x, n)
 }
 
 /// Pixels whose 3×3 neighbourhood (clipped to the image) holds more than one object id.

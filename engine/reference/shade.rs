@@ -113,21 +113,35 @@ impl Shading<'_> {
     pub(crate) fn shade(&self, material: &Material, x: DVec3, normal: DVec3) -> DVec3 {
         let n = normal.normalize();
         let eye = to_eye(self.camera, x);
-        let direct: DVec3 = self
-            .lights
-            .iter()
-            .map(|light| {
-                let (l, d) = incident(light, x);
-                l * brdf(material, n, d, eye)
-            })
-            .sum();
         let l_a = match self.ambient {
             ShadingAmbient::Model(m) => m.eval(n.as_vec3()),
             ShadingAmbient::Volume(v) => v.eval(x.as_vec3(), n.as_vec3()),
         };
-        let ambient = l_a.as_dvec3() * material.ambient_color().as_dvec3();
-        direct + ambient + material.emission.as_dvec3()
+        radiance(self.lights, material, x, n, eye, l_a.as_dvec3())
     }
+}
+
+/// The shading equation at world point `x` with unit normal `n`, seen from unit direction
+/// `eye` (`ω_r`), with the ambient radiance `l_a` given: `Σ l_i ⊙ brdf + l_a ⊙ m_A + m_E`,
+/// unclamped. The reference's pixels, the probes' captures and the truth's path vertices
+/// (`crate::truth`) all shade through it, so they differ only in `eye` and `l_a`.
+pub fn radiance(
+    lights: &[Light],
+    material: &Material,
+    x: DVec3,
+    n: DVec3,
+    eye: DVec3,
+    l_a: DVec3,
+) -> DVec3 {
+    let direct: DVec3 = lights
+        .iter()
+        .map(|light| {
+            let (l, d) = incident(light, x);
+            l * brdf(material, n, d, eye)
+        })
+        .sum();
+    let ambient = l_a * material.ambient_color().as_dvec3();
+    direct + ambient + material.emission.as_dvec3()
 }
 
 #[cfg(test)]

@@ -14,5 +14,6 @@ mod cli_bake;
 mod cli_bench;
 mod cli_contract;
 mod cli_errors;
+mod cli_truth;
 mod regress_suite;
 mod study;

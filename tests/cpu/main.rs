@@ -25,3 +25,4 @@ mod reference_closed_form;
 mod scene_file;
 mod shader_compiler;
 mod suite_layout;
+mod truth_closed_form;
