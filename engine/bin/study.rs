@@ -32,6 +32,11 @@ pub struct StudyArgs {
     /// Also write the JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Study probe volumes of the scene's `[ambient.probes]` box against the truth: every
+    /// grid model × probe counts × capture resolution, and the global models fitted at the
+    /// camera (needs --scene; no --env).
+    #[arg(long, requires = "scene", conflicts_with = "env")]
+    probes: bool,
 }
 
 /// The files `study` writes into `--out`.
@@ -129,6 +134,9 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
         Some(d) => d.resolve()?,
         None => study::standard_scene(),
     };
+    if args.probes {
+        return run_probes(options, args, &scene, json_apart);
+    }
     let envs = environments(args)?;
     let config = if args.quick {
         StudyConfig::quick()
@@ -177,6 +185,68 @@ pub fn run(options: &GpuOptions, args: &StudyArgs) -> Result<ExitCode> {
         config.settings.len(),
         result.environments.len(),
         report::rows(&result).len(),
+        result.device
+    );
+    for name in OUTPUTS {
+        println!("wrote {}", args.out.join(name).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `study --probes`: the probe study of the scene ([`ambit::study::probes`]).
+fn run_probes(
+    options: &GpuOptions,
+    args: &StudyArgs,
+    scene: &ambit::scene::Scene,
+    json_apart: Option<&std::path::Path>,
+) -> Result<ExitCode> {
+    use ambit::study::probes::{self, ProbeStudyConfig};
+    if !matches!(scene.ambient, ambit::scene::Ambient::Bake(_)) {
+        bail!(
+            "--probes: {} has no [ambient.probes] to bake (the study needs its box and bounces)",
+            args.scene
+                .as_deref()
+                .map_or("the scene".into(), |p| p.display().to_string())
+        );
+    }
+    let config = if args.quick {
+        ProbeStudyConfig::quick()
+    } else {
+        ProbeStudyConfig::full()
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("--out {}: cannot create the folder", args.out.display()))?;
+    let gpu = Gpu::new(options)?;
+    let mut renderer = Renderer::new(&gpu)?;
+    let bar = crate::progress();
+    let result = probes::run(
+        &mut renderer,
+        scene,
+        &config,
+        &today(),
+        &mut |done, total, msg| {
+            bar.set_message(format!("{msg} ({done}/{total})"));
+        },
+    )?;
+    bar.finish_and_clear();
+    drop(renderer);
+    let json = serde_json::to_string_pretty(&probes::json(&result))?;
+    atomic::write(&args.out.join("study.json"), json.as_bytes())?;
+    atomic::write(
+        &args.out.join("study.md"),
+        probes::markdown(&result).as_bytes(),
+    )?;
+    atomic::write_with(&args.out.join("pareto.png"), |tmp| {
+        probes::draw(&result, tmp)
+    })?;
+    if let Some(j) = json_apart {
+        atomic::write(j, json.as_bytes())?;
+    }
+    println!(
+        "studied {} rows against the truth ({} samples, standard error {:.3} % of the ambient mean) on {}",
+        result.rows.len(),
+        result.samples,
+        100.0 * result.truth_relative_std_error,
         result.device
     );
     for name in OUTPUTS {

@@ -22,6 +22,7 @@
 
 pub mod chart;
 pub mod environments;
+pub mod probes;
 pub mod report;
 #[cfg(feature = "study")]
 pub mod strips;

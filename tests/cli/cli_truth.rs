@@ -115,3 +115,24 @@ fn bad_truth_flags_are_refused_with_nothing_written() {
         assert!(!png.exists(), "{args:?}");
     }
 }
+
+#[test]
+fn study_probes_needs_a_scene_with_probes() {
+    let dir = temp_dir("study");
+    let plain = dir.join("plain.toml");
+    std::fs::write(&plain, ROOM.split("[ambient]").next().unwrap()).unwrap();
+    let out = dir.join("out");
+    for (args, needle) in [
+        (vec!["study", "--probes"], "--scene"),
+        (
+            vec!["study", "--probes", "--scene", plain.to_str().unwrap()],
+            "[ambient.probes]",
+        ),
+    ] {
+        let o = ambit().args(&args).arg("--out").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!out.join("study.json").exists(), "{args:?}");
+    }
+}

@@ -19,4 +19,5 @@ mod probe_volumes;
 mod renderer_memory;
 mod samples;
 mod stress;
+mod truth_study;
 mod vulkan_core;
