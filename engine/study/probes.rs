@@ -122,6 +122,9 @@ pub struct ProbeRow {
     pub rel_rmse: f64,
     /// Largest absolute error of the ambient term (linear radiance).
     pub max_error: f64,
+    /// Relative mean absolute error (`Σ|error| / Σ|truth|` over the pixels' channels): less
+    /// ruled by a few extreme pixels than the RMSE.
+    pub rel_mae: f64,
     /// Forward-pass GPU time, ms (median, percentiles, 95% interval of the median).
     pub frame_ms: Summary,
     /// Median of the per-round ratios to the floor variant.
@@ -175,6 +178,7 @@ struct Pending {
     resolution: u32,
     rel_rmse: f64,
     max_error: f64,
+    rel_mae: f64,
     bake_ms: f64,
     fit_ms: f64,
     bytes: u64,
@@ -182,34 +186,41 @@ struct Pending {
 }
 
 /// The ambient term's error against the truth over the covered pixels: `(relative RMSE,
-/// max absolute error)`.
+/// max absolute error, relative mean absolute error)`.
 pub fn grade(
     points: &[Option<SurfacePoint>],
     scene: &Scene,
     truth_term: &[Vec3],
     l_a: impl Fn(&SurfacePoint) -> Vec3 + Sync,
-) -> (f64, f64) {
-    let rows: Vec<(f64, f64, f64)> = parallel_map(&(0..points.len()).collect::<Vec<_>>(), |&p| {
-        let Some(s) = &points[p] else {
-            return (0.0, 0.0, 0.0);
-        };
-        let m_a = scene.objects[s.object as usize]
-            .material
-            .ambient_color()
-            .as_dvec3();
-        let got = l_a(s).as_dvec3() * m_a;
-        let want = truth_term[p].as_dvec3();
-        let d = got - want;
-        (
-            d.length_squared(),
-            want.length_squared(),
-            d.abs().max_element(),
-        )
+) -> (f64, f64, f64) {
+    let rows: Vec<(f64, f64, f64, f64, f64)> =
+        parallel_map(&(0..points.len()).collect::<Vec<_>>(), |&p| {
+            let Some(s) = &points[p] else {
+                return (0.0, 0.0, 0.0, 0.0, 0.0);
+            };
+            let m_a = scene.objects[s.object as usize]
+                .material
+                .ambient_color()
+                .as_dvec3();
+            let got = l_a(s).as_dvec3() * m_a;
+            let want = truth_term[p].as_dvec3();
+            let d = got - want;
+            (
+                d.length_squared(),
+                want.length_squared(),
+                d.abs().max_element(),
+                d.abs().element_sum(),
+                want.abs().element_sum(),
+            )
+        });
+    let (err, norm, max, abs, total) = rows.iter().fold((0.0, 0.0, 0.0f64, 0.0, 0.0), |a, r| {
+        (a.0 + r.0, a.1 + r.1, a.2.max(r.2), a.3 + r.3, a.4 + r.4)
     });
-    let (err, norm, max) = rows.iter().fold((0.0, 0.0, 0.0f64), |a, r| {
-        (a.0 + r.0, a.1 + r.1, a.2.max(r.2))
-    });
-    ((err / norm.max(f64::MIN_POSITIVE)).sqrt(), max)
+    (
+        (err / norm.max(f64::MIN_POSITIVE)).sqrt(),
+        max,
+        abs / total.max(f64::MIN_POSITIVE),
+    )
 }
 
 /// Bytes of a volume's parameters on the GPU: a `vec4` per slot per probe; a one-probe
@@ -338,9 +349,10 @@ pub fn run(
                         (out.baked.volume, out.capture_ms, out.fit_ms)
                     }
                 };
-                let (rel_rmse, max_error) = grade(&points, &frame_scene, &truth.term, |s| {
-                    volume.eval(s.position.as_vec3(), s.normal.as_vec3())
-                });
+                let (rel_rmse, max_error, rel_mae) =
+                    grade(&points, &frame_scene, &truth.term, |s| {
+                        volume.eval(s.position.as_vec3(), s.normal.as_vec3())
+                    });
                 pending.push(Pending {
                     kind: "probes",
                     model: kind.name().to_string(),
@@ -348,6 +360,7 @@ pub fn run(
                     resolution,
                     rel_rmse,
                     max_error,
+                    rel_mae,
                     bake_ms: capture_ms + fit_ms,
                     fit_ms,
                     bytes: volume_bytes(&volume),
@@ -382,7 +395,7 @@ pub fn run(
             .fit(&env, &pyramid, &radiance_sh)
             .map_err(|e| RenderError::Unsupported(format!("{setting}: {e}")))?;
         let fit_ms = shared_ms + ms_since(t);
-        let (rel_rmse, max_error) = grade(&points, &frame_scene, &truth.term, |s| {
+        let (rel_rmse, max_error, rel_mae) = grade(&points, &frame_scene, &truth.term, |s| {
             model.eval(s.normal.as_vec3())
         });
         pending.push(Pending {
@@ -392,6 +405,7 @@ pub fn run(
             resolution: own.resolution,
             rel_rmse,
             max_error,
+            rel_mae,
             bake_ms: out.capture_ms + fit_ms,
             fit_ms,
             bytes: setting.bytes(),
@@ -468,6 +482,7 @@ pub fn run(
                 resolution: p.resolution,
                 rel_rmse: p.rel_rmse,
                 max_error: p.max_error,
+                rel_mae: p.rel_mae,
                 frame_ms: Summary::of(&times),
                 ratio_to_floor: ratio(&times, &floor_times),
                 ratio_to_constant: ratio(&times, &constant_times),
@@ -510,6 +525,7 @@ pub fn json(study: &ProbeStudyResult) -> serde_json::Value {
                 "resolution": r.resolution,
                 "rel_rmse": r.rel_rmse,
                 "max_error": r.max_error,
+                "rel_mae": r.rel_mae,
                 "frame_ms_median": r.frame_ms.median,
                 "frame_ms_p10": r.frame_ms.p10,
                 "frame_ms_p90": r.frame_ms.p90,
@@ -555,8 +571,8 @@ pub fn markdown(study: &ProbeStudyResult) -> String {
         "# Probe study ({}, {})\n\nFrame {}x{}, {} bounce(s); truth {} samples per pixel \
          (standard error of the ambient mean {:.3} %, {:.0} ms); forward pass on {} ({}), \
          {} interleaved rounds; floor {:.3} ms.\n\n\
-         | model | counts | capture | rel. RMSE vs truth | max error | forward ms (95% CI) | × floor | × constant | bake ms | bytes |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         | model | counts | capture | rel. RMSE vs truth | rel. mean abs. error | max error | forward ms (95% CI) | × floor | × constant | bake ms | bytes |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
         study.date,
         if study.quick { "quick" } else { "full" },
         study.width,
@@ -572,11 +588,12 @@ pub fn markdown(study: &ProbeStudyResult) -> String {
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {}² | {:.4} | {:.4} | {:.3} ({:.3}–{:.3}) | {:.2} | {:.2} | {:.0} | {} |\n",
+            "| {} | {} | {}² | {:.4} | {:.4} | {:.4} | {:.3} ({:.3}–{:.3}) | {:.2} | {:.2} | {:.0} | {} |\n",
             r.model,
             counts_name(r.counts),
             r.resolution,
             r.rel_rmse,
+            r.rel_mae,
             r.max_error,
             r.frame_ms.median,
             r.frame_ms.ci95.0,

@@ -96,6 +96,13 @@ fn the_probe_study_of_a_white_furnace_grades_every_row_exact() {
             r.counts,
             r.max_error
         );
+        assert!(
+            r.rel_mae < tolerance,
+            "{} {:?}: {}",
+            r.model,
+            r.counts,
+            r.rel_mae
+        );
         assert!(r.frame_ms.median > 0.0 && r.frame_ms.n == 2, "{r:?}");
         assert!(r.bake_ms > 0.0 && r.bake_ms >= r.fit_ms, "{r:?}");
         let probes = r.counts.map_or(1, |c| (c[0] * c[1] * c[2]) as u64);
@@ -119,6 +126,7 @@ fn the_probe_study_of_a_white_furnace_grades_every_row_exact() {
         "resolution",
         "rel_rmse",
         "max_error",
+        "rel_mae",
         "frame_ms_median",
         "frame_ms_ci95",
         "ratio_to_floor",
