@@ -16,5 +16,6 @@ mod cli_contract;
 mod cli_errors;
 mod cli_faults;
 pub mod cli_trace;
+mod cli_truth;
 mod regress_suite;
 mod study;

@@ -22,4 +22,5 @@ mod renderer_memory;
 mod samples;
 mod stress;
 mod threads;
+mod truth_study;
 mod vulkan_core;
