@@ -18,6 +18,7 @@ use super::capture::{
 use crate::frame::Frame;
 use crate::lighting::fit::{fit_model, FitError, FitOptions};
 use crate::lighting::image::cubemap::Cubemap;
+use crate::lighting::image::resample::box_filtered_cubemap;
 use crate::lighting::util::parallel_map;
 use crate::lighting::volume_file::BakedVolume;
 use crate::lighting::{AmbientKind, AmbientModel, Environment, ProbeVolume};
@@ -107,6 +108,16 @@ pub fn bake<E: std::error::Error + 'static>(
     });
     let (mut capture_ms, mut fit_ms) = (0.0, 0.0);
     let mut ambient = Ambient::Model(AmbientModel::None);
+    // The environment at the capture's face size: as given when it is (the scene resolves
+    // it so), else box-filtered from the cube given (a bake at another resolution).
+    let environment = bake.environment.as_ref().map(|env| {
+        if env.size == bake.resolution {
+            env.clone()
+        } else {
+            let k = env.size.div_ceil(bake.resolution).max(1);
+            Arc::new(box_filtered_cubemap(bake.resolution, k, |d| env.sample_f64(d)))
+        }
+    });
     let mut volume = None;
     let mut captures = Vec::new();
     for bounce in 1..=bake.bounces {
@@ -124,7 +135,7 @@ pub fn bake<E: std::error::Error + 'static>(
             }
             let frames: [Frame; 6] = frames.try_into().expect("six faces");
             let mut cube = faces_to_cubemap(&frames);
-            if let Some(env) = &bake.environment {
+            if let Some(env) = &environment {
                 composite_environment(&mut cube, &faces_coverage(&frames), scene.background, env);
             }
             captures.push(Arc::new(cube));

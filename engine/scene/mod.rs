@@ -171,7 +171,8 @@ pub struct ProbeBake {
     pub bounces: u32,
     /// What the captures see where no surface is hit: the scene's environment resampled to
     /// the capture's face size (`EnvironmentImage::to_cubemap`: a box filter of 4 × 4
-    /// bilinear samples per texel); `None`: the background colour.
+    /// bilinear samples per texel; a cube of another size is box-filtered to it by the bake);
+    /// `None`: the background colour.
     pub environment: Option<Arc<crate::lighting::image::cubemap::Cubemap>>,
 }
 

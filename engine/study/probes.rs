@@ -320,6 +320,7 @@ pub fn run(
                         grid,
                         resolution,
                         bounces: 1,
+                        environment: own.environment.clone(),
                     },
                 )?;
                 Some((out.captures, out.capture_ms))
@@ -344,6 +345,7 @@ pub fn run(
                                 grid,
                                 resolution,
                                 bounces: own.bounces,
+                                environment: own.environment.clone(),
                             },
                         )?;
                         (out.baked.volume, out.capture_ms, out.fit_ms)
@@ -382,6 +384,7 @@ pub fn run(
         },
         resolution: own.resolution,
         bounces: own.bounces,
+        environment: own.environment.clone(),
     };
     let out = bake(renderer, &at_camera)?;
     let env = Environment::from_cubemap(&out.captures[0]);

@@ -45,14 +45,19 @@ pub struct TruthOptions {
 }
 
 impl TruthOptions {
-    /// The options for `scene`: its probes' bounce count ([`bounces_of`]), its background as
-    /// the sky (what its probes see), `samples` per pixel, seed 0.
+    /// The options for `scene`: its probes' bounce count ([`bounces_of`]), what its probes
+    /// see where nothing is hit as the sky (the environment cube of `[ambient.probes]`, else
+    /// the background), `samples` per pixel, seed 0.
     pub fn for_scene(scene: &Scene, samples: u32) -> TruthOptions {
+        let sky = match &scene.ambient {
+            Ambient::Bake(b) => b.environment.clone().map(Sky::Cubemap),
+            _ => None,
+        };
         TruthOptions {
             samples,
             seed: 0,
             bounces: bounces_of(scene),
-            sky: Sky::Color(scene.background.as_dvec3()),
+            sky: sky.unwrap_or(Sky::Color(scene.background.as_dvec3())),
             reference: ReferenceOptions::default(),
         }
     }
