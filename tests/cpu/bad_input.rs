@@ -400,11 +400,14 @@ fn mutated_sample_scenes_load_or_fail_in_one_line() {
             continue;
         }
         let bytes = text.as_bytes();
+        // A scene that loads an image reads and resamples it at every resolve: those are cut
+        // at every 4th position only (the image loaders have their own corpus above).
+        let stride = if text.contains("environment =") { 4 } else { 1 };
         let mut variants: Vec<Vec<u8>> = (0..bytes.len())
-            .step_by(17)
+            .step_by(17 * stride)
             .map(|n| bytes[..n].to_vec())
             .collect();
-        for at in (0..bytes.len()).step_by(13) {
+        for at in (0..bytes.len()).step_by(13 * stride) {
             for flip in [b'=', b'[', b'"', b'-', b'9', b'\n', b'x'] {
                 let mut v = bytes.to_vec();
                 v[at] = flip;
