@@ -115,7 +115,9 @@ pub fn bake<E: std::error::Error + 'static>(
             env.clone()
         } else {
             let k = env.size.div_ceil(bake.resolution).max(1);
-            Arc::new(box_filtered_cubemap(bake.resolution, k, |d| env.sample_f64(d)))
+            Arc::new(box_filtered_cubemap(bake.resolution, k, |d| {
+                env.sample_f64(d)
+            }))
         }
     });
     let mut volume = None;

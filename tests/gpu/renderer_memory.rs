@@ -388,10 +388,19 @@ fn frames_of_one_scene_hold_flat() {
             let w: Snapshot = w;
             assert_eq!(snap.live.buffers, w.live.buffers, "frame {i}");
             assert_eq!(snap.live.images, w.live.images, "frame {i}");
-            assert_eq!(snap.live.descriptor_sets, w.live.descriptor_sets, "frame {i}");
+            assert_eq!(
+                snap.live.descriptor_sets, w.live.descriptor_sets,
+                "frame {i}"
+            );
             assert_eq!(snap.live.pipelines, w.live.pipelines, "frame {i}");
-            assert_eq!(snap.memory.allocated_bytes, w.memory.allocated_bytes, "frame {i}");
-            assert_eq!(snap.memory.reserved_bytes, w.memory.reserved_bytes, "frame {i}");
+            assert_eq!(
+                snap.memory.allocated_bytes, w.memory.allocated_bytes,
+                "frame {i}"
+            );
+            assert_eq!(
+                snap.memory.reserved_bytes, w.memory.reserved_bytes,
+                "frame {i}"
+            );
             assert_eq!(snap.stats.meshes, w.stats.meshes, "frame {i}");
             assert_eq!(snap.stats.retired, 0, "frame {i}");
             rss_max = rss_max.max(rss);
