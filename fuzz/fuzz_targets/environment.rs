@@ -31,7 +31,7 @@ fuzz_target!(|data: &[u8]| {
     match ambit::lighting::io::load(&path) {
         Ok(img) => {
             let env = img.environment();
-            assert!(env.samples.iter().all(|s| s.radiance.is_finite()));
+            assert!(env.iter().all(|s| s.radiance.is_finite()));
         }
         Err(e) => assert!(e.to_string().starts_with(&path.display().to_string())),
     }
