@@ -410,17 +410,7 @@ impl IrradianceFilter {
         resolution: u32,
         options: WalkOptions,
     ) -> Result<Image, VkError> {
-        let cube = Image::new(
-            gpu,
-            &ImageDesc::new_cube(
-                "irradiance cube",
-                vk::Format::R32G32B32A32_SFLOAT,
-                resolution,
-                vk::ImageUsageFlags::STORAGE
-                    | vk::ImageUsageFlags::SAMPLED
-                    | vk::ImageUsageFlags::TRANSFER_SRC,
-            ),
-        )?;
+        let cube = output_cube(gpu, resolution)?;
         self.walk_into(gpu, tree, resolution, options, WalkTarget::Own(&cube))?;
         Ok(cube)
     }
@@ -766,17 +756,7 @@ impl IrradianceFilter {
         chunk: u32,
     ) -> Result<Image, VkError> {
         let (buffers, dispatches) = Self::node_buffers(gpu, nodes, chunk)?;
-        let cube = Image::new(
-            gpu,
-            &ImageDesc::new_cube(
-                "irradiance cube",
-                vk::Format::R32G32B32A32_SFLOAT,
-                resolution,
-                vk::ImageUsageFlags::STORAGE
-                    | vk::ImageUsageFlags::SAMPLED
-                    | vk::ImageUsageFlags::TRANSFER_SRC,
-            ),
-        )?;
+        let cube = output_cube(gpu, resolution)?;
         let sets = self.sets(gpu, &buffers, DescriptorWrite::StorageImage(&cube))?;
         gpu.submit("irradiance filter", |rec| {
             rec.barrier(
@@ -818,6 +798,22 @@ pub fn read_cube(gpu: &Gpu, cube: &Image) -> Result<Cubemap, VkError> {
         size: cube.width(),
         faces,
     })
+}
+
+/// The filter's output: an RGBA32F cube of `resolution²` faces the shaders write (storage),
+/// frames sample and tests read back.
+fn output_cube(gpu: &Gpu, resolution: u32) -> Result<Image, VkError> {
+    Image::new(
+        gpu,
+        &ImageDesc::new_cube(
+            "irradiance cube",
+            vk::Format::R32G32B32A32_SFLOAT,
+            resolution,
+            vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+        ),
+    )
 }
 
 #[cfg(test)]

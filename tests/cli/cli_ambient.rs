@@ -2,25 +2,12 @@
 //! keys, the probe renders the model, the exact E/π and their difference consistently, and
 //! bad environments fail cleanly.
 
-use std::path::{Path, PathBuf};
+use crate::support::{ambit, temp_dir};
+use std::path::Path;
 use std::process::Command;
 
 use ambit::frame::Frame;
 use glam::Vec4;
-
-fn ambit() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
-    c.env_remove("AMBIT_DEVICE")
-        .env("AMBIT_VALIDATION", "require");
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-cli-ambient-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// A 64×32 equirect EXR: sky `(0.8, 0.6, 0.4)` above the horizon, ground `(0.1, 0.2, 0.3)`.
 fn write_sky_ground(path: &Path) {

@@ -3,25 +3,12 @@
 //! volume variant, `ambient probe --at` interpolating the volume, and bad input failing in one
 //! line with nothing written.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use crate::support::{ambit, temp_dir};
+use std::path::Path;
+use std::process::Output;
 
 use ambit::lighting::volume_file;
 use ambit::scene::Ambient;
-
-fn ambit() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
-    c.env_remove("AMBIT_DEVICE")
-        .env("AMBIT_VALIDATION", "require");
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-cli-bake-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn ok(o: Output) -> String {
     assert!(

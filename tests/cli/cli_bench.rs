@@ -2,22 +2,9 @@
 //! report's numbers are consistent with each other and with the cases asked for, the
 //! explanation names what the scene calls for, and bad arguments fail cleanly.
 
+use crate::support::{ambit, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn ambit() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
-    c.env_remove("AMBIT_DEVICE")
-        .env("AMBIT_VALIDATION", "require");
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-bench-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::process::Output;
 
 fn sample(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -1,25 +1,11 @@
 //! The command line's failure modes: one line naming the cause and the fix, a non-zero exit,
 //! no panic, and nothing written.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn ambit() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
-    c.env_remove("AMBIT_DEVICE")
-        .env("AMBIT_VALIDATION", "require");
-    c
-}
+use crate::support::{ambit, temp_dir};
+use std::process::Output;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn assert_clean_failure(o: &Output, needle: &str) {

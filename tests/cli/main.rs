@@ -19,3 +19,4 @@ pub mod cli_trace;
 mod cli_truth;
 mod regress_suite;
 mod study;
+mod support;

@@ -5,17 +5,11 @@
 //! Every run requires the validation layer (`AMBIT_VALIDATION=require`) and fails on any
 //! message it logs (the binary logs validation errors and warnings as `vulkan: ...`).
 
+use crate::support::{ambit, temp_dir};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-
-fn ambit() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
-    c.env_remove("AMBIT_DEVICE")
-        .env("AMBIT_VALIDATION", "require");
-    c
-}
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -28,13 +22,6 @@ fn run(c: &mut Command) -> Output {
     assert!(!err.contains("vulkan:"), "validation reported:\n{err}");
     assert!(!err.contains("panicked"), "{err}");
     o
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-regress-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn repo() -> PathBuf {

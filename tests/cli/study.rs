@@ -2,27 +2,14 @@
 //! fit` (one implementation), its chart and tables are written, and `auto` picks what the
 //! environments allow by construction, with clear errors where nothing can.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use crate::support::{ambit, temp_dir};
+use std::path::Path;
+use std::process::Output;
 
 use ambit::lighting::auto::{self, CostTable, Setting};
 use ambit::lighting::fit::{fit, FitOptions};
 use ambit::lighting::{sh, AmbientKind, Environment, Procedural};
 use glam::Vec3;
-
-fn ambit() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ambit"));
-    c.env_remove("AMBIT_DEVICE")
-        .env("AMBIT_VALIDATION", "require");
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-study-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn text(o: &Output) -> String {
     format!(
