@@ -38,6 +38,7 @@ fn main() {
          use crate::vk::shader::*;\n\n",
     );
     let mut entries = Vec::new();
+    let mut shared = Shared::default();
     let mut failures = Vec::new();
     let mut model_costs = [None; 7];
     for path in &sources {
@@ -80,6 +81,7 @@ fn main() {
                     }
                     emit(
                         &mut generated,
+                        &mut shared,
                         &ident,
                         &Variant {
                             file: &name,
@@ -102,6 +104,7 @@ fn main() {
         }
         panic!("shader compilation failed:\n{}", failures.join("\n"));
     }
+    generated.push_str(&shared.defs);
     writeln!(
         generated,
         "/// Every compiled shader module, sorted by file then variant."
@@ -222,8 +225,33 @@ fn stage_of(path: &Path) -> Option<naga::ShaderStage> {
     }
 }
 
+/// The literals that many variants share (binding lists, block layouts), each written once
+/// as a `const` and named by the modules that use it: 705 modules repeat a few dozen distinct
+/// layouts, and writing them out per module made `shaders.rs` 2.8 MB of source for rustc.
+#[derive(Default)]
+struct Shared {
+    names: std::collections::HashMap<String, String>,
+    defs: String,
+}
+
+impl Shared {
+    /// The name of the `const` of type `ty` whose value is `literal` (defined on first use).
+    fn name(&mut self, ty: &str, literal: String) -> String {
+        let n = self.names.len();
+        let key = format!("{ty}={literal}");
+        if let Some(name) = self.names.get(&key) {
+            return name.clone();
+        }
+        let name = format!("SHARED_{n}");
+        writeln!(self.defs, "const {name}: {ty} = {literal};").unwrap();
+        self.names.insert(key, name.clone());
+        name
+    }
+}
+
 fn emit(
     out: &mut String,
+    shared: &mut Shared,
     ident: &str,
     variant: &Variant<'_>,
     stage: naga::ShaderStage,
@@ -248,7 +276,8 @@ fn emit(
         let var_name = var.name.clone().unwrap_or_default();
         match var.space {
             naga::AddressSpace::Immediate => {
-                push = format!("Some({})", block_layout(module, var.ty, &var_name));
+                let layout = shared.name("BlockLayout", block_layout(module, var.ty, &var_name));
+                push = format!("Some({layout})");
             }
             space => {
                 let Some(b) = &var.binding else { continue };
@@ -278,14 +307,9 @@ fn emit(
                     _ => None,
                 };
                 if let Some(target) = target {
-                    writeln!(
-                        target,
-                        "        ({}, {}, {}),",
-                        b.group,
-                        b.binding,
-                        block_layout(module, var.ty, &var_name)
-                    )
-                    .unwrap();
+                    let layout =
+                        shared.name("BlockLayout", block_layout(module, var.ty, &var_name));
+                    writeln!(target, "        ({}, {}, {layout}),", b.group, b.binding).unwrap();
                 }
             }
         }
@@ -297,15 +321,18 @@ fn emit(
         .collect::<Vec<_>>()
         .join(", ");
     let (name, variant_name) = (variant.file, variant.name);
+    let bindings = shared.name("&[BindingInfo]", format!("&[\n{bindings}]"));
+    let blocks = shared.name("&[(u32, u32, BlockLayout)]", format!("&[\n{blocks}]"));
+    let storage = shared.name("&[(u32, u32, BlockLayout)]", format!("&[\n{storage}]"));
     writeln!(
         out,
         "pub static {ident}: ShaderModuleInfo = ShaderModuleInfo {{\n    \
          file: {name:?},\n    variant: {variant_name:?},\n    \
          defines: &[{defines_text}],\n    stage: ShaderStage::{stage},\n    \
          workgroup_size: {workgroup:?},\n    \
-         bindings: &[\n{bindings}    ],\n    push_constants: {push},\n    \
-         uniform_blocks: &[\n{blocks}    ],\n    \
-         storage_blocks: &[\n{storage}    ],\n    \
+         bindings: {bindings},\n    push_constants: {push},\n    \
+         uniform_blocks: {blocks},\n    \
+         storage_blocks: {storage},\n    \
          spirv: &SpirvBytes(*include_bytes!({spv:?})),\n}};\n"
     )
     .unwrap();

@@ -129,9 +129,24 @@ pub fn check_destination(path: &Path) -> Result<(), DestinationError> {
     Ok(())
 }
 
+/// Whether a write may make the destination's folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Folder {
+    /// Made (with its parents) when missing: outputs the caller names.
+    Create,
+    /// Must exist: a folder removed while a run writes into it (a suite's goldens) is an
+    /// error naming the cause, not made again with part of its files.
+    MustExist,
+}
+
 /// Writes `bytes` to `path` atomically.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    write_with(path, |tmp| {
+    write_in(path, Folder::Create, bytes)
+}
+
+/// [`write`], with the folder rule given.
+pub fn write_in(path: &Path, folder: Folder, bytes: &[u8]) -> Result<(), WriteError> {
+    write_with_in(path, folder, |tmp| {
         std::fs::write(tmp, bytes).map_err(|e| e.to_string())
     })
 }
@@ -142,6 +157,15 @@ pub fn write_with(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), WriteError> {
+    write_with_in(path, Folder::Create, write)
+}
+
+/// [`write_with`], with the folder rule given.
+pub fn write_with_in(
+    path: &Path,
+    folder: Folder,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), WriteError> {
     let _t = crate::timings::phase("write file");
     let fail = |cause: String| WriteError {
         path: path.to_owned(),
@@ -149,7 +173,17 @@ pub fn write_with(
     };
     let tmp = temporary_sibling(path).ok_or_else(|| fail("not a file name".into()))?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| fail(format!("creating the folder: {e}")))?;
+        match folder {
+            Folder::Create => std::fs::create_dir_all(dir)
+                .map_err(|e| fail(format!("creating the folder: {e}")))?,
+            Folder::MustExist if !dir.is_dir() => {
+                return Err(fail(format!(
+                    "the folder is gone: {}",
+                    std::io::Error::from_raw_os_error(2)
+                )))
+            }
+            Folder::MustExist => {}
+        }
     }
     // Probe writability first, so that the error names the real cause (a missing folder, a
     // read-only one) rather than whatever the encoder makes of it.

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec4;
 
+use crate::atomic::Folder;
 use crate::color::{encode_srgb8, srgb_to_linear};
 
 /// A linear RGBA float image, row-major, row 0 at the top. Alpha is coverage:
@@ -100,13 +101,23 @@ impl DisplayImage {
 
     /// Writes the PNG atomically.
     pub fn save_png(&self, path: &Path, compression: PngCompression) -> Result<(), FrameError> {
+        self.save_png_in(path, compression, Folder::Create)
+    }
+
+    /// [`DisplayImage::save_png`], with the folder rule given.
+    pub fn save_png_in(
+        &self,
+        path: &Path,
+        compression: PngCompression,
+        folder: Folder,
+    ) -> Result<(), FrameError> {
         let bytes = self
             .encode_png(compression)
             .map_err(|reason| FrameError::Write {
                 path: path.to_owned(),
                 reason,
             })?;
-        Ok(crate::atomic::write(path, &bytes)?)
+        Ok(crate::atomic::write_in(path, folder, &bytes)?)
     }
 }
 
@@ -151,11 +162,16 @@ impl Frame {
 
     /// 32-bit float RGBA OpenEXR, linear, unclamped.
     pub fn save_exr(&self, path: &Path) -> Result<(), FrameError> {
+        self.save_exr_in(path, Folder::Create)
+    }
+
+    /// [`Frame::save_exr`], with the folder rule given.
+    pub fn save_exr_in(&self, path: &Path, folder: Folder) -> Result<(), FrameError> {
         let _t = crate::timings::phase("encode EXR");
         let data: Vec<f32> = self.pixels.iter().flat_map(|p| p.to_array()).collect();
         let img = image::Rgba32FImage::from_raw(self.width, self.height, data)
             .expect("buffer size matches the frame");
-        Ok(crate::atomic::write_with(path, |tmp| {
+        Ok(crate::atomic::write_with_in(path, folder, |tmp| {
             image::DynamicImage::ImageRgba32F(img)
                 .save_with_format(tmp, image::ImageFormat::OpenExr)
                 .map_err(|e| e.to_string())

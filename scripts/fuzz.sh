@@ -1,7 +1,13 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of fuzz/ on the stable toolchain and runs them.
 #
-#   scripts/fuzz.sh [TARGET|all] [SECONDS]     default: all targets, 600 s each
+#   scripts/fuzz.sh [--smoke] [TARGET|all] [SECONDS]     default: all targets, 600 s each
+#
+# --smoke: the short run CI does (scripts/lint.sh: every target 7 s): an unoptimised
+# instrumented build (dev profile, ~4 min clean on 2 cores instead of ~8) into
+# target/fuzz/smoke, run on a fresh corpus of the seeds only (the long-run corpora are not
+# touched). It proves the targets build, start and survive their seeds plus a few thousand
+# mutations; finding bugs is the long run's job.
 #
 # No nightly toolchain and no cargo-fuzz: the flags cargo-fuzz passes with `--sanitizer none`
 # (SanitizerCoverage through LLVM, `--cfg fuzzing`, debug assertions, overflow checks) are
@@ -15,6 +21,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
+smoke=0
+if [ "${1:-}" = "--smoke" ]; then smoke=1; shift; fi
 which=${1:-all}
 seconds=${2:-600}
 all=(scene_toml suite_toml gltf environment)
@@ -32,12 +40,19 @@ esac
 
 host=$(rustc -vV | sed -n 's/^host: //p')
 out=$root/target/fuzz
+profile=release
 export CARGO_TARGET_DIR=$out/build
+if [ "$smoke" = 1 ]; then
+  profile=debug
+  export CARGO_TARGET_DIR=$out/smoke
+fi
 export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
 -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
 -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing -Cdebug-assertions -Coverflow-checks"
-echo "fuzz: building ${targets[*]} (first build ~8 min on 2 cores)" >&2
-cargo build --release --manifest-path fuzz/Cargo.toml --target "$host" \
+echo "fuzz: building ${targets[*]} ($profile; first build ~4 (debug) or ~8 (release) min on 2 cores)" >&2
+profile_flag=--release
+[ "$smoke" = 1 ] && profile_flag=
+cargo build $profile_flag --manifest-path fuzz/Cargo.toml --target "$host" \
   $(printf -- '--bin %s ' "${targets[@]}")
 
 data=${AMBIT_TEST_DATA:-$root/../shared/data}
@@ -53,6 +68,10 @@ seed() { # target → folders of seed inputs
 crashed=0
 for t in "${targets[@]}"; do
   corpus=$out/corpus/$t
+  if [ "$smoke" = 1 ]; then
+    corpus=$out/smoke-corpus/$t
+    rm -rf "$corpus"
+  fi
   artifacts=$root/fuzz/artifacts/$t
   mkdir -p "$corpus" "$artifacts"
   # Seeds: every file of the seed folders up to 64 KiB, named by its content's hash.
@@ -65,7 +84,7 @@ for t in "${targets[@]}"; do
   log=$out/$t.log
   echo "fuzz: $t for ${seconds} s (corpus $corpus: $(find "$corpus" -type f | wc -l) files)" >&2
   set +e
-  "$CARGO_TARGET_DIR/$host/release/$t" "$corpus" \
+  "$CARGO_TARGET_DIR/$host/$profile/$t" "$corpus" \
     -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=2048 -malloc_limit_mb=1024 \
     -timeout=10 -max_len=65536 -artifact_prefix="$artifacts/" -close_fd_mask=3 >"$log" 2>&1
   code=$?

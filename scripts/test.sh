@@ -5,8 +5,11 @@ cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 export AMBIT_VALIDATION=require
 # A clean CI build gains nothing from incremental compilation, only its overhead.
+# Nor from line tables: a failed assertion names its file and line without them (they only
+# serve backtraces), and the crate's dozen binaries link faster without.
 if [ "${CI:-}" = "true" ]; then
   export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
+  export CARGO_PROFILE_DEV_DEBUG="${CARGO_PROFILE_DEV_DEBUG:-false}"
 fi
 cargo test --all-targets --features test-support "$@"
 # Doctests (not part of --all-targets). The API docs are built by scripts/lint.sh, with fmt

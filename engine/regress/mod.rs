@@ -25,8 +25,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::atomic::Folder;
 use crate::compare::{compare, Report};
-use crate::frame::{Frame, FrameError};
+use crate::frame::{DisplayImage, Frame, FrameError, PngCompression};
 use suite::{Entry, Suite};
 
 /// How a scene came out.
@@ -271,10 +272,16 @@ pub fn write_goldens(
     if result.status == Status::Pass {
         return Ok(());
     }
+    // The goldens live in the suite's own folder: one that vanished during the run is not
+    // made again (that would leave some goldens without their suite).
     let existed = suite.golden_png(entry).is_file();
-    frame.save_png(&suite.golden_png(entry))?;
+    DisplayImage::from_frame(frame).save_png_in(
+        &suite.golden_png(entry),
+        PngCompression::Fast,
+        Folder::MustExist,
+    )?;
     if entry.exr {
-        frame.save_exr(&suite.golden_exr(entry))?;
+        frame.save_exr_in(&suite.golden_exr(entry), Folder::MustExist)?;
     }
     result.update = Some(if existed {
         Update::Updated

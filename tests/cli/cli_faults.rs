@@ -432,3 +432,143 @@ fn update_killed_at_random_points_leaves_every_golden_old_or_new() {
         "no kill landed after the first golden"
     );
 }
+
+/// What happens to the goldens' folder while `regress --update` writes into it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Midway {
+    /// Remounted read-only once the first golden is written.
+    ReadOnly,
+    /// Removed (suite.toml and the goldens written so far) once the first golden is written.
+    Removed,
+}
+
+#[test]
+fn the_goldens_folder_made_read_only_or_removed_during_a_run() {
+    const SCENES: usize = 30;
+    let s = Scratch::new("midway");
+    // The scenes stay on the working disk; suite.toml and the goldens beside it go on the
+    // faulty one.
+    let scenes = s.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let mut suite_toml = String::new();
+    for k in 0..SCENES {
+        let path = scenes.join(format!("s{k:02}.toml"));
+        std::fs::write(&path, small_scene(160, 120, k as f32 / SCENES as f32)).unwrap();
+        suite_toml += &format!("[[scenes]]\nfile = {:?}\n", path.display().to_string());
+    }
+    // The goldens a run left alone writes.
+    let clean = s.join("clean");
+    std::fs::create_dir_all(&clean).unwrap();
+    std::fs::write(clean.join("suite.toml"), &suite_toml).unwrap();
+    let o = Command::new(bin())
+        .arg("regress")
+        .arg(clean.join("suite.toml"))
+        .args(["--update", "--jobs", "1"])
+        .env("AMBIT_VALIDATION", "require")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let goldens = files(&clean);
+    assert_eq!(goldens.len(), SCENES + 1);
+
+    let before = earlier(&s, &[("suite.toml", suite_toml.as_bytes())]);
+    for midway in [Midway::ReadOnly, Midway::Removed] {
+        let disk = s.join("disk");
+        let after = s.join("after");
+        std::fs::create_dir_all(&disk).unwrap();
+        let _ = std::fs::remove_dir_all(&after);
+        std::fs::create_dir_all(&after).unwrap();
+        // The fault waits (at most 20 s) for the first golden. The folder is made read-only
+        // as a read-only bind mount of itself: remounting the whole disk is refused while the
+        // writer holds a file open, which it nearly always does; a fresh bind mount has no
+        // writers yet (the rare refusal is retried, at most 10 s).
+        let script = r#"
+            mount -t tmpfs -o size=8m tmpfs "$DISK" || exit 90
+            mkdir "$DISK/suite" && cp -a "$BEFORE/." "$DISK/suite/" || exit 91
+            "$AMBIT" regress "$DISK/suite/suite.toml" --update --jobs 1 &
+            pid=$!
+            i=0
+            until [ -e "$DISK/suite/s00.png" ] || [ $i -ge 4000 ]; do sleep 0.005; i=$((i+1)); done
+            [ -e "$DISK/suite/s00.png" ] || { wait $pid; exit 95; }
+            case "$MIDWAY" in
+                ro) mount --bind "$DISK/suite" "$DISK/suite" || exit 93
+                    i=0
+                    until mount -o remount,bind,ro "$DISK/suite" 2>/dev/null; do
+                        i=$((i+1)); [ $i -ge 5000 ] && exit 93; sleep 0.002
+                    done ;;
+                removed) rm -rf "$DISK/suite" || exit 93 ;;
+            esac
+            wait $pid
+            code=$?
+            if [ -d "$DISK/suite" ]; then cp -a "$DISK/suite/." "$AFTER/" || exit 94; fi
+            exit $code
+        "#;
+        let o = Command::new("unshare")
+            .args(["--mount", "--map-root-user", "sh", "-c", script])
+            .env("DISK", &disk)
+            .env("BEFORE", &before)
+            .env("AFTER", &after)
+            .env(
+                "MIDWAY",
+                match midway {
+                    Midway::ReadOnly => "ro",
+                    Midway::Removed => "removed",
+                },
+            )
+            .env("AMBIT", bin())
+            .env_remove("AMBIT_DEVICE")
+            .env("AMBIT_VALIDATION", "require")
+            .stdout(Stdio::null())
+            .output()
+            .expect("run unshare (util-linux)");
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(
+            !matches!(o.status.code(), Some(90..=95)),
+            "{midway:?}: the fault could not be set up (exit {:?}): {err}",
+            o.status.code()
+        );
+        // One line naming a golden and the cause, exit 2.
+        assert_eq!(o.status.code(), Some(2), "{midway:?}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("vulkan:"),
+            "{err}"
+        );
+        assert_eq!(err.trim_end().lines().count(), 1, "{midway:?}: {err}");
+        let cause = match midway {
+            Midway::ReadOnly => "the file system is read-only",
+            Midway::Removed => "the folder was removed while writing",
+        };
+        assert!(
+            err.starts_with("error: ")
+                && err.contains(&disk.join("suite").display().to_string())
+                && err.contains(".png")
+                && err.contains(cause),
+            "{midway:?}: {err}"
+        );
+        // Whatever is left is whole: suite.toml as it was, goldens equal to the clean run's,
+        // at least the first and not all of them, no temporaries.
+        let left = files(&after);
+        match midway {
+            Midway::ReadOnly => {
+                assert_eq!(left["suite.toml"], suite_toml.as_bytes());
+                let written = left.keys().filter(|n| n.ends_with(".png")).count();
+                assert!(
+                    (1..SCENES).contains(&written),
+                    "{written} of {SCENES} goldens written"
+                );
+            }
+            Midway::Removed => assert!(left.is_empty(), "{:?}", left.keys()),
+        }
+        for (name, bytes) in &left {
+            if midway == Midway::ReadOnly && name.starts_with(".ambit-") {
+                // The temporary whose rename the read-only folder refused: hidden, never a
+                // golden's name, and nothing can remove it from a read-only folder.
+                continue;
+            }
+            assert!(
+                goldens.get(name) == Some(bytes),
+                "{midway:?}: {name} is not whole"
+            );
+        }
+    }
+}

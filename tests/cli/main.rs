@@ -9,6 +9,13 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+// The command line's argument types, with their unit tests: compiled here rather than in a
+// test harness of the `ambit` binary (`[[bin]] test = false`), which would build the whole
+// command line a second time for five tests.
+#[path = "../../engine/bin/args.rs"]
+#[allow(dead_code)]
+mod args;
+
 mod cli_ambient;
 mod cli_bake;
 mod cli_bench;
