@@ -58,22 +58,26 @@ pub fn bake(gpu_options: &GpuOptions, args: &BakeArgs) -> Result<ExitCode> {
         .scene(&desc)
         .output("--out", &args.out)
         .check()?;
-    let AmbientDesc::Probes { kind, probes } = &mut desc.ambient else {
-        bail!(
+    let format = VolumeFormat::for_path(&args.out);
+    match &mut desc.ambient {
+        AmbientDesc::Probes { kind, probes } => {
+            if format == VolumeFormat::BevyKtx2 && *kind != AmbientKind::SixDirection {
+                bail!(
+                    "--out {}: a .ktx2 volume is Bevy's irradiance-volume layout, six_direction only \
+                     (the scene's model is {}); use another file name for ambit's own format",
+                    args.out.display(),
+                    kind.name()
+                );
+            }
+            probes.file = None;
+        }
+        // The model is known after the search; a .ktx2 is checked then.
+        AmbientDesc::AutoProbes { .. } => {}
+        _ => bail!(
             "{}: ambient: no [ambient.probes] table to bake (add one: min, max, counts, resolution, bounces)",
             args.scene.display()
-        );
-    };
-    let format = VolumeFormat::for_path(&args.out);
-    if format == VolumeFormat::BevyKtx2 && *kind != AmbientKind::SixDirection {
-        bail!(
-            "--out {}: a .ktx2 volume is Bevy's irradiance-volume layout, six_direction only \
-             (the scene's model is {}); use another file name for ambit's own format",
-            args.out.display(),
-            kind.name()
-        );
+        ),
     }
-    probes.file = None;
     let bar = progress();
     bar.set_message("loading");
     let scene = desc.resolve()?;
@@ -85,6 +89,14 @@ pub fn bake(gpu_options: &GpuOptions, args: &BakeArgs) -> Result<ExitCode> {
         .bake(&scene)?
         .context("the scene has no probe volume to bake")?;
     let bake_ms = start.elapsed().as_secs_f64() * 1e3;
+    if format == VolumeFormat::BevyKtx2 && out.baked.volume.kind() != AmbientKind::SixDirection {
+        bail!(
+            "--out {}: a .ktx2 volume is Bevy's irradiance-volume layout, six_direction only \
+             (auto chose {}); use another file name for ambit's own format",
+            args.out.display(),
+            out.baked.volume.kind().name()
+        );
+    }
     let bytes = volume_file::encode(&out.baked, format)?;
     ambit::atomic::write(&args.out, &bytes)?;
     bar.finish_and_clear();
@@ -112,7 +124,7 @@ pub fn bake(gpu_options: &GpuOptions, args: &BakeArgs) -> Result<ExitCode> {
             })
             .collect::<Result<Vec<_>>>()?;
         let g = volume.grid;
-        let value = serde_json::json!({
+        let mut value = serde_json::json!({
             "model": volume.kind().name(),
             "counts": g.counts,
             "min": g.min.to_array(),
@@ -122,8 +134,15 @@ pub fn bake(gpu_options: &GpuOptions, args: &BakeArgs) -> Result<ExitCode> {
             "bake_ms": bake_ms,
             "probes": probes,
         });
+        if let (Some(choice), serde_json::Value::Object(map)) = (&out.choice, &mut value) {
+            map.insert("chosen".into(), choice.chosen.into());
+            map.insert("auto".into(), serde_json::to_value(choice.as_ref())?);
+        }
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
+        if let Some(choice) = &out.choice {
+            crate::render::print_volume_choice(choice);
+        }
         println!(
             "baked {} {} probes ({}x{}x{}, resolution {}, {} bounce{}) in {:.0} ms \
              (captures {:.0} ms on the GPU, fits {:.0} ms on the CPU)",

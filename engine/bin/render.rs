@@ -142,6 +142,11 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
             );
         } else if args.reference {
             println!("CPU reference: f64 shading of every term, no variants");
+        } else if searches_probes(&scene) {
+            println!(
+                "ambient: model = \"auto\" with [ambient.probes]: the volume is chosen by the bake \
+                 (below, with the frame's plan)"
+            );
         } else {
             let mut plan = Renderer::plan(&scene, &frame_options);
             plan.features.outputs = OutputNeeds {
@@ -199,6 +204,23 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
             _ => "preparing the scene: uploads, pipelines",
         });
         renderer.prepare(&scene)?;
+        if args.explain && searches_probes(&scene) {
+            if let Some(out) = renderer.bake(&scene)? {
+                if let Some(choice) = &out.choice {
+                    print_volume_choice(choice);
+                }
+                let baked = ambit::scene::Scene {
+                    ambient: ambit::probes::bake::ambient_of(&out.baked.volume),
+                    ..scene.clone()
+                };
+                let mut plan = Renderer::plan(&baked, &frame_options);
+                plan.features.outputs = OutputNeeds {
+                    display: true,
+                    float: exr.is_some(),
+                };
+                print!("{}", plan.explain());
+            }
+        }
         bar.set_message("rendering on the GPU");
         renderer.render_with(&scene, &frame_options)?;
         p.end();
@@ -257,4 +279,35 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
         println!("wrote {}", e.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Whether `scene`'s ambient is a probe volume that `model = "auto"` chooses when baked.
+fn searches_probes(scene: &ambit::scene::Scene) -> bool {
+    matches!(&scene.ambient, ambit::scene::Ambient::Bake(b) if b.search.is_some())
+}
+
+/// `--explain` of `model = "auto"` with probes: the choice and every candidate.
+pub fn print_volume_choice(choice: &ambit::lighting::auto::VolumeChoice) {
+    println!("ambient: {}", choice.explain());
+    if choice.held_out_inside_geometry > 0 {
+        println!(
+            "  ({} held-out points inside geometry left out)",
+            choice.held_out_inside_geometry
+        );
+    }
+    for c in &choice.candidates {
+        println!(
+            "  - {:<22} relative RMSE {:.5}, max error {:.4}, cost {}, {} bytes{}",
+            c.name(),
+            c.rel_rmse,
+            c.max_error,
+            c.cost,
+            c.bytes,
+            if c.within_budget {
+                ""
+            } else {
+                " (over budget)"
+            }
+        );
+    }
 }

@@ -41,6 +41,7 @@
 //! - layer 11: `auto/setting`
 //! - layer 12: `auto/costs`
 //! - layer 13: `auto/choose`
+//! - layer 14: `auto/volume`
 //!
 //! Outside `lighting`, files here use only [`crate::color`], [`crate::timings`] and
 //! [`crate::stats`].

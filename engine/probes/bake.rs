@@ -12,10 +12,13 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use glam::Vec3;
+
 use super::capture::{
     back_face_fraction, composite_environment, face_scene, faces_coverage, faces_to_cubemap,
 };
 use crate::frame::Frame;
+use crate::lighting::auto::{AutoError, VolumeChoice};
 use crate::lighting::fit::{fit_model, FitError, FitOptions};
 use crate::lighting::image::cubemap::Cubemap;
 use crate::lighting::image::resample::box_filtered_cubemap;
@@ -51,6 +54,16 @@ pub enum BakeError<E: std::error::Error + 'static> {
         #[source]
         source: FitError,
     },
+    /// `model = "auto"` found no volume (nothing within budget, a fit failed, no held-out
+    /// point outside geometry).
+    #[error("{}: ambient.max_error: {source}", file.display())]
+    Search {
+        /// The scene file.
+        file: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: AutoError,
+    },
 }
 
 /// What a bake made.
@@ -66,6 +79,9 @@ pub struct BakeOutput {
     pub capture_ms: f64,
     /// Wall time spent fitting, milliseconds.
     pub fit_ms: f64,
+    /// What `model = "auto"` chose and why ([`crate::scene::ProbeBake::search`]); `None` for a
+    /// bake of a named model.
+    pub choice: Option<Arc<VolumeChoice>>,
 }
 
 impl BakeOutput {
@@ -96,21 +112,24 @@ pub fn reduce(capture: &Cubemap, kind: AmbientKind) -> Result<AmbientModel, FitE
 }
 
 /// Bakes `bake` for `scene`: each probe's six faces rendered by `capture` (a scene of
-/// `bake.resolution²` pixels, float frame back, alpha = coverage), reduced by [`reduce`].
+/// `bake.resolution²` pixels, float frame back, alpha = coverage), reduced by [`reduce`]. With
+/// a search (`model = "auto"`, [`ProbeBake::search`]) the candidates are baked and graded
+/// first and the chosen volume is returned ([`super::search`]).
 pub fn bake<E: std::error::Error + 'static>(
     scene: &Scene,
     bake: &ProbeBake,
     mut capture: impl FnMut(&Scene) -> Result<Frame, E>,
 ) -> Result<BakeOutput, BakeError<E>> {
-    let positions = bake.grid.positions();
-    let back_faces = parallel_map(&positions, |p| {
-        back_face_fraction(scene, *p, bake.resolution)
-    });
-    let (mut capture_ms, mut fit_ms) = (0.0, 0.0);
-    let mut ambient = Ambient::Model(AmbientModel::None);
-    // The environment at the capture's face size: as given when it is (the scene resolves
-    // it so), else box-filtered from the cube given (a bake at another resolution).
-    let environment = bake.environment.as_ref().map(|env| {
+    match &bake.search {
+        Some(search) => super::search::search(scene, bake, search, &mut capture),
+        None => bake_model(scene, bake, &mut capture),
+    }
+}
+
+/// The environment of `bake` at its capture's face size: as given when it is (the scene
+/// resolves it so), else box-filtered from the cube given (a bake at another resolution).
+pub fn capture_environment(bake: &ProbeBake) -> Option<Arc<Cubemap>> {
+    bake.environment.as_ref().map(|env| {
         if env.size == bake.resolution {
             env.clone()
         } else {
@@ -119,27 +138,64 @@ pub fn bake<E: std::error::Error + 'static>(
                 env.sample_f64(d)
             }))
         }
+    })
+}
+
+/// The cube capture of `scene` at `position`: six faces of `resolution²` rendered by
+/// `capture` with ambient `ambient`, `environment` composited where nothing is hit.
+pub fn capture_probe<E>(
+    scene: &Scene,
+    position: Vec3,
+    resolution: u32,
+    ambient: &Ambient,
+    environment: Option<&Cubemap>,
+    capture: &mut dyn FnMut(&Scene) -> Result<Frame, E>,
+) -> Result<Cubemap, E> {
+    let mut frames = Vec::with_capacity(6);
+    for face in 0..6 {
+        let s = face_scene(scene, position, face, resolution, ambient.clone());
+        frames.push(capture(&s)?);
+    }
+    let frames: [Frame; 6] = frames.try_into().expect("six faces");
+    let mut cube = faces_to_cubemap(&frames);
+    if let Some(env) = environment {
+        composite_environment(&mut cube, &faces_coverage(&frames), scene.background, env);
+    }
+    Ok(cube)
+}
+
+/// [`bake()`] of a named model (`bake.search` is not read).
+pub fn bake_model<E: std::error::Error + 'static>(
+    scene: &Scene,
+    bake: &ProbeBake,
+    capture: &mut dyn FnMut(&Scene) -> Result<Frame, E>,
+) -> Result<BakeOutput, BakeError<E>> {
+    let positions = bake.grid.positions();
+    let back_faces = parallel_map(&positions, |p| {
+        back_face_fraction(scene, *p, bake.resolution)
     });
+    let (mut capture_ms, mut fit_ms) = (0.0, 0.0);
+    let mut ambient = Ambient::Model(AmbientModel::None);
+    let environment = capture_environment(bake);
     let mut volume = None;
     let mut captures = Vec::new();
     for bounce in 1..=bake.bounces {
         let start = Instant::now();
         captures = Vec::with_capacity(positions.len());
         for (probe, p) in positions.iter().enumerate() {
-            let mut frames = Vec::with_capacity(6);
-            for face in 0..6 {
-                let s = face_scene(scene, *p, face, bake.resolution, ambient.clone());
-                frames.push(capture(&s).map_err(|source| BakeError::Capture {
-                    probe,
-                    bounce,
-                    source,
-                })?);
-            }
-            let frames: [Frame; 6] = frames.try_into().expect("six faces");
-            let mut cube = faces_to_cubemap(&frames);
-            if let Some(env) = &environment {
-                composite_environment(&mut cube, &faces_coverage(&frames), scene.background, env);
-            }
+            let cube = capture_probe(
+                scene,
+                *p,
+                bake.resolution,
+                &ambient,
+                environment.as_deref(),
+                capture,
+            )
+            .map_err(|source| BakeError::Capture {
+                probe,
+                bounce,
+                source,
+            })?;
             captures.push(Arc::new(cube));
         }
         capture_ms += start.elapsed().as_secs_f64() * 1e3;
@@ -167,5 +223,6 @@ pub fn bake<E: std::error::Error + 'static>(
         captures,
         capture_ms,
         fit_ms,
+        choice: None,
     })
 }

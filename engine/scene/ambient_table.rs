@@ -13,6 +13,7 @@
 //! | any other model with `environment` | the model is fitted to the environment on resolving (`lighting::fit`); no other field |
 //! | a model with `[ambient.probes]` | `l_A(x)` baked from the scene into a probe volume (`probes.rs`); no other field |
 //! | `auto` | `environment` (required), `max_error` (default 0.05), `costs` (optional `study.json`): the cheapest setting within the budget (`lighting::auto`) |
+//! | `auto` with `[ambient.probes]` | `max_error` (required), `environment` (optional, what the probes see where nothing is hit): the cheapest probe volume within the budget at held-out points, `counts` the densest grid allowed, no `file` (`lighting::auto::choose_volume`) |
 //!
 //! Paths are relative to the scene file. Model names are [`AmbientKind`]'s (`FromStr` /
 //! `name`), plus `auto`.
@@ -283,6 +284,9 @@ impl AmbientTable {
     /// A model with `[ambient.probes]`: the volume checked; the bake runs later.
     fn probes(&self, ctx: &Ctx) -> Result<AmbientDesc, SceneError> {
         let table = self.probes.as_ref().expect("called with probes");
+        if self.model == AUTO {
+            return self.auto_probes(ctx);
+        }
         let Some(kind) = self.model.parse::<AmbientKind>().ok() else {
             return Err(ctx.err(
                 Key::Model.field(),
@@ -307,6 +311,46 @@ impl AmbientTable {
                 environment: self.environment.clone(),
                 ..table.desc(ctx, kind)?
             },
+        })
+    }
+
+    /// `model = "auto"` with `[ambient.probes]`: the table and the budget checked; the search
+    /// runs when the volume is baked.
+    fn auto_probes(&self, ctx: &Ctx) -> Result<AmbientDesc, SceneError> {
+        let table = self.probes.as_ref().expect("called with probes");
+        self.only(
+            ctx,
+            &[Key::Probes, Key::Environment, Key::MaxError],
+            &format!("the \"{AUTO}\" ambient model with [ambient.probes]"),
+        )?;
+        let Some(max_error) = self.max_error else {
+            return Err(ctx.err(
+                Key::MaxError.field(),
+                "required by model = \"auto\" with [ambient.probes]: the largest relative RMSE of \
+                 l_A at the held-out points that the chosen volume may have (e.g. max_error = 0.1)",
+            ));
+        };
+        if !(max_error.is_finite() && max_error > 0.0) {
+            return Err(ctx.err(
+                Key::MaxError.field(),
+                format!("must be a positive number (got {max_error})"),
+            ));
+        }
+        // Checked as the costliest candidate (SH9 at the table's counts) would be.
+        let probes = table.desc(ctx, AmbientKind::Sh9)?;
+        if probes.file.is_some() {
+            return Err(ctx.err(
+                probes::field("file"),
+                "model = \"auto\" chooses a volume by baking candidates, it cannot read one; \
+                 bake once (`ambit bake`) and name the chosen model instead",
+            ));
+        }
+        Ok(AmbientDesc::AutoProbes {
+            probes: ProbesDesc {
+                environment: self.environment.clone(),
+                ..probes
+            },
+            max_error,
         })
     }
 
@@ -430,6 +474,12 @@ impl From<&AmbientDesc> for AmbientTable {
                 probes: Some(ProbesTable::from(probes)),
                 environment: probes.environment.clone(),
                 ..model(kind.name())
+            },
+            AmbientDesc::AutoProbes { probes, max_error } => AmbientTable {
+                probes: Some(ProbesTable::from(probes)),
+                environment: probes.environment.clone(),
+                max_error: Some(*max_error),
+                ..model(AUTO)
             },
             AmbientDesc::Auto {
                 environment,

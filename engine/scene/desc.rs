@@ -157,6 +157,15 @@ pub enum AmbientDesc {
         /// The `[ambient.probes]` table.
         probes: ProbesDesc,
     },
+    /// `model = "auto"` with `[ambient.probes]`: the cheapest probe volume (grid model ×
+    /// counts up to the table's) whose error at held-out points is within the budget
+    /// ([`crate::lighting::auto::choose_volume`]), searched when the volume is baked.
+    AutoProbes {
+        /// The `[ambient.probes]` table (`counts`: the densest grid allowed; no `file`).
+        probes: ProbesDesc,
+        /// Largest relative RMSE of `l_A` at the held-out points (> 0; required).
+        max_error: f64,
+    },
     /// `model = "auto"`: the cheapest setting within an error budget
     /// ([`crate::lighting::auto::choose`]).
     Auto {

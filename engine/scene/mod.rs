@@ -174,6 +174,20 @@ pub struct ProbeBake {
     /// bilinear samples per texel; a cube of another size is box-filtered to it by the bake);
     /// `None`: the background colour.
     pub environment: Option<Arc<crate::lighting::image::cubemap::Cubemap>>,
+    /// `model = "auto"`: the bake searches the cheapest volume within a budget
+    /// ([`crate::lighting::auto::choose_volume`], run by [`crate::probes::bake()`]). Until it
+    /// is baked, `kind` and `grid` are then the most any candidate needs (SH9 at the densest
+    /// counts allowed); the baked volume has the chosen model and counts.
+    pub search: Option<ProbeSearch>,
+}
+
+/// `model = "auto"` with `[ambient.probes]` ([`ProbeBake::search`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProbeSearch {
+    /// The largest relative RMSE of `l_A` at the held-out points (> 0).
+    pub max_error: f64,
+    /// The scene file, named in the search's errors (`FILE: ambient.max_error: ...`).
+    pub file: std::path::PathBuf,
 }
 
 /// One drawable: a mesh, its model-to-world transform and its material.

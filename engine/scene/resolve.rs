@@ -13,11 +13,11 @@ use super::check::{light_count, missing_camera, Ctx};
 use super::gltf_import::{self, GltfScene};
 use super::placement::place_gltf;
 use super::{
-    read_scene, Ambient, AmbientDesc, Mesh, MeshSource, Object, ProbeBake, Scene, SceneDesc,
-    SceneError, Shape,
+    read_scene, Ambient, AmbientDesc, Mesh, MeshSource, Object, ProbeBake, ProbeSearch, ProbesDesc,
+    Scene, SceneDesc, SceneError, Shape,
 };
 use crate::lighting::Environment;
-use crate::lighting::{auto, fit, volume_file, AmbientModel};
+use crate::lighting::{auto, fit, volume_file, AmbientKind, AmbientModel};
 
 /// Reads the scene file at `path` and resolves it: [`read_scene`], then
 /// [`SceneDesc::resolve`].
@@ -149,28 +149,22 @@ impl SceneDesc {
                     })?;
                 model(fitted)
             }
+            AmbientDesc::AutoProbes { probes, max_error } => Ok((
+                Ambient::Bake(Arc::new(ProbeBake {
+                    kind: AmbientKind::Sh9,
+                    search: Some(ProbeSearch {
+                        max_error: *max_error,
+                        file: self.file.clone(),
+                    }),
+                    ..self.probe_bake(ctx, AmbientKind::Sh9, probes)?
+                })),
+                None,
+            )),
             AmbientDesc::Probes { kind, probes } => match &probes.file {
-                None => {
-                    let environment = match &probes.environment {
-                        Some(file) => {
-                            let path = self.base_dir.join(file);
-                            let image = crate::lighting::io::load(&path)
-                                .map_err(|e| ctx.err(Key::Environment.field(), e.to_string()))?;
-                            Some(Arc::new(image.to_cubemap(probes.resolution)))
-                        }
-                        None => None,
-                    };
-                    Ok((
-                        Ambient::Bake(Arc::new(ProbeBake {
-                            kind: *kind,
-                            grid: probes.grid,
-                            resolution: probes.resolution,
-                            bounces: probes.bounces,
-                            environment,
-                        })),
-                        None,
-                    ))
-                }
+                None => Ok((
+                    Ambient::Bake(Arc::new(self.probe_bake(ctx, *kind, probes)?)),
+                    None,
+                )),
                 Some(file) => {
                     let path = self.base_dir.join(file);
                     let field = "ambient.probes.file";
@@ -234,6 +228,33 @@ impl SceneDesc {
                 Ok((ambient, Some(Arc::new(choice))))
             }
         }
+    }
+
+    /// The bake of `probes` for model `kind`, its environment (if any) loaded at the capture's
+    /// face size.
+    fn probe_bake(
+        &self,
+        ctx: &Ctx,
+        kind: AmbientKind,
+        probes: &ProbesDesc,
+    ) -> Result<ProbeBake, SceneError> {
+        let environment = match &probes.environment {
+            Some(file) => {
+                let path = self.base_dir.join(file);
+                let image = crate::lighting::io::load(&path)
+                    .map_err(|e| ctx.err(Key::Environment.field(), e.to_string()))?;
+                Some(Arc::new(image.to_cubemap(probes.resolution)))
+            }
+            None => None,
+        };
+        Ok(ProbeBake {
+            kind,
+            grid: probes.grid,
+            resolution: probes.resolution,
+            bounces: probes.bounces,
+            environment,
+            search: None,
+        })
     }
 
     /// Loads the environment image `file` (relative to [`SceneDesc::base_dir`]), with its path.

@@ -120,6 +120,8 @@ pub struct ProbeRow {
     pub resolution: u32,
     /// Relative RMSE of the ambient term against the truth over the covered pixels.
     pub rel_rmse: f64,
+    /// The same net of the truth's Monte Carlo noise ([`Grade::rel_rmse_net`]).
+    pub rel_rmse_net: f64,
     /// Largest absolute error of the ambient term (linear radiance).
     pub max_error: f64,
     /// Relative mean absolute error (`Σ|error| / Σ|truth|` over the pixels' channels): less
@@ -160,6 +162,9 @@ pub struct ProbeStudyResult {
     pub samples: u32,
     /// The truth's relative standard error of the ambient term's mean.
     pub truth_relative_std_error: f64,
+    /// The relative RMSE the truth's per-pixel noise alone gives a perfect row
+    /// ([`Sums::noise_floor`]).
+    pub truth_noise_floor: f64,
     /// Wall time of the truth, ms.
     pub truth_ms: f64,
     /// Measured rounds.
@@ -176,51 +181,116 @@ struct Pending {
     model: String,
     counts: Option<[u32; 3]>,
     resolution: u32,
-    rel_rmse: f64,
-    max_error: f64,
-    rel_mae: f64,
+    grade: Grade,
     bake_ms: f64,
     fit_ms: f64,
     bytes: u64,
     ambient: Ambient,
 }
 
-/// The ambient term's error against the truth over the covered pixels: `(relative RMSE,
-/// max absolute error, relative mean absolute error)`.
+/// Sums of a row's error over the covered pixels' channels, [`Sums::grade`] turns them into
+/// the row's figures.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sums {
+    /// `Σ (got − truth)²`.
+    pub err: f64,
+    /// `Σ truth²`.
+    pub norm: f64,
+    /// `Σ σ²`, the truth's estimated variance (its per-pixel standard errors squared).
+    pub noise: f64,
+    /// `max |got − truth|`.
+    pub max: f64,
+    /// `Σ |got − truth|`.
+    pub abs: f64,
+    /// `Σ |truth|`.
+    pub total: f64,
+}
+
+/// A row's error against the truth (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grade {
+    /// `sqrt(Σ(got − truth)² / Σ truth²)`: against the truth as traced, noise included.
+    pub rel_rmse: f64,
+    /// The same net of the truth's Monte Carlo noise: `sqrt(max(0, Σ(got − truth)² − Σσ²) /
+    /// (Σ truth² − Σσ²))`. The truth of a pixel is an estimate `t + ε` with `E[ε²] = σ²`, so
+    /// `E[(got − t − ε)²] = (got − t)² + σ²` and `E[(t + ε)²] = t² + σ²`: subtracting `Σσ²`
+    /// from both sums removes the noise's share. σ comes from the per-pixel sample variance,
+    /// an over-estimate for stratified samples, so this errs low.
+    pub rel_rmse_net: f64,
+    /// Largest absolute error.
+    pub max_error: f64,
+    /// `Σ|got − truth| / Σ|truth|`.
+    pub rel_mae: f64,
+}
+
+impl Sums {
+    /// Adds one pixel: the row's term `got`, the truth's `want` and its standard error `std`.
+    pub fn add(&mut self, got: glam::DVec3, want: glam::DVec3, std: glam::DVec3) {
+        let d = got - want;
+        self.err += d.length_squared();
+        self.norm += want.length_squared();
+        self.noise += std.length_squared();
+        self.max = self.max.max(d.abs().max_element());
+        self.abs += d.abs().element_sum();
+        self.total += want.abs().element_sum();
+    }
+
+    /// The sums of two sets of pixels.
+    pub fn merge(self, o: Sums) -> Sums {
+        Sums {
+            err: self.err + o.err,
+            norm: self.norm + o.norm,
+            noise: self.noise + o.noise,
+            max: self.max.max(o.max),
+            abs: self.abs + o.abs,
+            total: self.total + o.total,
+        }
+    }
+
+    /// The figures ([`Grade`]).
+    pub fn grade(&self) -> Grade {
+        let tiny = f64::MIN_POSITIVE;
+        Grade {
+            rel_rmse: (self.err / self.norm.max(tiny)).sqrt(),
+            rel_rmse_net: ((self.err - self.noise).max(0.0) / (self.norm - self.noise).max(tiny))
+                .sqrt(),
+            max_error: self.max,
+            rel_mae: self.abs / self.total.max(tiny),
+        }
+    }
+
+    /// The relative RMSE that the truth's noise alone gives a perfect row:
+    /// `sqrt(Σσ² / (Σ truth² − Σσ²))`.
+    pub fn noise_floor(&self) -> f64 {
+        (self.noise / (self.norm - self.noise).max(f64::MIN_POSITIVE)).sqrt()
+    }
+}
+
+/// The ambient term's error against the truth over the covered pixels ([`Sums`]; `truth_std`
+/// the truth's per-pixel standard errors of the term).
 pub fn grade(
     points: &[Option<SurfacePoint>],
     scene: &Scene,
     truth_term: &[Vec3],
+    truth_std: &[Vec3],
     l_a: impl Fn(&SurfacePoint) -> Vec3 + Sync,
-) -> (f64, f64, f64) {
-    let rows: Vec<(f64, f64, f64, f64, f64)> =
-        parallel_map(&(0..points.len()).collect::<Vec<_>>(), |&p| {
-            let Some(s) = &points[p] else {
-                return (0.0, 0.0, 0.0, 0.0, 0.0);
-            };
+) -> Sums {
+    let rows: Vec<Sums> = parallel_map(&(0..points.len()).collect::<Vec<_>>(), |&p| {
+        let mut sums = Sums::default();
+        if let Some(s) = &points[p] {
             let m_a = scene.objects[s.object as usize]
                 .material
                 .ambient_color()
                 .as_dvec3();
-            let got = l_a(s).as_dvec3() * m_a;
-            let want = truth_term[p].as_dvec3();
-            let d = got - want;
-            (
-                d.length_squared(),
-                want.length_squared(),
-                d.abs().max_element(),
-                d.abs().element_sum(),
-                want.abs().element_sum(),
-            )
-        });
-    let (err, norm, max, abs, total) = rows.iter().fold((0.0, 0.0, 0.0f64, 0.0, 0.0), |a, r| {
-        (a.0 + r.0, a.1 + r.1, a.2.max(r.2), a.3 + r.3, a.4 + r.4)
+            sums.add(
+                l_a(s).as_dvec3() * m_a,
+                truth_term[p].as_dvec3(),
+                truth_std[p].as_dvec3(),
+            );
+        }
+        sums
     });
-    (
-        (err / norm.max(f64::MIN_POSITIVE)).sqrt(),
-        max,
-        abs / total.max(f64::MIN_POSITIVE),
-    )
+    rows.into_iter().fold(Sums::default(), Sums::merge)
 }
 
 /// Bytes of a volume's parameters on the GPU: a `vec4` per slot per probe; a one-probe
@@ -321,6 +391,7 @@ pub fn run(
                         resolution,
                         bounces: 1,
                         environment: own.environment.clone(),
+                        search: None,
                     },
                 )?;
                 Some((out.captures, out.capture_ms))
@@ -346,23 +417,26 @@ pub fn run(
                                 resolution,
                                 bounces: own.bounces,
                                 environment: own.environment.clone(),
+                                search: None,
                             },
                         )?;
                         (out.baked.volume, out.capture_ms, out.fit_ms)
                     }
                 };
-                let (rel_rmse, max_error, rel_mae) =
-                    grade(&points, &frame_scene, &truth.term, |s| {
-                        volume.eval(s.position.as_vec3(), s.normal.as_vec3())
-                    });
+                let g = grade(
+                    &points,
+                    &frame_scene,
+                    &truth.term,
+                    &truth.term_std_error,
+                    |s| volume.eval(s.position.as_vec3(), s.normal.as_vec3()),
+                )
+                .grade();
                 pending.push(Pending {
                     kind: "probes",
                     model: kind.name().to_string(),
                     counts: Some(counts),
                     resolution,
-                    rel_rmse,
-                    max_error,
-                    rel_mae,
+                    grade: g,
                     bake_ms: capture_ms + fit_ms,
                     fit_ms,
                     bytes: volume_bytes(&volume),
@@ -385,6 +459,7 @@ pub fn run(
         resolution: own.resolution,
         bounces: own.bounces,
         environment: own.environment.clone(),
+        search: None,
     };
     let out = bake(renderer, &at_camera)?;
     let env = Environment::from_cubemap(&out.captures[0]);
@@ -398,17 +473,20 @@ pub fn run(
             .fit(&env, &pyramid, &radiance_sh)
             .map_err(|e| RenderError::Unsupported(format!("{setting}: {e}")))?;
         let fit_ms = shared_ms + ms_since(t);
-        let (rel_rmse, max_error, rel_mae) = grade(&points, &frame_scene, &truth.term, |s| {
-            model.eval(s.normal.as_vec3())
-        });
+        let g = grade(
+            &points,
+            &frame_scene,
+            &truth.term,
+            &truth.term_std_error,
+            |s| model.eval(s.normal.as_vec3()),
+        )
+        .grade();
         pending.push(Pending {
             kind: "global",
             model: setting.name(),
             counts: None,
             resolution: own.resolution,
-            rel_rmse,
-            max_error,
-            rel_mae,
+            grade: g,
             bake_ms: out.capture_ms + fit_ms,
             fit_ms,
             bytes: setting.bytes(),
@@ -483,9 +561,10 @@ pub fn run(
                 model: p.model,
                 counts: p.counts,
                 resolution: p.resolution,
-                rel_rmse: p.rel_rmse,
-                max_error: p.max_error,
-                rel_mae: p.rel_mae,
+                rel_rmse: p.grade.rel_rmse,
+                rel_rmse_net: p.grade.rel_rmse_net,
+                max_error: p.grade.max_error,
+                rel_mae: p.grade.rel_mae,
                 frame_ms: Summary::of(&times),
                 ratio_to_floor: ratio(&times, &floor_times),
                 ratio_to_constant: ratio(&times, &constant_times),
@@ -507,6 +586,14 @@ pub fn run(
         bounces: own.bounces,
         samples: config.samples,
         truth_relative_std_error: truth.term_relative_std_error(),
+        truth_noise_floor: grade(
+            &points,
+            &frame_scene,
+            &truth.term,
+            &truth.term_std_error,
+            |_| Vec3::ZERO,
+        )
+        .noise_floor(),
         truth_ms,
         rounds: config.rounds,
         floor: Summary::of(&floor_times),
@@ -527,6 +614,7 @@ pub fn json(study: &ProbeStudyResult) -> serde_json::Value {
                 "counts": r.counts,
                 "resolution": r.resolution,
                 "rel_rmse": r.rel_rmse,
+                "rel_rmse_net": r.rel_rmse_net,
                 "max_error": r.max_error,
                 "rel_mae": r.rel_mae,
                 "frame_ms_median": r.frame_ms.median,
@@ -553,6 +641,7 @@ pub fn json(study: &ProbeStudyResult) -> serde_json::Value {
         "truth": {
             "samples": study.samples,
             "relative_std_error": study.truth_relative_std_error,
+            "noise_floor": study.truth_noise_floor,
             "ms": study.truth_ms,
         },
         "rounds": study.rounds,
@@ -572,10 +661,11 @@ pub fn markdown(study: &ProbeStudyResult) -> String {
     rows.sort_by(|a, b| a.rel_rmse.total_cmp(&b.rel_rmse));
     let mut s = format!(
         "# Probe study ({}, {})\n\nFrame {}x{}, {} bounce(s); truth {} samples per pixel \
-         (standard error of the ambient mean {:.3} %, {:.0} ms); forward pass on {} ({}), \
+         (standard error of the ambient mean {:.3} %, {:.0} ms; its per-pixel noise alone gives \
+         a perfect row a relative RMSE of {:.4}); forward pass on {} ({}), \
          {} interleaved rounds; floor {:.3} ms.\n\n\
-         | model | counts | capture | rel. RMSE vs truth | rel. mean abs. error | max error | forward ms (95% CI) | × floor | × constant | bake ms | bytes |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         | model | counts | capture | rel. RMSE vs truth | net of truth noise | rel. mean abs. error | max error | forward ms (95% CI) | × floor | × constant | bake ms | bytes |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         study.date,
         if study.quick { "quick" } else { "full" },
         study.width,
@@ -584,6 +674,7 @@ pub fn markdown(study: &ProbeStudyResult) -> String {
         study.samples,
         100.0 * study.truth_relative_std_error,
         study.truth_ms,
+        study.truth_noise_floor,
         study.device,
         study.driver,
         study.rounds,
@@ -591,11 +682,12 @@ pub fn markdown(study: &ProbeStudyResult) -> String {
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {}² | {:.4} | {:.4} | {:.4} | {:.3} ({:.3}–{:.3}) | {:.2} | {:.2} | {:.0} | {} |\n",
+            "| {} | {} | {}² | {:.4} | {:.4} | {:.4} | {:.4} | {:.3} ({:.3}–{:.3}) | {:.2} | {:.2} | {:.0} | {} |\n",
             r.model,
             counts_name(r.counts),
             r.resolution,
             r.rel_rmse,
+            r.rel_rmse_net,
             r.rel_mae,
             r.max_error,
             r.frame_ms.median,
@@ -755,4 +847,48 @@ pub fn draw(study: &ProbeStudyResult, path: &std::path::Path) -> Result<(), Stri
         .encode_png(PngCompression::Default)
         .map_err(|e| format!("{}: {e}", path.display()))?;
     std::fs::write(path, png).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+
+    /// A truth of known noise: `t + ε`, ε uniform in `[−a, a]` per channel (σ = a/√3, which
+    /// is the standard error the truth reports). A perfect row grades at the noise floor
+    /// raw and near 0 net of it; a row 10 % high grades near 0.1 net.
+    #[test]
+    fn the_grade_net_of_the_truth_s_noise_recovers_the_noiseless_error() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut perfect, mut high) = (Sums::default(), Sums::default());
+        let n = 40_000;
+        for i in 0..n {
+            let t = DVec3::splat(0.2 + 0.8 * (i as f64 / n as f64));
+            let a = 0.5 * t;
+            let noisy = t + DVec3::new(uniform(), uniform(), uniform()) * a;
+            let std = a / 3f64.sqrt();
+            perfect.add(t, noisy, std);
+            high.add(1.1 * t, noisy, std);
+        }
+        let (p, h) = (perfect.grade(), high.grade());
+        // σ² = t²/12, so the floor is sqrt(Σσ² / Σt²) = sqrt(1/12), and the perfect row's raw
+        // error sqrt(Σε² / Σ(t + ε)²) = sqrt(1/13).
+        let floor = (1.0f64 / 12.0).sqrt();
+        assert!(
+            (perfect.noise_floor() - floor).abs() < 0.01,
+            "{}",
+            perfect.noise_floor()
+        );
+        assert!((p.rel_rmse - (1.0f64 / 13.0).sqrt()).abs() < 0.01, "{p:?}");
+        assert!(p.rel_rmse_net < 0.03, "{p:?}");
+        assert!((h.rel_rmse_net - 0.1).abs() < 0.01, "{h:?}");
+        assert!(h.rel_rmse > 0.25, "{h:?}");
+    }
 }

@@ -20,6 +20,7 @@ mod gltf_import;
 mod gpu_layout;
 mod lighting_closed_form;
 mod lighting_external;
+mod probe_auto;
 mod probe_volumes;
 mod properties;
 mod reference_closed_form;

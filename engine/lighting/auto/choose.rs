@@ -127,6 +127,9 @@ pub enum AutoError {
         /// Its relative RMSE.
         error: f64,
     },
+    /// A probe search has no held-out point outside geometry to grade its candidates at.
+    #[error("every held-out point of the probe search is inside geometry ({0} left out): move the volume's box")]
+    NoHeldOut(usize),
     /// A candidate's fit failed.
     #[error(transparent)]
     Fit(#[from] FitError),

@@ -10,13 +10,22 @@
 //! as every cubemap face size has the same shader) are ranked by bytes, then error.
 //!
 //! Files, lowest first: `setting` (the settings, their names, bytes, static costs and fits),
-//! `costs` (where costs come from: [`CostTable`]), `choose` (the choice itself: [`choose`]).
+//! `costs` (where costs come from: [`CostTable`]), `choose` (the choice itself: [`choose`]),
+//! `volume` (`auto` with `[ambient.probes]`: the cheapest probe volume within the budget at
+//! held-out points, [`choose_volume`]; the captures are the bake's, `crate::probes::search`).
 #![forbid(unsafe_code)]
 
 mod choose;
 mod costs;
 mod setting;
+mod volume;
 
 pub use choose::{choose, AutoChoice, AutoError, Candidate};
 pub use costs::{CostTable, CostsError, Measured};
-pub use setting::{Setting, UnknownSetting, CUBE_TEXEL_BYTES, MODEL_STATIC_COST};
+pub use setting::{
+    Setting, UnknownSetting, CUBE_TEXEL_BYTES, MODEL_STATIC_COST, VOLUME_STATIC_COST,
+};
+pub use volume::{
+    choose_volume, counts_ladder, held_out_error, held_out_points, volume_bytes,
+    volume_static_cost, HeldOut, VolumeCandidate, VolumeChoice, MAX_HELD_PER_AXIS, VOLUME_MODELS,
+};

@@ -13,7 +13,7 @@ use crate::lighting::{AmbientKind, AmbientModel};
 mod baked {
     include!(concat!(env!("OUT_DIR"), "/ambient_costs.rs"));
 }
-pub use baked::MODEL_STATIC_COST;
+pub use baked::{MODEL_STATIC_COST, VOLUME_STATIC_COST};
 
 /// One way to approximate `l_A`: a model and the options it is fitted with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
