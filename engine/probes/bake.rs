@@ -111,21 +111,6 @@ pub fn reduce(capture: &Cubemap, kind: AmbientKind) -> Result<AmbientModel, FitE
     )
 }
 
-/// Bakes `bake` for `scene`: each probe's six faces rendered by `capture` (a scene of
-/// `bake.resolution²` pixels, float frame back, alpha = coverage), reduced by [`reduce`]. With
-/// a search (`model = "auto"`, [`ProbeBake::search`]) the candidates are baked and graded
-/// first and the chosen volume is returned ([`super::search`]).
-pub fn bake<E: std::error::Error + 'static>(
-    scene: &Scene,
-    bake: &ProbeBake,
-    mut capture: impl FnMut(&Scene) -> Result<Frame, E>,
-) -> Result<BakeOutput, BakeError<E>> {
-    match &bake.search {
-        Some(search) => super::search::search(scene, bake, search, &mut capture),
-        None => bake_model(scene, bake, &mut capture),
-    }
-}
-
 /// The environment of `bake` at its capture's face size: as given when it is (the scene
 /// resolves it so), else box-filtered from the cube given (a bake at another resolution).
 pub fn capture_environment(bake: &ProbeBake) -> Option<Arc<Cubemap>> {
@@ -164,7 +149,9 @@ pub fn capture_probe<E>(
     Ok(cube)
 }
 
-/// [`bake()`] of a named model (`bake.search` is not read).
+/// The bake of a named model (`bake.search` is not read): each probe's six faces rendered by
+/// `capture` (a scene of `bake.resolution²` pixels, float frame back, alpha = coverage),
+/// reduced by [`reduce`], bounce after bounce.
 pub fn bake_model<E: std::error::Error + 'static>(
     scene: &Scene,
     bake: &ProbeBake,

@@ -5,8 +5,8 @@
 //! - [`capture`]: the six face cameras of a probe, the face frames → cube capture, and the
 //!   CPU back-face count.
 //! - [`mod@bake`]: the bounce loop and the reduction of each capture to the volume's model.
-//! - [`search`]: `model = "auto"`: the candidates baked and graded at held-out points, the
-//!   cheapest within budget kept.
+//! - [`search`]: [`bake()`], the entry point: a named model's bake, or for `model = "auto"`
+//!   the candidates baked and graded at held-out points, the cheapest within budget kept.
 //!
 //! The volume itself and its interpolation live in [`crate::lighting::volume`], its files in
 //! [`crate::lighting::volume_file`].
@@ -17,4 +17,5 @@ pub mod bake;
 pub mod capture;
 pub mod search;
 
-pub use bake::{bake, BakeError, BakeOutput};
+pub use bake::{BakeError, BakeOutput};
+pub use search::bake;

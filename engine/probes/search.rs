@@ -35,6 +35,21 @@ use crate::lighting::volume_file::BakedVolume;
 use crate::lighting::{AmbientKind, AmbientModel, Environment, ProbeGrid, ProbeVolume};
 use crate::scene::{Ambient, ProbeBake, ProbeSearch, Scene};
 
+/// Bakes `bake` for `scene`: each probe's six faces rendered by `capture` (a scene of
+/// `bake.resolution²` pixels, float frame back, alpha = coverage), reduced by [`reduce`]. With
+/// a search (`model = "auto"`, [`ProbeBake::search`]) the candidates are baked and graded
+/// first and the chosen volume is returned ([`search`]).
+pub fn bake<E: std::error::Error + 'static>(
+    scene: &Scene,
+    bake: &ProbeBake,
+    mut capture: impl FnMut(&Scene) -> Result<Frame, E>,
+) -> Result<BakeOutput, BakeError<E>> {
+    match &bake.search {
+        Some(s) => search(scene, bake, s, &mut capture),
+        None => bake_model(scene, bake, &mut capture),
+    }
+}
+
 /// Runs the search of `bake` (module docs); `bake.kind` is not read, `bake.grid` is the
 /// densest grid allowed.
 pub fn search<E: std::error::Error + 'static>(
