@@ -204,3 +204,115 @@ fn bad_bakes_fail_in_one_line_and_write_nothing() {
     assert_ne!(o.status.code(), Some(0));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `model = "auto"` with probes: `bake --json` keeps every key and adds `chosen` and `auto`
+/// (the winner is the cheapest candidate within budget, then the fewest bytes), `render
+/// --explain` prints the choice, and an impossible budget fails in one line naming the field
+/// and the best candidate.
+#[test]
+fn auto_bakes_name_what_they_chose_and_why() {
+    let dir = temp_dir("auto");
+    let auto = |budget: f64| {
+        room("auto", "").replace(
+            "model = \"auto\"\n",
+            &format!("model = \"auto\"\nmax_error = {budget}\n"),
+        )
+    };
+    let scene = dir.join("auto.toml");
+    std::fs::write(&scene, auto(0.5)).unwrap();
+    let out = dir.join("auto.probes");
+    let o = ambit()
+        .arg("bake")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&ok(o)).unwrap();
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    let mut want = [
+        "model",
+        "counts",
+        "min",
+        "max",
+        "resolution",
+        "bounces",
+        "bake_ms",
+        "probes",
+        "chosen",
+        "auto",
+    ];
+    want.sort_unstable();
+    assert_eq!(keys, want);
+    assert_eq!(v["chosen"], v["model"]);
+    assert_eq!(v["auto"]["counts"], v["counts"]);
+    // Counts ladder 1, 2x2x1, 3x2x1 times five models; 3 x 2 x 1 held-out points.
+    let candidates = v["auto"]["candidates"].as_array().unwrap();
+    assert_eq!(candidates.len(), 15);
+    assert_eq!(
+        v["auto"]["held_out"].as_u64().unwrap()
+            + v["auto"]["held_out_inside_geometry"].as_u64().unwrap(),
+        6
+    );
+    let f = |c: &serde_json::Value, k: &str| c[k].as_f64().unwrap();
+    let best = candidates
+        .iter()
+        .filter(|c| c["within_budget"].as_bool().unwrap())
+        .min_by(|a, b| {
+            f(a, "cost")
+                .total_cmp(&f(b, "cost"))
+                .then(f(a, "bytes").total_cmp(&f(b, "bytes")))
+                .then(f(a, "rel_rmse").total_cmp(&f(b, "rel_rmse")))
+        })
+        .expect("something within a budget of 0.5");
+    assert_eq!(
+        (&best["model"], &best["counts"]),
+        (&v["model"], &v["counts"])
+    );
+    assert_eq!(
+        v["probes"].as_array().unwrap().len() as u64,
+        v["counts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_u64().unwrap())
+            .product::<u64>()
+    );
+
+    let o = ambit()
+        .arg("render")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("auto.png"))
+        .arg("--explain")
+        .output()
+        .unwrap();
+    let text = ok(o);
+    assert!(
+        text.contains(&format!(
+            "ambient: auto chose {} ",
+            v["model"].as_str().unwrap()
+        )),
+        "{text}"
+    );
+
+    std::fs::write(&scene, auto(1e-9)).unwrap();
+    let bad = dir.join("bad.probes");
+    let o = ambit()
+        .arg("bake")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("auto.toml: ambient.max_error: no model reaches relative RMSE 0.000000001: the best is "),
+        "{stderr}"
+    );
+    assert!(!bad.exists());
+}
