@@ -213,10 +213,13 @@ fn bad_bakes_fail_in_one_line_and_write_nothing() {
 fn auto_bakes_name_what_they_chose_and_why() {
     let dir = temp_dir("auto");
     let auto = |budget: f64| {
-        room("auto", "").replace(
-            "model = \"auto\"\n",
-            &format!("model = \"auto\"\nmax_error = {budget}\n"),
-        )
+        // 4² captures keep the search (11 grid probes, 6 held-out points, three runs) short.
+        room("auto", "")
+            .replace(
+                "model = \"auto\"\n",
+                &format!("model = \"auto\"\nmax_error = {budget}\n"),
+            )
+            .replace("resolution = 8\n", "resolution = 4\n")
     };
     let scene = dir.join("auto.toml");
     std::fs::write(&scene, auto(0.5)).unwrap();
