@@ -40,7 +40,7 @@ const uint SPOT_LIGHTS = uint(LIGHT_SET) % 10u;
 
 #ifdef FLOOR
 void main() {
-    out_color = vec4(objects.materials[draw.object].diffuse_shininess.xyz, 1.0);
+    out_color = vec4(object.material.diffuse_shininess.xyz, 1.0);
 }
 #else
 void main() {
@@ -62,7 +62,7 @@ void main() {
         : normalize(frame.camera_position - x);
 #endif
 #endif
-    Material material = objects.materials[draw.object];
+    Material material = object.material;
     vec3 m_d = material.diffuse_shininess.xyz;
     vec3 m_s = material.specular.xyz;
     float gamma = material.diffuse_shininess.w;

@@ -333,6 +333,7 @@ mod tests {
             linear_filter_rgba32f: true,
             max_push_constants_size: 1,
             max_uniform_buffer_range: 1,
+            min_uniform_buffer_offset_alignment: 16,
             max_compute_work_group_invocations: 1,
             sub_pixel_precision_bits: 1,
             timestamp_period_ns: None,

@@ -9,6 +9,11 @@
 //! (`vkCmdUpdateBuffer`: each recording carries its own, so frames in flight never share
 //! host-written memory), the caller's attachment transitions, then the draws.
 //!
+//! Each object's material is a 64-byte window of one uniform buffer, bound per draw with a
+//! dynamic offset (`UNIFORM_BUFFER_DYNAMIC` at binding 3): the fragment shader reads it at
+//! constant offsets, which llvmpipe turns into one scalar load per member. A storage buffer
+//! indexed by the object (what it replaced) was loaded lane by lane in every fragment.
+//!
 //! Pipelines are kept for the pass's lifetime: there is one per compiled fragment variant,
 //! colour format and depth format, a set fixed at build time. Descriptor sets are retired
 //! with the cube they bind ([`ForwardPass::forget_cubes`]) and all of them with the material
@@ -89,7 +94,8 @@ pub(crate) struct FrameInputs<'s> {
 pub(crate) struct ForwardFrame {
     set: SetKey,
     uniforms: FrameUniforms,
-    materials: Vec<GpuMaterial>,
+    /// The objects' [`GpuMaterial`]s, [`ForwardPass::material_stride`] bytes apart.
+    materials: Vec<u8>,
     clear: [f32; 4],
 }
 
@@ -108,10 +114,14 @@ pub(crate) struct ForwardPass {
     sets: HashMap<SetKey, (DescriptorSet, UsePoint)>,
     /// The per-frame uniform block, rewritten by every recorded frame (device-local).
     uniforms: Buffer,
-    /// One [`GpuMaterial`] per object, rewritten by every recorded frame; grown (and the
-    /// descriptor sets retired) only when a scene has more objects than it holds.
+    /// One [`GpuMaterial`] per object, `material_stride` bytes apart, rewritten by every
+    /// recorded frame; grown (and the descriptor sets retired) only when a scene has more
+    /// objects than it holds.
     materials: Buffer,
     material_capacity: usize,
+    /// Bytes from one object's material window to the next: the size of a [`GpuMaterial`]
+    /// rounded up to the device's `minUniformBufferOffsetAlignment`.
+    material_stride: usize,
     materials_use: UsePoint,
     sampler: Sampler,
 }
@@ -124,21 +134,46 @@ fn missing_volume(fragment: &ShaderModuleInfo) -> ! {
     )
 }
 
-fn materials_buffer(gpu: &Gpu, capacity: usize) -> Result<Buffer, VkError> {
+/// The bindings of the forward programs that are dynamic uniform windows: the object's
+/// material (`shaders/include/draw.glsl`).
+const DYNAMIC_UNIFORMS: &[u32] = &[MATERIAL_BINDING];
+
+/// The binding of the object's material window.
+const MATERIAL_BINDING: u32 = 3;
+
+/// Bytes from one material window to the next for a device's uniform offset alignment.
+fn material_stride(alignment: u64) -> usize {
+    let size = std::mem::size_of::<GpuMaterial>();
+    size.next_multiple_of(alignment.max(1) as usize)
+}
+
+fn materials_buffer(gpu: &Gpu, capacity: usize, stride: usize) -> Result<Buffer, VkError> {
     Buffer::new(
         gpu,
         &BufferDesc::new(
             "object materials",
-            (capacity * std::mem::size_of::<GpuMaterial>()) as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            (capacity * stride) as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         ),
     )
 }
 
+/// The materials of `scene`'s objects as the material buffer holds them: one
+/// [`GpuMaterial`] every `stride` bytes (pure).
+fn pack_materials(scene: &Scene, stride: usize) -> Vec<u8> {
+    let mut bytes = vec![0u8; scene.objects.len() * stride];
+    for (window, o) in bytes.chunks_exact_mut(stride).zip(&scene.objects) {
+        let m = GpuMaterial::new(&o.material);
+        window[..std::mem::size_of::<GpuMaterial>()].copy_from_slice(bytemuck::bytes_of(&m));
+    }
+    bytes
+}
+
 impl ForwardPass {
     /// The buffers and sampler every frame uses; pipelines and sets come on first need.
     pub fn new(gpu: &Gpu) -> Result<ForwardPass, VkError> {
+        let stride = material_stride(gpu.info().min_uniform_buffer_offset_alignment);
         Ok(ForwardPass {
             pipelines: HashMap::new(),
             sets: HashMap::new(),
@@ -151,8 +186,9 @@ impl ForwardPass {
                     MemoryLocation::GpuOnly,
                 ),
             )?,
-            materials: materials_buffer(gpu, 64)?,
+            materials: materials_buffer(gpu, 64, stride)?,
             material_capacity: 64,
+            material_stride: stride,
             materials_use: UsePoint::NONE,
             sampler: Sampler::linear_clamp(gpu, "irradiance sampler")?,
         })
@@ -195,7 +231,13 @@ impl ForwardPass {
                 (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
                 (1, DescriptorWrite::SampledImage(cube)),
                 (2, DescriptorWrite::Sampler(&self.sampler)),
-                (3, DescriptorWrite::StorageBuffer(&self.materials)),
+                (
+                    MATERIAL_BINDING,
+                    DescriptorWrite::DynamicUniformBuffer(
+                        &self.materials,
+                        std::mem::size_of::<GpuMaterial>() as u64,
+                    ),
+                ),
             ];
             if let Some((_, v)) = volume {
                 writes.push((VOLUME_BINDING, DescriptorWrite::UniformBuffer(&v.header)));
@@ -209,11 +251,7 @@ impl ForwardPass {
         Ok(ForwardFrame {
             set: set_key,
             uniforms: inputs.uniforms,
-            materials: scene
-                .objects
-                .iter()
-                .map(|o| GpuMaterial::new(&o.material))
-                .collect(),
+            materials: pack_materials(scene, self.material_stride),
             clear: [b.x, b.y, b.z, 0.0],
         })
     }
@@ -237,6 +275,7 @@ impl ForwardPass {
                 vertex_layout: vertex_layout(),
                 color_format: key.color,
                 depth_format: key.depth,
+                dynamic_uniforms: DYNAMIC_UNIFORMS,
             },
         )?;
         log::debug!(
@@ -262,7 +301,10 @@ impl ForwardPass {
             return Ok(());
         }
         let capacity = needed.next_power_of_two();
-        let old = std::mem::replace(&mut self.materials, materials_buffer(gpu, capacity)?);
+        let old = std::mem::replace(
+            &mut self.materials,
+            materials_buffer(gpu, capacity, self.material_stride)?,
+        );
         deletions.retire(std::mem::take(&mut self.materials_use), old);
         for (_, (set, used)) in self.sets.drain() {
             deletions.retire(used, set);
@@ -322,7 +364,6 @@ impl ForwardPass {
         let (set, _) = &self.sets[&frame.set];
         rec.begin_rendering_to(color, frame.clear, depth);
         rec.bind_program(&self.pipelines[&frame.set.0]);
-        rec.bind_set(set);
         let mut cull: Option<bool> = None;
         let mut bound: Option<&GpuMesh> = None;
         for (index, d) in draws.iter().enumerate() {
@@ -334,6 +375,7 @@ impl ForwardPass {
                 rec.bind_mesh(&d.mesh.vertices, &d.mesh.indices);
                 bound = Some(d.mesh);
             }
+            rec.bind_set_at(set, &[(index * self.material_stride) as u32]);
             rec.push_constants(&DrawPush::new(d.transform, index as u32));
             rec.draw_indexed(d.mesh.count);
         }
@@ -348,7 +390,7 @@ impl ForwardPass {
             .collect();
         rec.barrier(&[], &to_dst);
         rec.update_buffer(&self.uniforms, 0, bytemuck::bytes_of(&frame.uniforms));
-        rec.update_buffer(&self.materials, 0, bytemuck::cast_slice(&frame.materials));
+        rec.update_buffer(&self.materials, 0, &frame.materials);
         let to_read: Vec<_> = buffers
             .iter()
             .map(|b| (*b, BufferState::TransferDst, BufferState::ShaderRead))

@@ -35,13 +35,15 @@ pub struct DrawPush {
     /// `cofactor(M) · sign(det M)` of the model's 3×3 part, column-major, columns padded to
     /// 16 bytes (`mat3` in the push-constant layout): transforms normals.
     pub normal_matrix: [[f32; 4]; 3],
-    /// Index of the object's entry in the materials storage buffer.
+    /// Index of the object among the frame's draws (its material is the `object`-th window
+    /// of the material buffer, bound per draw).
     pub object: u32,
     /// std430 padding.
     pub _pad: [u32; 3],
 }
 
-/// One object's material in the storage buffer (set 0, binding 3, std430, 64 bytes).
+/// One object's material: the uniform block `ObjectMaterial` (set 0, binding 3, std140,
+/// 64 bytes), a window of the material buffer bound per draw with a dynamic offset.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuMaterial {
@@ -132,7 +134,7 @@ fn v4(v: Vec3, w: f32) -> [f32; 4] {
 }
 
 impl DrawPush {
-    /// Packs one object's transform and its index in the materials buffer.
+    /// Packs one object's transform and its index among the frame's draws.
     pub fn new(model: Mat4, object: u32) -> DrawPush {
         let m = glam::Mat3::from_mat4(model);
         let cofactor = [

@@ -637,6 +637,19 @@ impl<'a> Recorder<'a> {
         };
     }
 
+    /// Binds descriptor set 0 for the bound program with the start of each of its dynamic
+    /// uniform windows, in binding order (one offset per dynamic binding, each a multiple of
+    /// the device's `min_uniform_buffer_offset_alignment`, the window inside its buffer).
+    pub fn bind_set_at(&mut self, set: &'a DescriptorSet, offsets: &[u32]) {
+        let (point, layout, _) = self.bound();
+        // SAFETY: as in `bind_set`; the offsets' count, alignment and bounds are the
+        // caller's contract (validated in tests).
+        unsafe {
+            self.device()
+                .cmd_bind_descriptor_sets(self.cb, point, layout, 0, &[set.raw], offsets)
+        };
+    }
+
     /// Sets the push constants of the bound program from a `Pod` value at offset 0.
     pub fn push_constants<T: bytemuck::Pod>(&mut self, value: &T) {
         let (_, layout, stages) = self.bound();

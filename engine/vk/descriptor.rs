@@ -14,6 +14,10 @@ use super::resources::{Buffer, Image, Sampler};
 pub enum DescriptorWrite<'r> {
     /// A uniform buffer, whole.
     UniformBuffer(&'r Buffer),
+    /// A window of `range` bytes of a uniform buffer whose start is given at bind time
+    /// (`UNIFORM_BUFFER_DYNAMIC`, [`super::Recorder::bind_set_at`]): the binding must be one of
+    /// the program's dynamic uniforms ([`super::GraphicsDesc::dynamic_uniforms`]).
+    DynamicUniformBuffer(&'r Buffer, u64),
     /// A storage buffer, whole.
     StorageBuffer(&'r Buffer),
     /// Sampled image in `ShaderRead` (its default view: 2D or cube).
@@ -50,6 +54,14 @@ fn describe(write: &DescriptorWrite<'_>) -> (vk::DescriptorType, Info) {
     };
     match write {
         DescriptorWrite::UniformBuffer(b) => (vk::DescriptorType::UNIFORM_BUFFER, buffer(b)),
+        DescriptorWrite::DynamicUniformBuffer(b, range) => (
+            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+            Info::Buffer(
+                vk::DescriptorBufferInfo::default()
+                    .buffer(b.raw)
+                    .range(*range),
+            ),
+        ),
         DescriptorWrite::StorageBuffer(b) => (vk::DescriptorType::STORAGE_BUFFER, buffer(b)),
         DescriptorWrite::SampledImage(i) => (
             vk::DescriptorType::SAMPLED_IMAGE,

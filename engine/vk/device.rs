@@ -55,6 +55,9 @@ pub struct DeviceInfo {
     pub max_push_constants_size: u32,
     /// `maxUniformBufferRange`, bytes.
     pub max_uniform_buffer_range: u32,
+    /// `minUniformBufferOffsetAlignment`, bytes: what a dynamic uniform window's start
+    /// must be a multiple of.
+    pub min_uniform_buffer_offset_alignment: u64,
     /// `maxComputeWorkGroupInvocations`.
     pub max_compute_work_group_invocations: u32,
     /// `subPixelPrecisionBits`.
@@ -523,6 +526,7 @@ fn device_info(
             .contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR),
         max_push_constants_size: limits.max_push_constants_size,
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
+        min_uniform_buffer_offset_alignment: limits.min_uniform_buffer_offset_alignment,
         max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
         sub_pixel_precision_bits: limits.sub_pixel_precision_bits,
         timestamp_period_ns: families

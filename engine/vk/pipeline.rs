@@ -33,6 +33,9 @@ pub struct GraphicsDesc<'s> {
     pub color_format: vk::Format,
     /// The depth attachment's format, if the pipeline tests depth (`LESS`, writes on).
     pub depth_format: Option<vk::Format>,
+    /// Uniform-block bindings declared `UNIFORM_BUFFER_DYNAMIC`: a window whose start is
+    /// given per bind ([`super::Recorder::bind_set_at`]), read at constant offsets.
+    pub dynamic_uniforms: &'static [u32],
 }
 
 /// One descriptor binding of set 0: `(binding, type, stages)`.
@@ -152,6 +155,7 @@ impl Program {
     fn layouts<'s>(
         shared: &'s Shared,
         modules: &[&'static ShaderModuleInfo],
+        dynamic_uniforms: &[u32],
     ) -> Result<Layouts<'s>, VkError> {
         let mut partial = Partial {
             shared,
@@ -166,7 +170,17 @@ impl Program {
                 .check("vkCreateShaderModule")?;
             partial.modules.push(module);
         }
-        let bindings = merged_bindings(modules);
+        let mut bindings = merged_bindings(modules);
+        for (binding, ty, _) in &mut bindings {
+            if dynamic_uniforms.contains(binding) {
+                assert_eq!(
+                    *ty,
+                    vk::DescriptorType::UNIFORM_BUFFER,
+                    "binding {binding}: only uniform blocks can be dynamic"
+                );
+                *ty = vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC;
+            }
+        }
         let vk_bindings: Vec<_> = bindings
             .iter()
             .map(|(b, ty, stages)| {
@@ -236,7 +250,7 @@ impl Program {
         );
         let shared = &*gpu.shared;
         let (partial, bindings, push_stages) =
-            Self::layouts(shared, &[desc.vertex, desc.fragment])?;
+            Self::layouts(shared, &[desc.vertex, desc.fragment], desc.dynamic_uniforms)?;
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
@@ -339,7 +353,7 @@ impl Program {
             module.file
         );
         let shared = &*gpu.shared;
-        let (partial, bindings, push_stages) = Self::layouts(shared, &[module])?;
+        let (partial, bindings, push_stages) = Self::layouts(shared, &[module], &[])?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(partial.modules[0])

@@ -1,4 +1,4 @@
-// Per-draw push constants and the per-object materials, mirrored from
+// Per-draw push constants and the drawn object's material, mirrored from
 // engine/render/gpu_layout.rs (DrawPush, GpuMaterial).
 
 layout(push_constant) uniform DrawPush {
@@ -18,6 +18,8 @@ struct Material {
     vec4 ambient;
 };
 
-layout(std430, set = 0, binding = 3) readonly buffer Materials {
-    Material materials[];
-} objects;
+// The drawn object's material: a window of the material buffer bound per draw with a dynamic
+// offset (engine/render/forward.rs), read at constant offsets.
+layout(std140, set = 0, binding = 3) uniform ObjectMaterial {
+    Material material;
+} object;

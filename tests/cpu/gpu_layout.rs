@@ -139,37 +139,37 @@ fn draw_push_constants_match_every_module_that_declares_them() {
 }
 
 #[test]
-fn the_materials_buffer_matches_every_module_that_declares_it() {
+fn the_material_window_matches_every_module_that_declares_it() {
     let members = [
+        ("material", 0),
         (
-            "materials[].diffuse_shininess",
+            "material.diffuse_shininess",
             offset_of!(GpuMaterial, diffuse_shininess),
         ),
-        ("materials[].specular", offset_of!(GpuMaterial, specular)),
-        ("materials[].emission", offset_of!(GpuMaterial, emission)),
-        ("materials[].ambient", offset_of!(GpuMaterial, ambient)),
+        ("material.specular", offset_of!(GpuMaterial, specular)),
+        ("material.emission", offset_of!(GpuMaterial, emission)),
+        ("material.ambient", offset_of!(GpuMaterial, ambient)),
     ];
     let mut seen = 0;
     for module in generated::ALL {
-        for (set, binding, block) in module.storage_blocks {
-            if block.type_name != "Materials" {
+        assert!(
+            module
+                .storage_blocks
+                .iter()
+                .all(|(_, _, b)| b.type_name != "Materials"),
+            "{} ({}): the per-object materials are a uniform window now",
+            module.file,
+            module.variant
+        );
+        for (set, binding, block) in module.uniform_blocks {
+            if block.type_name != "ObjectMaterial" {
                 continue;
             }
             seen += 1;
             let who = format!("{} ({})", module.file, module.variant);
+            // Binding 3 is bound as a dynamic window of exactly one GpuMaterial.
             assert_eq!((*set, *binding), (0, 3), "{who}");
-            let array = block.member("materials[]").expect("materials array");
-            assert_eq!(
-                array.stride as usize,
-                size_of::<GpuMaterial>(),
-                "{who}: stride"
-            );
-            for (path, offset) in members {
-                let m = block
-                    .member(path)
-                    .unwrap_or_else(|| panic!("{who}: no {path}"));
-                assert_eq!(m.offset as usize, offset, "{who}: offset of {path}");
-            }
+            check(block, size_of::<GpuMaterial>(), &members, &who);
         }
     }
     // The vertex shader and every fragment variant.
@@ -210,7 +210,7 @@ fn the_cpu_normal_matrix_is_the_signed_cofactor() {
 }
 
 #[test]
-fn forward_fragment_bindings_are_the_uniforms_and_the_irradiance_cube() {
+fn forward_fragment_bindings_are_the_uniforms_the_irradiance_cube_and_the_material() {
     let m = ambit::render::shaders::module("forward.frag", "default");
     let kinds: Vec<_> = m
         .bindings
@@ -220,7 +220,7 @@ fn forward_fragment_bindings_are_the_uniforms_and_the_irradiance_cube() {
     assert!(kinds.contains(&(0, 0, BindingKind::UniformBuffer)));
     assert!(kinds.contains(&(0, 1, BindingKind::SampledImage)));
     assert!(kinds.contains(&(0, 2, BindingKind::Sampler)));
-    assert!(kinds.contains(&(0, 3, BindingKind::StorageBuffer)));
+    assert!(kinds.contains(&(0, 3, BindingKind::UniformBuffer)));
 }
 
 #[test]
