@@ -68,7 +68,7 @@ def row(name, a, p, unit):
     print(f"{name:<28} ambit {med(a):8.1f} {unit}   peer {med(p):8.1f} {unit}   "
           f"ratio (median of {len(ratios)} pairs) {med(ratios):.3f}  "
           f"[{min(ratios):.3f}-{max(ratios):.3f}]")
-    print(f"{'':<28} pairs (ambit / peer ms): " +
+    print(f"{'':<28} pairs (ambit / peer {unit}): " +
           ", ".join(f"{x:.1f}/{y:.1f}={x / y:.2f}" for x, y in zip(a, p)))
 print(f"sphere-grid 1920x1080, {n} interleaved pairs; ambit's bench: specialized / floor "
       f"{med(a_spec_floor):.2f} (median of {n} runs)")
