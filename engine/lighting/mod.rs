@@ -37,7 +37,7 @@
 //! - layer 7: `irradiance`
 //! - layer 8: `model`, `fit/nnls`
 //! - layer 9: `fit/models`, `volume`
-//! - layer 10: `fit/report`, `volume_file`
+//! - layer 10: `fit/report`, `fit/moments`, `volume_file`
 //! - layer 11: `auto/setting`
 //! - layer 12: `auto/costs`
 //! - layer 13: `auto/choose`

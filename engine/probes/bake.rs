@@ -1,7 +1,12 @@
-//! The bake: every probe of a volume captured by rendering the scene (through a capture
-//! function the caller supplies: the GPU renderer's forward pass, or the CPU reference's
-//! raster), then each capture reduced to the volume's model by fitting it like any
-//! environment ([`crate::lighting::fit::fit_model`], default options), bounce after bounce.
+//! The bake: every probe of a volume captured by rendering the scene, then each capture
+//! reduced to the volume's model, bounce after bounce ([`bake_with`]: the bounce loop, the
+//! environment at the capture's size, the back-face count), by a step the caller supplies:
+//! - [`bake`] / [`cpu_bounce`]: a capture function renders each face (the CPU reference's
+//!   raster, or a GPU frame read back), the faces become a cube on the CPU and each cube is
+//!   fitted like any environment ([`crate::lighting::fit::fit_model`], default options);
+//! - the GPU renderer's bake (`render::Renderer::bake`) renders the faces into one buffer,
+//!   reduces them to their moments on the GPU ([`crate::lighting::fit::moments`]) and
+//!   finishes the fits from those.
 //!
 //! Bounce 1 renders the captures with `l_A = 0` (direct light, emission, background, or the
 //! scene's environment where nothing is hit: composited after the capture,
@@ -12,10 +17,13 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use glam::Vec3;
+
 use super::capture::{
     back_face_fraction, composite_environment, face_scene, faces_coverage, faces_to_cubemap,
 };
 use crate::frame::Frame;
+use crate::lighting::fit::moments::CaptureMoments;
 use crate::lighting::fit::{fit_model, FitError, FitOptions};
 use crate::lighting::image::cubemap::Cubemap;
 use crate::lighting::image::resample::box_filtered_cubemap;
@@ -60,8 +68,12 @@ pub struct BakeOutput {
     pub baked: BakedVolume,
     /// Per probe, the fraction of capture directions that see a back face (x fastest).
     pub back_faces: Vec<f64>,
-    /// The last bounce's capture of each probe (x fastest).
+    /// The last bounce's capture of each probe (x fastest): always from the CPU path
+    /// ([`bake`]); from the GPU bake only when the renderer keeps them.
     pub captures: Vec<Arc<Cubemap>>,
+    /// The last bounce's moments of each probe (x fastest) where they were reduced on the
+    /// GPU; empty from the CPU path.
+    pub moments: Vec<CaptureMoments>,
     /// Wall time spent capturing, milliseconds.
     pub capture_ms: f64,
     /// Wall time spent fitting, milliseconds.
@@ -95,12 +107,116 @@ pub fn reduce(capture: &Cubemap, kind: AmbientKind) -> Result<AmbientModel, FitE
     )
 }
 
+/// One bounce of a bake, as its capture-and-reduce step sees it ([`bake_with`]).
+pub struct Bounce<'a> {
+    /// The bounce, from 1.
+    pub number: u32,
+    /// The scene baked.
+    pub scene: &'a Scene,
+    /// The probes' positions (x fastest).
+    pub positions: &'a [Vec3],
+    /// Capture face size.
+    pub resolution: u32,
+    /// The model each capture is reduced to.
+    pub kind: AmbientKind,
+    /// The ambient the captures are shaded with (the previous bounce's volume; none first).
+    pub ambient: &'a Ambient,
+    /// The scene's environment at the capture's face size, to put behind the captures
+    /// ([`composite_environment`]).
+    pub environment: Option<&'a Cubemap>,
+}
+
+impl Bounce<'_> {
+    /// The scene face `face` of probe `probe` renders ([`face_scene`]).
+    pub fn face_scene(&self, probe: usize, face: usize) -> Scene {
+        face_scene(
+            self.scene,
+            self.positions[probe],
+            face,
+            self.resolution,
+            self.ambient.clone(),
+        )
+    }
+}
+
+/// What one bounce made.
+pub struct BounceOutput {
+    /// The model of each probe.
+    pub probes: Vec<AmbientModel>,
+    /// Each probe's capture, where the step kept it (the CPU path always does).
+    pub captures: Vec<Arc<Cubemap>>,
+    /// Each probe's moments, where the step reduced to them ([`crate::lighting::fit::moments`]).
+    pub moments: Vec<CaptureMoments>,
+    /// Wall time spent capturing (and reducing on the GPU), milliseconds.
+    pub capture_ms: f64,
+    /// Wall time spent fitting on the CPU, milliseconds.
+    pub fit_ms: f64,
+}
+
 /// Bakes `bake` for `scene`: each probe's six faces rendered by `capture` (a scene of
-/// `bake.resolution²` pixels, float frame back, alpha = coverage), reduced by [`reduce`].
+/// `bake.resolution²` pixels, float frame back, alpha = coverage), the environment put
+/// behind them and each capture reduced by [`reduce`], all on the CPU ([`cpu_bounce`]).
 pub fn bake<E: std::error::Error + 'static>(
     scene: &Scene,
     bake: &ProbeBake,
     mut capture: impl FnMut(&Scene) -> Result<Frame, E>,
+) -> Result<BakeOutput, BakeError<E>> {
+    bake_with(scene, bake, |b| cpu_bounce(b, &mut capture))
+}
+
+/// One bounce on the CPU: every face rendered by `capture` and read back, the faces made a
+/// cube with the environment behind it, each cube fitted like an environment ([`reduce`]).
+pub fn cpu_bounce<E: std::error::Error + 'static>(
+    b: &Bounce<'_>,
+    capture: &mut impl FnMut(&Scene) -> Result<Frame, E>,
+) -> Result<BounceOutput, BakeError<E>> {
+    let start = Instant::now();
+    let mut captures = Vec::with_capacity(b.positions.len());
+    for probe in 0..b.positions.len() {
+        let mut frames = Vec::with_capacity(6);
+        for face in 0..6 {
+            frames.push(capture(&b.face_scene(probe, face)).map_err(|source| {
+                BakeError::Capture {
+                    probe,
+                    bounce: b.number,
+                    source,
+                }
+            })?);
+        }
+        let frames: [Frame; 6] = frames.try_into().expect("six faces");
+        captures.push(Arc::new(cube_of_faces(&frames, b)));
+    }
+    let capture_ms = start.elapsed().as_secs_f64() * 1e3;
+    let start = Instant::now();
+    let probes = parallel_map(&captures, |c| reduce(c, b.kind))
+        .into_iter()
+        .enumerate()
+        .map(|(probe, m)| m.map_err(|source| BakeError::Fit { probe, source }))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(BounceOutput {
+        probes,
+        captures,
+        moments: Vec::new(),
+        capture_ms,
+        fit_ms: start.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// The capture of six face frames of bounce `b`: the cube, with the environment behind it.
+pub fn cube_of_faces(frames: &[Frame; 6], b: &Bounce<'_>) -> Cubemap {
+    let mut cube = faces_to_cubemap(frames);
+    if let Some(env) = b.environment {
+        composite_environment(&mut cube, &faces_coverage(frames), b.scene.background, env);
+    }
+    cube
+}
+
+/// Bakes `bake` for `scene` with `step` capturing and reducing each bounce's probes: the
+/// bounce loop, the environment at the capture's size and the back-face count around it.
+pub fn bake_with<E: std::error::Error + 'static>(
+    scene: &Scene,
+    bake: &ProbeBake,
+    mut step: impl FnMut(&Bounce<'_>) -> Result<BounceOutput, BakeError<E>>,
 ) -> Result<BakeOutput, BakeError<E>> {
     let positions = bake.grid.positions();
     let back_faces = parallel_map(&positions, |p| {
@@ -121,38 +237,23 @@ pub fn bake<E: std::error::Error + 'static>(
         }
     });
     let mut volume = None;
-    let mut captures = Vec::new();
-    for bounce in 1..=bake.bounces {
-        let start = Instant::now();
-        captures = Vec::with_capacity(positions.len());
-        for (probe, p) in positions.iter().enumerate() {
-            let mut frames = Vec::with_capacity(6);
-            for face in 0..6 {
-                let s = face_scene(scene, *p, face, bake.resolution, ambient.clone());
-                frames.push(capture(&s).map_err(|source| BakeError::Capture {
-                    probe,
-                    bounce,
-                    source,
-                })?);
-            }
-            let frames: [Frame; 6] = frames.try_into().expect("six faces");
-            let mut cube = faces_to_cubemap(&frames);
-            if let Some(env) = &environment {
-                composite_environment(&mut cube, &faces_coverage(&frames), scene.background, env);
-            }
-            captures.push(Arc::new(cube));
-        }
-        capture_ms += start.elapsed().as_secs_f64() * 1e3;
-        let start = Instant::now();
-        let probes = parallel_map(&captures, |c| reduce(c, bake.kind))
-            .into_iter()
-            .enumerate()
-            .map(|(probe, m)| m.map_err(|source| BakeError::Fit { probe, source }))
-            .collect::<Result<Vec<_>, _>>()?;
-        fit_ms += start.elapsed().as_secs_f64() * 1e3;
+    let (mut captures, mut moments) = (Vec::new(), Vec::new());
+    for number in 1..=bake.bounces {
+        let out = step(&Bounce {
+            number,
+            scene,
+            positions: &positions,
+            resolution: bake.resolution,
+            kind: bake.kind,
+            ambient: &ambient,
+            environment: environment.as_deref(),
+        })?;
+        capture_ms += out.capture_ms;
+        fit_ms += out.fit_ms;
+        (captures, moments) = (out.captures, out.moments);
         let v = ProbeVolume {
             grid: bake.grid,
-            probes,
+            probes: out.probes,
         };
         ambient = ambient_of(&v);
         volume = Some(v);
@@ -165,6 +266,7 @@ pub fn bake<E: std::error::Error + 'static>(
         },
         back_faces,
         captures,
+        moments,
         capture_ms,
         fit_ms,
     })

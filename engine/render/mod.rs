@@ -17,6 +17,7 @@
 //!
 //! Public modules: [`gpu_layout`] (the layouts the shaders mirror, [`gpu_layout::pack_ambient`]),
 //! [`irradiance`] (the irradiance-filter pass), [`probe`] (the ambient probe pass),
+//! [`probe_reduce`] (the GPU bake's reduction of probe captures to their moments),
 //! [`readback`] (image readback and half-float tables), [`shaders`] (the compiled modules),
 //! [`targets`] (the renderer's offscreen targets), and, with the `test-support` feature,
 //! `test_support` (round trips through the GPU for the Vulkan layer's tests).
@@ -33,6 +34,7 @@ pub mod irradiance;
 mod plan;
 pub mod probe;
 pub mod probe_env;
+pub mod probe_reduce;
 pub mod readback;
 mod render_target;
 mod renderer;

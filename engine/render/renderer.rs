@@ -25,13 +25,19 @@ use crate::frame::{DisplayImage, Frame};
 use std::borrow::Cow;
 use std::sync::Arc;
 
-use crate::probes::BakeOutput;
+use super::probe_reduce::{batch_probes, CaptureBuffer, ProbeReduction};
+use crate::lighting::fit::moments::fit_moments;
+use crate::lighting::AmbientKind;
+use crate::probes::bake::{cube_of_faces, Bounce, BounceOutput};
+use crate::probes::{BakeError, BakeOutput};
 use crate::scene::{Ambient, Scene, MAX_LIGHTS};
 use crate::vk::sync::ImageState;
+use crate::vk::VkError;
 use crate::vk::{
-    Attachment, ExternalCommandBuffer, ExternalState, Gpu, Image, ImageDesc, TimestampPool,
+    Attachment, Buffer, ExternalCommandBuffer, ExternalState, Gpu, Image, ImageDesc, TimestampPool,
     UsePoint,
 };
+use std::time::Instant;
 
 /// GPU time of each pass of the last frame, in milliseconds.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -119,6 +125,8 @@ pub struct Renderer {
     last_times: PassTimes,
     /// Frames begun so far: the clock by which the resident scene evicts.
     clock: u64,
+    /// Whether bakes read their captures back ([`Renderer::keep_bake_captures`]).
+    keep_captures: bool,
 }
 
 impl Renderer {
@@ -142,6 +150,7 @@ impl Renderer {
             timestamps: TimestampPool::new(gpu, 3)?,
             last_times: PassTimes::default(),
             clock: 0,
+            keep_captures: false,
         })
     }
 
@@ -204,7 +213,7 @@ impl Renderer {
         scene: &Scene,
         options: &FrameOptions,
     ) -> Result<FramePlan, RenderError> {
-        self.frame_pass(scene, options, true)
+        self.frame_pass(scene, options, FrameOut::ReadBack)
     }
 
     /// Renders `scene` without reading it back (what a benchmark frame measures).
@@ -213,7 +222,19 @@ impl Renderer {
         scene: &Scene,
         options: &FrameOptions,
     ) -> Result<FramePlan, RenderError> {
-        self.frame_pass(scene, options, false)
+        self.frame_pass(scene, options, FrameOut::Keep)
+    }
+
+    /// Renders `scene` and copies the frame (RGBA32F, tightly packed rows) into `buffer` at
+    /// byte `offset`, without reading it back: a probe capture of the GPU bake.
+    pub(crate) fn render_into(
+        &mut self,
+        scene: &Scene,
+        options: &FrameOptions,
+        buffer: &Buffer,
+        offset: u64,
+    ) -> Result<FramePlan, RenderError> {
+        self.frame_pass(scene, options, FrameOut::CopyTo(buffer, offset))
     }
 
     /// Reads back the target of the last [`Renderer::draw`] (or render) on its own.
@@ -267,8 +288,12 @@ impl Renderer {
     /// Bakes `scene`'s probe volume when it has one to bake ([`Ambient::Bake`]; once: later
     /// calls and frames reuse it while a scene holds the same `Arc<ProbeBake>`): each probe's
     /// six faces rendered by this renderer's forward pass (specialized variant, RGBA32F,
-    /// unclamped) and read back, each capture fitted to the volume's model on the CPU
-    /// ([`crate::probes::bake()`]). `None` when the scene has nothing to bake.
+    /// unclamped) and copied into one storage buffer, the environment put behind them and
+    /// each capture reduced to its moments by a compute pass, all probes of a batch in one
+    /// dispatch ([`super::probe_reduce`]); only the moments are read back and the fits
+    /// finished from them on the CPU ([`crate::lighting::fit::moments::fit_moments`]). The
+    /// cubemap model (one probe) needs the whole capture: its faces are read back and fitted
+    /// on the CPU ([`crate::probes::bake()`]). `None` when the scene has nothing to bake.
     pub fn bake(&mut self, scene: &Scene) -> Result<Option<Arc<BakeOutput>>, RenderError> {
         let Ambient::Bake(bake) = &scene.ambient else {
             return Ok(None);
@@ -281,14 +306,113 @@ impl Renderer {
             selection: ShaderSelection::Specialized,
             format: TargetFormat::Rgba32F,
         };
-        let out = crate::probes::bake(scene, bake, |face| {
-            self.render_with(face, &options)?;
-            self.frame()
-        })
+        let out = if bake.kind == AmbientKind::Cubemap {
+            crate::probes::bake(scene, bake, |face| {
+                self.render_with(face, &options)?;
+                self.frame()
+            })
+        } else {
+            let mut reduction = None;
+            crate::probes::bake::bake_with(scene, bake, |b| {
+                self.gpu_bounce(b, &options, &mut reduction)
+            })
+        }
         .map_err(|e| RenderError::Bake(Box::new(e)))?;
         let out = Arc::new(out);
         self.volumes.keep_bake(bake, out.clone());
         Ok(Some(out))
+    }
+
+    /// Whether [`Renderer::bake`] also reads its captures back ([`BakeOutput::captures`]),
+    /// e.g. to check the GPU reduction against the CPU's; off by default (the bake reads back
+    /// only the moments).
+    pub fn keep_bake_captures(&mut self, keep: bool) {
+        self.keep_captures = keep;
+    }
+
+    /// One bounce of the GPU bake ([`Renderer::bake`]): the faces rendered into the batch's
+    /// capture buffer, reduced on the GPU, fitted from the moments.
+    fn gpu_bounce(
+        &mut self,
+        b: &Bounce<'_>,
+        options: &FrameOptions,
+        reduction: &mut Option<ProbeReduction>,
+    ) -> Result<BounceOutput, BakeError<RenderError>> {
+        let start = Instant::now();
+        let n = b.positions.len();
+        let failed = |probe: usize| {
+            move |e: VkError| BakeError::Capture {
+                probe,
+                bounce: b.number,
+                source: RenderError::Vk(e),
+            }
+        };
+        if reduction.is_none() {
+            *reduction = Some(
+                ProbeReduction::new(
+                    &self.gpu,
+                    b.resolution,
+                    n,
+                    b.environment,
+                    b.scene.background,
+                )
+                .map_err(failed(0))?,
+            );
+        }
+        let reduction = reduction.as_ref().expect("made above");
+        let per_batch = batch_probes(b.resolution, n);
+        let batch = CaptureBuffer::new(&self.gpu, b.resolution, per_batch, self.keep_captures)
+            .map_err(failed(0))?;
+        let mut captures = Vec::new();
+        for first in (0..n).step_by(per_batch) {
+            let count = per_batch.min(n - first);
+            for k in 0..count {
+                for face in 0..6 {
+                    let offset = batch.offset(k, face);
+                    self.render_into(
+                        &b.face_scene(first + k, face),
+                        options,
+                        &batch.buffer,
+                        offset,
+                    )
+                    .map_err(|source| BakeError::Capture {
+                        probe: first + k,
+                        bounce: b.number,
+                        source,
+                    })?;
+                }
+            }
+            reduction
+                .reduce(&self.gpu, &batch, first, count)
+                .map_err(failed(first))?;
+            if self.keep_captures {
+                for k in 0..count {
+                    let frames = batch.faces(k).map(|pixels| Frame {
+                        width: b.resolution,
+                        height: b.resolution,
+                        pixels,
+                    });
+                    captures.push(Arc::new(cube_of_faces(&frames, b)));
+                }
+            }
+        }
+        let moments = reduction.moments();
+        let capture_ms = start.elapsed().as_secs_f64() * 1e3;
+        let start = Instant::now();
+        let probes = moments
+            .iter()
+            .enumerate()
+            .map(|(probe, m)| {
+                fit_moments(b.kind, m).map_err(|source| BakeError::Fit { probe, source })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(BounceOutput {
+            probes,
+            captures,
+            moments,
+            capture_ms,
+            fit_ms: start.elapsed().as_secs_f64() * 1e3,
+        })
     }
 
     /// `scene` with the ambient its frames shade with: a baked volume in place of the bake,
@@ -502,8 +626,9 @@ impl Renderer {
         &mut self,
         scene: &Scene,
         options: &FrameOptions,
-        read_back: bool,
+        out: FrameOut<'_>,
     ) -> Result<FramePlan, RenderError> {
+        let read_back = matches!(out, FrameOut::ReadBack);
         self.prepare(scene)?;
         let shaded = self.shaded(scene);
         let scene = &*shaded;
@@ -541,6 +666,9 @@ impl Renderer {
                     rec.write_timestamp(ts, 2, vk::PipelineStageFlags2::COPY);
                 }
             }
+            if let FrameOut::CopyTo(buffer, offset) = out {
+                targets.record_copy(rec, buffer, offset);
+            }
             Ok(rec.use_point())
         })?;
         self.read = read_back;
@@ -558,6 +686,16 @@ impl Renderer {
         self.finish_frame(scene, &frame, point);
         Ok(plan)
     }
+}
+
+/// Where a frame of [`Renderer::frame_pass`] goes after the forward pass.
+enum FrameOut<'b> {
+    /// Stays in the target (a benchmark frame).
+    Keep,
+    /// Read back to the host.
+    ReadBack,
+    /// Copied into a buffer at a byte offset (a probe capture).
+    CopyTo(&'b Buffer, u64),
 }
 
 impl Renderer {

@@ -12,7 +12,7 @@ use super::readback::{half_srgb8_table, half_table, Readback};
 use crate::color::srgb8_to_linear;
 use crate::frame::{DisplayImage, Frame};
 use crate::vk::sync::ImageState;
-use crate::vk::{Gpu, Image, ImageDesc, Recorder, VkError};
+use crate::vk::{texel_size, Buffer, Gpu, Image, ImageDesc, Recorder, RowPitch, VkError};
 
 /// Depth format (the reference stores depth as `f32` too).
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -131,6 +131,23 @@ impl Targets {
         let from = self.color_state.get();
         assert_ne!(from, ImageState::Undefined, "read back before rendering");
         self.readback.record(rec, &self.color, from);
+        self.color_state.set(ImageState::TransferSrc);
+    }
+
+    /// Records the copy of the colour image (rendered before, as for
+    /// [`Targets::record_readback`]) into `buffer` from byte `offset` on, rows tightly
+    /// packed, for the GPU to read later (a later barrier makes it visible).
+    ///
+    /// # Panics
+    /// If nothing was rendered into the target yet, or `buffer` is too small.
+    pub fn record_copy<'a>(&'a self, rec: &mut Recorder<'a>, buffer: &'a Buffer, offset: u64) {
+        let from = self.color_state.get();
+        assert_ne!(from, ImageState::Undefined, "copy before rendering");
+        if from != ImageState::TransferSrc {
+            rec.barrier(&[(&self.color, from, ImageState::TransferSrc)], &[]);
+        }
+        let pitch = RowPitch::aligned(&self.color, texel_size(self.color.desc().format));
+        rec.copy_image_to_buffer_at(&self.color, buffer, offset, pitch);
         self.color_state.set(ImageState::TransferSrc);
     }
 

@@ -447,7 +447,15 @@ impl<'a> Recorder<'a> {
     }
 
     fn check_copy_size(image: &Image, buffer: &Buffer, pitch: RowPitch) {
+        Self::check_copy_size_at(image, buffer, 0, pitch);
+    }
+
+    fn check_copy_size_at(image: &Image, buffer: &Buffer, offset: u64, pitch: RowPitch) {
         let texel = texel_size(image.desc().format);
+        assert!(
+            offset % u64::from(texel.max(4)) == 0,
+            "buffer offset {offset} is not a multiple of the texel size {texel}"
+        );
         assert!(
             pitch.bytes % texel == 0 && pitch.bytes >= image.width() * texel,
             "row pitch {} does not fit {} texels of {texel} bytes",
@@ -459,8 +467,8 @@ impl<'a> Recorder<'a> {
             * image.depth() as u64
             * image.desc().layers() as u64;
         assert!(
-            buffer.size() >= needed,
-            "copy needs {needed} bytes, buffer has {}",
+            buffer.size() >= offset + needed,
+            "copy needs {needed} bytes from {offset}, buffer has {}",
             buffer.size()
         );
     }
@@ -471,9 +479,28 @@ impl<'a> Recorder<'a> {
     /// # Panics
     /// If the buffer is too small for the pitch (a programming error).
     pub fn copy_image_to_buffer(&mut self, image: &'a Image, buffer: &'a Buffer, pitch: RowPitch) {
-        Self::check_copy_size(image, buffer, pitch);
+        self.copy_image_to_buffer_at(image, buffer, 0, pitch);
+    }
+
+    /// [`Recorder::copy_image_to_buffer`] into `buffer` from byte `offset` on (a multiple of
+    /// the texel size).
+    ///
+    /// # Panics
+    /// If the buffer is too small from `offset` on, or `offset` is not a multiple of the
+    /// texel size (programming errors).
+    pub fn copy_image_to_buffer_at(
+        &mut self,
+        image: &'a Image,
+        buffer: &'a Buffer,
+        offset: u64,
+        pitch: RowPitch,
+    ) {
+        Self::check_copy_size_at(image, buffer, offset, pitch);
         self.expect_state(image, ImageState::TransferSrc, "copy_image_to_buffer");
-        let regions = Self::layer_copy(image, pitch);
+        let mut regions = Self::layer_copy(image, pitch);
+        for r in &mut regions {
+            r.buffer_offset += offset;
+        }
         // SAFETY: sizes checked above; the image is in TRANSFER_SRC_OPTIMAL by contract of the
         // preceding barrier (the validation layer checks it in tests).
         unsafe {

@@ -1,6 +1,6 @@
 //! The irradiance walk's GPU layouts (`WalkPush`, `GpuWalkNode` in
 //! engine/render/irradiance.rs) equal those naga reflected from `irradiance_walk.comp`, in
-//! every variant, member by member.
+//! every variant, member by member; likewise the probe reduction's (`probe_reduce.comp`).
 
 use std::mem::{offset_of, size_of};
 
@@ -62,4 +62,47 @@ fn the_walk_layouts_match_the_shader() {
     }
     // The one-texel default and the 4 × 2 `wide` variant.
     assert_eq!(seen, 2);
+}
+
+/// The probe reduction's layouts (`ReducePush`, `GpuWeights` in
+/// engine/render/probe_reduce.rs) equal those naga reflected from `probe_reduce.comp`.
+#[test]
+fn the_probe_reduction_layouts_match_the_shader() {
+    use ambit::lighting::fit::moments::MOMENT_ROWS;
+    use ambit::render::probe_reduce::{GpuWeights, ReducePush};
+    let module = ambit::render::shaders::module("probe_reduce.comp", "default");
+    let push = module.push_constants.as_ref().expect("push constants");
+    assert_eq!(push.type_name, "ReducePush");
+    assert_eq!(push.size as usize, size_of::<ReducePush>());
+    for (path, offset) in [
+        ("resolution", offset_of!(ReducePush, resolution)),
+        ("texels", offset_of!(ReducePush, texels)),
+        ("flags", offset_of!(ReducePush, flags)),
+        ("first_probe", offset_of!(ReducePush, first_probe)),
+    ] {
+        let m = push.member(path).unwrap_or_else(|| panic!("no {path}"));
+        assert_eq!(m.offset as usize, offset, "{path}");
+    }
+    // Each storage block at its binding with a vec4 array: the weights four vec4 per texel.
+    for (binding, name, member) in [
+        (0, "Captures", "texels[]"),
+        (1, "Weights", "w[]"),
+        (2, "Behind", "texels[]"),
+        (3, "Moments", "rows[]"),
+    ] {
+        let (set, b, block) = module
+            .storage_blocks
+            .iter()
+            .find(|(_, _, b)| b.type_name == name)
+            .unwrap_or_else(|| panic!("no {name} block"));
+        assert_eq!((*set, *b), (0, binding), "{name}");
+        let m = block
+            .member(member)
+            .unwrap_or_else(|| panic!("{name}: no {member}"));
+        assert_eq!((m.offset, m.stride), (0, 16), "{name}");
+    }
+    // ROWS in the shader; the weights of a texel are `weights.w[4t .. 4t + 3]`.
+    assert_eq!(MOMENT_ROWS, 16);
+    assert_eq!(size_of::<GpuWeights>(), 4 * 16);
+    assert_eq!(module.storage_blocks.len(), 4);
 }

@@ -2,13 +2,16 @@
 //! (the white furnace for every model, one emissive wall against the fit of the environment
 //! computed by ray–box intersection), the volume variants' interpolation against the CPU
 //! reference (every grid model, specialized and uber, the midpoint of two probes their
-//! average), a one-probe volume as the global model fitted to its capture, and baked scenes'
-//! frames against `--reference` (which bakes with its own raster) under the comparison policy.
+//! average), a one-probe volume as the global model fitted to its capture, the GPU's
+//! reduction of the captures to their moments against the CPU's of the same captures, and
+//! baked scenes' frames against `--reference` (which bakes with its own raster) under the
+//! comparison policy.
 
 use std::path::Path;
 use std::sync::Arc;
 
 use ambit::compare::{compare, Tolerance};
+use ambit::lighting::fit::moments::{moment_weights, moments_of};
 use ambit::lighting::volume::linear_slots;
 use ambit::lighting::{AmbientKind, AmbientModel, ProbeGrid, ProbeVolume};
 use ambit::probes::bake::reduce;
@@ -148,13 +151,22 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
         );
 
         // One probe: the frame equals the frame of the global model fitted to its capture.
+        // The GPU reduces in f32: the probe is the CPU fit of its capture to 1e-6 of E, and
+        // the frame is bit for bit that of the probe's model as the scene's global model.
+        renderer.keep_bake_captures(true);
         let scene = parse(&one_wall_room("sh9", [1, 1, 1], 8, e));
         let out = renderer.bake(&scene).unwrap().unwrap();
         let global = reduce(&out.captures[0], AmbientKind::Sh9).unwrap();
-        assert_eq!(out.baked.volume.probes[0], global);
+        let probe = &out.baked.volume.probes[0];
+        for (x, y) in linear_slots(probe).iter().zip(linear_slots(&global)) {
+            assert!(
+                (*x - y).abs().max_element() < 1e-6 * e,
+                "{probe:?} vs {global:?}"
+            );
+        }
         let a = renderer.render(&scene).unwrap();
         let mut as_global = scene.clone();
-        as_global.ambient = Ambient::Model(global);
+        as_global.ambient = Ambient::Model(probe.clone());
         let b = renderer.render(&as_global).unwrap();
         assert_eq!(a, b);
         let plan = Renderer::plan(&scene, &Default::default());
@@ -163,6 +175,30 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
             "one probe is a global model"
         );
     });
+}
+
+/// The moments the GPU reduced (f32) against the CPU's f64 reduction of the same captures
+/// (read back, the environment put behind them on the CPU): every row and channel within
+/// 2·10⁻⁶ of the capture's largest moment. Returns that relative difference.
+fn assert_gpu_moments_match_the_cpu(out: &ambit::probes::BakeOutput, resolution: u32) -> f64 {
+    let weights = moment_weights(resolution);
+    assert_eq!(out.moments.len(), out.captures.len());
+    assert!(!out.moments.is_empty());
+    let mut worst = 0.0f64;
+    for (p, (gpu, capture)) in out.moments.iter().zip(&out.captures).enumerate() {
+        let cpu = moments_of(capture, &weights);
+        let scale = cpu.max_abs();
+        assert!(scale > 0.0, "probe {p} saw nothing");
+        for (r, (a, b)) in gpu.rows.iter().zip(&cpu.rows).enumerate() {
+            let rel = (*a - *b).abs().max_element() / scale;
+            worst = worst.max(rel);
+            assert!(
+                rel < 2e-6,
+                "probe {p} row {r}: GPU {a} vs CPU {b} (scale {scale})"
+            );
+        }
+    }
+    worst
 }
 
 /// A floor under a two-probe-wide volume (and a cube), seen from above.
@@ -278,7 +314,12 @@ fn baked_volume_frames_match_the_reference() {
     scene.camera.target = Vec3::new(0.0, 0.5, 0.0);
     common::with_gpu(|gpu| {
         let mut renderer = Renderer::new(gpu).unwrap();
+        renderer.keep_bake_captures(true);
         let gpu_bake = renderer.bake(&scene).unwrap().unwrap();
+        let rel = assert_gpu_moments_match_the_cpu(&gpu_bake, 16);
+        eprintln!(
+            "GPU vs CPU reduction of the same captures (12 probes, 16², bounce 2): {rel:.1e}"
+        );
         let cpu_bake = ambit::reference::bake(&scene, &ReferenceOptions::default())
             .unwrap()
             .unwrap();
@@ -398,7 +439,10 @@ fn gpu_captures_see_the_environment_where_nothing_is_hit() {
                  counts = [2, 1, 1]\nresolution = 16\n",
                 path.display()
             ));
+            renderer.keep_bake_captures(true);
             let a = renderer.bake(&scene).unwrap().unwrap();
+            let rel = assert_gpu_moments_match_the_cpu(&a, 16);
+            eprintln!("GPU vs CPU reduction with the environment behind: {rel:.1e}");
             let b = ambit::reference::bake(&scene, &ReferenceOptions::default())
                 .unwrap()
                 .unwrap();

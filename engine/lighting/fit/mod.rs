@@ -26,10 +26,13 @@
 //! [`FitOptions::report_normals`] normals (2000 by default).
 //!
 //! Files, lowest first: [`nnls`] (the solver), `models` (the fit of each model, its options and
-//! errors), `report` (the exact reference, the reports and [`fit`], which joins both).
+//! errors), `report` (the exact reference, the reports and [`fit`], which joins both),
+//! [`moments`] (a capture's sufficient statistics for the grid models, and the fits from them:
+//! what the GPU bake reads back).
 #![forbid(unsafe_code)]
 
 mod models;
+pub mod moments;
 pub mod nnls;
 mod report;
 

@@ -64,6 +64,10 @@ pub enum FitError {
     /// The six-direction NNLS failed.
     #[error("six-direction fit: {0}")]
     Nnls(#[from] NnlsError),
+    /// The cubemap model needs the whole capture, not its moments
+    /// ([`super::moments::fit_moments`]).
+    #[error("the cubemap model cannot be fitted from a capture's moments")]
+    NotFromMoments,
 }
 
 /// Fits model `kind` to `env` without a report.
