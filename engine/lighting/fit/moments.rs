@@ -114,13 +114,13 @@ pub fn moment_weights(resolution: u32) -> Vec<[f64; MOMENT_ROWS]> {
         for (n, wb) in &quadrature {
             let c = n.dot(dir);
             if c > 0.0 {
-                for k in 0..6 {
-                    kernel[k] += wb[k] * c;
+                for (k, b) in kernel.iter_mut().zip(wb) {
+                    *k += b * c;
                 }
             }
         }
-        for k in 0..6 {
-            w[SIX_ROW + k] = omega * kernel[k] / std::f64::consts::PI;
+        for (k, v) in kernel.iter().enumerate() {
+            w[SIX_ROW + k] = omega * v / std::f64::consts::PI;
         }
         w
     })
@@ -140,8 +140,8 @@ pub fn moments_of(capture: &Cubemap, weights: &[[f64; MOMENT_ROWS]]) -> CaptureM
     let mut m = CaptureMoments::default();
     for (t, w) in capture.texels().zip(weights) {
         let l = t.value.as_dvec3();
-        for r in 0..MOMENT_ROWS {
-            m.rows[r] += l * w[r];
+        for (row, weight) in m.rows.iter_mut().zip(w) {
+            *row += l * *weight;
         }
     }
     m
