@@ -44,16 +44,35 @@ layout(push_constant) uniform ReducePush {
 
 shared vec4 partial[GROUP];
 
+// Adds the workgroup's partial sums of row r in a tree and stores the total (called in
+// uniform control flow: every invocation reaches each barrier).
+void store_row(vec3 v, uint r, uint tid, uint probe) {
+    partial[tid] = vec4(v, 0.0);
+    barrier();
+    for (uint s = GROUP / 2u; s > 0u; s = s / 2u) {
+        if (tid < s) {
+            partial[tid] += partial[tid + s];
+        }
+        barrier();
+    }
+    if (tid == 0u) {
+        moments.rows[(params.first_probe + probe) * ROWS + r] = partial[0];
+    }
+    barrier();
+}
+
+// The 16 accumulators are named, not an array: llvmpipe turns a per-invocation array indexed
+// in a loop into per-lane memory gathers (the first version's dispatch took ~0.6 s).
 void main() {
     uint probe = gl_WorkGroupID.x;
     uint tid = gl_LocalInvocationID.x;
     uint res = params.resolution;
     uint per_face = res * res;
     uint base = probe * params.texels;
-    vec3 acc[ROWS];
-    for (uint r = 0u; r < ROWS; r++) {
-        acc[r] = vec3(0.0);
-    }
+    vec3 a0 = vec3(0.0), a1 = vec3(0.0), a2 = vec3(0.0), a3 = vec3(0.0);
+    vec3 a4 = vec3(0.0), a5 = vec3(0.0), a6 = vec3(0.0), a7 = vec3(0.0);
+    vec3 a8 = vec3(0.0), a9 = vec3(0.0), a10 = vec3(0.0), a11 = vec3(0.0);
+    vec3 a12 = vec3(0.0), a13 = vec3(0.0), a14 = vec3(0.0), a15 = vec3(0.0);
     for (uint t = tid; t < params.texels; t += GROUP) {
         uint face = t / per_face;
         uint k = t - face * per_face;
@@ -64,26 +83,41 @@ void main() {
         if ((params.flags & 1u) != 0u) {
             l += behind.texels[t].xyz * (1.0 - clamp(c.w, 0.0, 1.0));
         }
-        for (uint q = 0u; q < 4u; q++) {
-            vec4 w = weights.w[4u * t + q];
-            acc[4u * q] += w.x * l;
-            acc[4u * q + 1u] += w.y * l;
-            acc[4u * q + 2u] += w.z * l;
-            acc[4u * q + 3u] += w.w * l;
-        }
+        vec4 w0 = weights.w[4u * t];
+        vec4 w1 = weights.w[4u * t + 1u];
+        vec4 w2 = weights.w[4u * t + 2u];
+        vec4 w3 = weights.w[4u * t + 3u];
+        a0 += w0.x * l;
+        a1 += w0.y * l;
+        a2 += w0.z * l;
+        a3 += w0.w * l;
+        a4 += w1.x * l;
+        a5 += w1.y * l;
+        a6 += w1.z * l;
+        a7 += w1.w * l;
+        a8 += w2.x * l;
+        a9 += w2.y * l;
+        a10 += w2.z * l;
+        a11 += w2.w * l;
+        a12 += w3.x * l;
+        a13 += w3.y * l;
+        a14 += w3.z * l;
+        a15 += w3.w * l;
     }
-    for (uint r = 0u; r < ROWS; r++) {
-        partial[tid] = vec4(acc[r], 0.0);
-        barrier();
-        for (uint s = GROUP / 2u; s > 0u; s = s / 2u) {
-            if (tid < s) {
-                partial[tid] += partial[tid + s];
-            }
-            barrier();
-        }
-        if (tid == 0u) {
-            moments.rows[(params.first_probe + probe) * ROWS + r] = partial[0];
-        }
-        barrier();
-    }
+    store_row(a0, 0u, tid, probe);
+    store_row(a1, 1u, tid, probe);
+    store_row(a2, 2u, tid, probe);
+    store_row(a3, 3u, tid, probe);
+    store_row(a4, 4u, tid, probe);
+    store_row(a5, 5u, tid, probe);
+    store_row(a6, 6u, tid, probe);
+    store_row(a7, 7u, tid, probe);
+    store_row(a8, 8u, tid, probe);
+    store_row(a9, 9u, tid, probe);
+    store_row(a10, 10u, tid, probe);
+    store_row(a11, 11u, tid, probe);
+    store_row(a12, 12u, tid, probe);
+    store_row(a13, 13u, tid, probe);
+    store_row(a14, 14u, tid, probe);
+    store_row(a15, 15u, tid, probe);
 }
