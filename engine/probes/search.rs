@@ -181,6 +181,7 @@ pub fn search<E: std::error::Error + 'static>(
         },
         back_faces: source.back_faces.clone(),
         captures: source.captures.clone(),
+        moments: Vec::new(),
         capture_ms,
         fit_ms,
         choice: Some(Arc::new(choice)),
