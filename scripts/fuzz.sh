@@ -38,6 +38,7 @@ case "$seconds" in
   ''|*[!0-9]*) echo "error: SECONDS must be a whole number, not '$seconds'" >&2; exit 2 ;;
 esac
 
+scripts/install-deps.sh fuzz
 host=$(rustc -vV | sed -n 's/^host: //p')
 out=$root/target/fuzz
 profile=release

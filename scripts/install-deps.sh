@@ -7,13 +7,16 @@
 #                                    chromium, in which the regress tests open the HTML report
 #                                    of `ambit regress`, and fonts-dejavu-core, the font of the
 #                                    `ambit study` chart and of the probe strips' labels
+#   scripts/install-deps.sh fuzz     the fuzz targets (scripts/fuzz.sh): g++, with which
+#                                    libfuzzer-sys builds libFuzzer
 # Run as root to install; otherwise it only reports what is missing.
 set -euo pipefail
 job="${1:-test}"
 case "$job" in
   render) packages=(libvulkan1 mesa-vulkan-drivers) ;;
   test) packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers chromium fonts-dejavu-core) ;;
-  *) echo "usage: scripts/install-deps.sh [render|test] (got '$job')" >&2; exit 2 ;;
+  fuzz) packages=(g++) ;;
+  *) echo "usage: scripts/install-deps.sh [render|test|fuzz] (got '$job')" >&2; exit 2 ;;
 esac
 missing=()
 for p in "${packages[@]}"; do

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The lints CI runs after the tests: formatting, clippy (warnings as errors) and the API docs
-# (warnings as errors: broken intra-doc links, missing docs of the embedding API).
+# (warnings as errors: broken intra-doc links, missing docs of the embedding API), then a short
+# run of every fuzz target.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo fmt --check
 cargo clippy --all-targets --features test-support -- -D warnings
 RUSTDOCFLAGS="${RUSTDOCFLAGS:-} -D warnings" cargo doc --no-deps
-# The fuzz targets (their own workspace) still compile against the library: a change of API
-# that breaks them fails here, not weeks later in scripts/fuzz.sh. Type-checked only (the
-# instrumented build and the runs are scripts/fuzz.sh's).
-cargo check --quiet --manifest-path fuzz/Cargo.toml --target-dir target --bins
+# The fuzz targets (their own workspace) still build against the library and run: a change
+# that breaks them fails here, not weeks later in scripts/fuzz.sh. Each target runs 7 s on its
+# seeds (an unoptimised instrumented build; the long runs are scripts/fuzz.sh's).
+scripts/fuzz.sh --smoke all 7
