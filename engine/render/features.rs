@@ -807,6 +807,427 @@ mod tests {
         assert!(depth_needed(&one, |_| false));
     }
 
+    /// The regular octahedron of vertices ±e_i: its bounding box is centred on the origin and
+    /// its bounding sphere has radius exactly 1.
+    fn octahedron() -> crate::scene::Mesh {
+        use glam::Vec3;
+        let positions = vec![Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let mut indices = Vec::new();
+        for (x, y, z) in [(0, 2, 4), (1, 2, 4), (0, 3, 4), (1, 3, 4)] {
+            for (zz, flip) in [(z, false), (z + 1, true)] {
+                // Counter-clockwise from outside: (+X, +Y, +Z) is; each sign change flips it.
+                let odd = (x == 1) ^ (y == 3) ^ flip;
+                indices.extend(if odd { [x, zz, y] } else { [x, y, zz] });
+            }
+        }
+        crate::scene::Mesh {
+            normals: positions.clone(),
+            positions,
+            indices,
+        }
+    }
+
+    /// An orthographic frame of 256 × 128 pixels, half height 2 (32 pixels per unit on both
+    /// axes: pixel x = 32·x + 128, pixel y = 64 − 32·y), with one-sided octahedra at the given
+    /// (translation, scale) placements.
+    fn ortho_octahedra(placements: &[(glam::Vec3, glam::Vec3)]) -> Scene {
+        let mut s = parse_scene(
+            "[output]\nwidth = 256\nheight = 128\n[camera]\nprojection = \"orthographic\"\nposition = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nup = [0.0, 1.0, 0.0]\nhalf_height = 2.0\n[[objects]]\nmesh = \"cube\"\n",
+            Path::new("t.toml"),
+            Path::new("."),
+        )
+        .and_then(|d| d.resolve())
+        .unwrap();
+        let template = s.objects.pop().unwrap();
+        let mesh = std::sync::Arc::new(octahedron());
+        s.objects = placements
+            .iter()
+            .map(|&(t, scale)| crate::scene::Object {
+                mesh: mesh.clone(),
+                transform: glam::Mat4::from_scale_rotation_translation(
+                    scale,
+                    glam::Quat::IDENTITY,
+                    t,
+                ),
+                two_sided: false,
+                ..template.clone()
+            })
+            .collect();
+        s
+    }
+
+    #[test]
+    fn the_octahedron_is_convex_and_its_sphere_is_the_unit_one() {
+        let m = octahedron();
+        assert!(is_convex(&m));
+        assert_eq!(local_bounding_sphere(&m), (glam::Vec3::ZERO, 1.0));
+        // Each face's normal points away from the origin (wound counter-clockwise outside).
+        for t in m.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| m.positions[t[k] as usize]);
+            assert!((b - a).cross(c - a).dot(a) > 0.0, "{t:?}");
+        }
+    }
+
+    /// Two octahedra of scale `s` mirrored about the origin along `axis` at ±`a`: their screen
+    /// rectangles (bounding sphere of radius `s·(1 + 1e-5)`, a pixel of margin each) overlap
+    /// exactly when the gap 2·32·(a − r) is under 2 pixels, i.e. `a < s·(1 + 1e-5) + 1/32`.
+    #[test]
+    fn depth_is_kept_exactly_when_the_screen_rectangles_come_within_two_pixels() {
+        use glam::Vec3;
+        for axis in [Vec3::X, Vec3::Y] {
+            for (scale, stretch) in [
+                (Vec3::splat(1.0), 1.0),
+                // Non-uniform: the largest stretch (1.5 along x) bounds the sphere.
+                (Vec3::new(1.5, 0.5, 0.5), 1.5),
+                (Vec3::new(0.25, 1.25, 0.75), 1.25),
+            ] {
+                let without_margin = stretch as f64 + 1.0 / 32.0;
+                let threshold = stretch as f64 * (1.0 + 1e-5) + 1.0 / 32.0;
+                // The sphere's relative margin 1e-5 moves the threshold by stretch·1e-5:
+                // halfway between is still an overlap; beyond it, not.
+                let between = 0.5 * (without_margin + threshold);
+                for (a, overlap) in [
+                    (without_margin - 1e-4, true),
+                    (between, true),
+                    (threshold + 1e-5, false),
+                    (threshold + 1e-3, false),
+                ] {
+                    let a = a as f32;
+                    for flip in [1.0, -1.0] {
+                        let s =
+                            ortho_octahedra(&[(-a * flip * axis, scale), (a * flip * axis, scale)]);
+                        assert_eq!(
+                            depth_needed(&s, |_| true),
+                            overlap,
+                            "axis {axis}, scale {scale}, a = {a}, flip {flip}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rectangles_must_overlap_on_both_axes() {
+        use glam::Vec3;
+        let s = Vec3::splat(0.5);
+        // Overlap on x needs |dx| < 2·0.531255; 0.6 apart is an overlap on screen, 1.4 is not.
+        for (dx, dy, overlap) in [
+            (0.6, 0.6, true),
+            (0.6, 1.4, false),
+            (1.4, 0.6, false),
+            (1.4, 1.4, false),
+            (0.0, 0.6, true),
+            (0.6, 0.0, true),
+        ] {
+            for (sx, sy) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                let half = Vec3::new(sx * dx / 2.0, sy * dy / 2.0, 0.0);
+                let scene = ortho_octahedra(&[(-half, s), (half, s)]);
+                assert_eq!(
+                    depth_needed(&scene, |_| true),
+                    overlap,
+                    "dx {dx}, dy {dy}, signs {sx} {sy}"
+                );
+            }
+        }
+        // Depth along the view axis changes nothing on an orthographic screen.
+        let stacked = ortho_octahedra(&[(Vec3::new(0.0, 0.0, 1.0), s), (Vec3::ZERO, s)]);
+        assert!(depth_needed(&stacked, |_| true));
+        let side = ortho_octahedra(&[
+            (Vec3::new(-1.0, 0.0, 1.0), s),
+            (Vec3::new(1.0, 0.0, -1.0), s),
+        ]);
+        assert!(!depth_needed(&side, |_| true));
+        // Of three objects, only the last two overlap: every pair is examined.
+        let three = ortho_octahedra(&[
+            (Vec3::new(-3.0, 0.0, 0.0), s),
+            (Vec3::new(0.0, 0.0, 0.0), s),
+            (Vec3::new(0.9, 0.0, 0.0), s),
+        ]);
+        assert!(depth_needed(&three, |_| true));
+        let three_apart = ortho_octahedra(&[
+            (Vec3::new(-3.0, 0.0, 0.0), s),
+            (Vec3::new(0.0, 0.0, 0.0), s),
+            (Vec3::new(3.0, 0.0, 0.0), s),
+        ]);
+        assert!(!depth_needed(&three_apart, |_| true));
+    }
+
+    #[test]
+    fn any_object_that_is_two_sided_non_convex_or_empty_keeps_depth() {
+        use glam::Vec3;
+        let apart = || {
+            ortho_octahedra(&[
+                (Vec3::new(-2.0, 0.0, 0.0), Vec3::splat(0.5)),
+                (Vec3::new(2.0, 0.0, 0.0), Vec3::splat(0.5)),
+            ])
+        };
+        assert!(!depth_needed(&apart(), |_| true));
+        for i in 0..2 {
+            let mut s = apart();
+            s.objects[i].two_sided = true;
+            assert!(depth_needed(&s, |_| true), "two-sided {i}");
+            let s = apart();
+            assert!(depth_needed(&s, |j| j != i), "non-convex {i}");
+            let mut s = apart();
+            s.objects[i].mesh = std::sync::Arc::new(crate::scene::Mesh {
+                positions: Vec::new(),
+                normals: Vec::new(),
+                indices: Vec::new(),
+            });
+            assert!(depth_needed(&s, |_| true), "empty {i}");
+        }
+    }
+
+    #[test]
+    fn depth_elision_examines_at_most_256_objects() {
+        use glam::Vec3;
+        // A 16 × 16 grid 8 pixels apart, each octahedron 2·1.6 + 2 pixels wide: disjoint.
+        let mut placements: Vec<(Vec3, Vec3)> = (0..256)
+            .map(|k| {
+                let (i, j) = ((k % 16) as f32, (k / 16) as f32);
+                (
+                    Vec3::new(-2.0 + 0.25 * i, -2.0 + 0.25 * j, 0.0),
+                    Vec3::splat(0.05),
+                )
+            })
+            .collect();
+        assert!(!depth_needed(&ortho_octahedra(&placements), |_| true));
+        placements.push((Vec3::new(3.0, 0.0, 0.0), Vec3::splat(0.05)));
+        assert!(depth_needed(&ortho_octahedra(&placements), |_| true));
+    }
+
+    #[test]
+    fn the_largest_stretch_is_the_longest_orthogonal_column_else_the_frobenius_norm() {
+        use glam::{Mat3, Quat, Vec3};
+        assert_eq!(
+            largest_stretch(Mat3::from_diagonal(Vec3::new(1.0, 2.0, 3.0))),
+            3.0
+        );
+        assert_eq!(
+            largest_stretch(Mat3::from_diagonal(Vec3::new(4.0, 2.0, 3.0))),
+            4.0
+        );
+        assert_eq!(
+            largest_stretch(Mat3::from_diagonal(Vec3::new(1.0, 5.0, 3.0))),
+            5.0
+        );
+        let r = Mat3::from_quat(Quat::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1));
+        let rs = r * Mat3::from_diagonal(Vec3::new(0.5, 2.5, 1.5));
+        assert!((largest_stretch(rs) - 2.5).abs() < 1e-5);
+        // A shear: columns (1,0,0), (1,1,0), (0,0,1), Frobenius norm √4 = 2 (the spectral
+        // norm is the golden ratio, under it).
+        let shear = Mat3::from_cols(Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Z);
+        assert_eq!(largest_stretch(shear), 2.0);
+        // Columns 1e-6·|longest|² from orthogonal count as orthogonal; 1e-5 do not. Columns
+        // (2, 0, 0) and (t, 1, 0): dot 2t against the limit 4e-6.
+        for (t, orthogonal) in [
+            (1.5e-6, true),
+            (-1.5e-6, true),
+            (4e-6, false),
+            (-4e-6, false),
+        ] {
+            let m = Mat3::from_cols(Vec3::new(2.0, 0.0, 0.0), Vec3::new(t, 1.0, 0.0), Vec3::Z);
+            let frobenius = (4.0f32 + t * t + 1.0 + 1.0).sqrt();
+            let expected = if orthogonal { 2.0 } else { frobenius };
+            assert_eq!(largest_stretch(m), expected, "t = {t}");
+        }
+        // The other two pairs of columns are examined as well.
+        let m = Mat3::from_cols(
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.5, 1.0),
+        );
+        assert_eq!(largest_stretch(m), (1.0f32 + 4.0 + 1.25).sqrt());
+        let m = Mat3::from_cols(
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 2.0, 0.0),
+            Vec3::new(0.0, 1.0, 1.0),
+        );
+        assert_eq!(largest_stretch(m), 7.0f32.sqrt());
+    }
+
+    #[test]
+    fn the_local_bounding_sphere_is_centred_on_the_box() {
+        use glam::Vec3;
+        let mesh = crate::scene::Mesh {
+            positions: vec![
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(4.0, 0.0, 0.0),
+                Vec3::new(0.0, 2.0, 0.0),
+                Vec3::new(1.0, 1.0, 1.0),
+            ],
+            normals: vec![Vec3::Y; 4],
+            indices: vec![0, 1, 2],
+        };
+        // Box [0, 4] × [0, 2] × [0, 1]: centre (2, 1, 0.5); the farthest vertices √5.25 away.
+        let (c, r) = local_bounding_sphere(&mesh);
+        assert_eq!(c, Vec3::new(2.0, 1.0, 0.5));
+        assert!((r - 5.25f32.sqrt()).abs() < 1e-6, "{r}");
+    }
+
+    #[test]
+    fn sphere_bounds_are_the_tangent_lines_of_the_projection() {
+        use glam::{Mat4, Vec3};
+        // Orthographic, half height 2, aspect 2: x/4 and −y/2, exactly.
+        let ortho = Projection::Orthographic { half_height: 2.0 };
+        let proj = Mat4::from_cols(
+            glam::Vec4::new(0.25, 0.0, 0.0, 0.0),
+            glam::Vec4::new(0.0, -0.5, 0.0, 0.0),
+            glam::Vec4::new(0.0, 0.0, -0.01, 0.0),
+            glam::Vec4::new(0.0, 0.0, 0.001, 1.0),
+        );
+        let b = sphere_ndc_bounds(Vec3::new(1.0, 0.5, -5.0), 0.25, &ortho, proj).unwrap();
+        assert_eq!(b, [0.1875, -0.125, 0.3125, -0.375]);
+        // Behind an orthographic camera is still on screen.
+        assert!(sphere_ndc_bounds(Vec3::new(1.0, 0.5, 5.0), 0.25, &ortho, proj).is_some());
+
+        // Perspective: the tangents from the eye to the circle of the sphere's projection onto
+        // the plane of each axis and the view direction, at angles atan(c/d) ± asin(r/ρ).
+        let persp = Projection::Perspective { fov_y: 0.8 };
+        let g = 1.0 / (0.4f32).tan();
+        let aspect = 1.6;
+        let proj = Mat4::from_cols(
+            glam::Vec4::new(g / aspect, 0.0, 0.0, 0.0),
+            glam::Vec4::new(0.0, -g, 0.0, 0.0),
+            glam::Vec4::new(0.0, 0.0, -1.0, -1.0),
+            glam::Vec4::new(0.0, 0.0, -0.1, 0.0),
+        );
+        for (c, r) in [
+            (Vec3::new(0.7, -0.4, -5.0), 1.0),
+            (Vec3::new(-2.0, 1.5, -3.0), 0.5),
+            (Vec3::new(0.0, 0.0, -2.0), 1.9),
+        ] {
+            let b = sphere_ndc_bounds(c, r, &persp, proj).unwrap();
+            let (d, r64) = (-c.z as f64, r as f64);
+            let tangents = |x: f64| {
+                let (theta, alpha) = (x.atan2(d), (r64 / x.hypot(d)).asin());
+                ((theta - alpha).tan(), (theta + alpha).tan())
+            };
+            let (x0, x1) = tangents(c.x as f64);
+            let (y0, y1) = tangents(c.y as f64);
+            let (sx, sy) = ((g / aspect) as f64, -g as f64);
+            let expected = [sx * x0, sy * y0, sx * x1, sy * y1];
+            for k in 0..4 {
+                assert!(
+                    (b[k] as f64 - expected[k]).abs() < 1e-4 * expected[k].abs().max(1.0),
+                    "{c} {r}: {b:?} against {expected:?}"
+                );
+            }
+        }
+        // A sphere that reaches the eye's plane has no bounds; one just in front of it has.
+        assert!(sphere_ndc_bounds(Vec3::new(0.0, 0.0, -1.0), 1.0, &persp, proj).is_none());
+        assert!(sphere_ndc_bounds(Vec3::new(0.3, 0.0, -1.0), 1.5, &persp, proj).is_none());
+        assert!(sphere_ndc_bounds(Vec3::new(0.0, 0.0, -1.0), 0.99, &persp, proj).is_some());
+    }
+
+    #[test]
+    fn convexity_examines_meshes_of_4_to_20000_whole_triangles() {
+        use crate::scene::Mesh;
+        use glam::Vec3;
+        // The corner tetrahedron of side 100, faces wound outward.
+        let tetra = |extra: Option<Vec3>| {
+            let mut positions = vec![
+                Vec3::ZERO,
+                Vec3::new(100.0, 0.0, 0.0),
+                Vec3::new(0.0, 100.0, 0.0),
+                Vec3::new(0.0, 0.0, 100.0),
+            ];
+            positions.extend(extra);
+            Mesh {
+                normals: vec![Vec3::Y; positions.len()],
+                positions,
+                indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
+            }
+        };
+        assert!(is_convex(&tetra(None)));
+        // Three of its faces enclose nothing.
+        let mut open = tetra(None);
+        open.indices.truncate(9);
+        assert!(!is_convex(&open));
+        // A stray index (not a whole triangle), or one past the vertices.
+        let mut stray = tetra(None);
+        stray.indices.push(0);
+        assert!(!is_convex(&stray));
+        let mut past = tetra(None);
+        past.indices[11] = 4;
+        assert!(!is_convex(&past));
+        // A zero-area triangle covers nothing and is ignored.
+        let mut degenerate = tetra(None);
+        degenerate.indices.extend([0, 1, 1]);
+        assert!(is_convex(&degenerate));
+        // The tolerance is 1e-5 of the extent (100): a vertex 5e-4 in front of the z = 0 face
+        // is on it, 2e-3 in front is not.
+        assert!(is_convex(&tetra(Some(Vec3::new(10.0, 10.0, -5e-4)))));
+        assert!(!is_convex(&tetra(Some(Vec3::new(10.0, 10.0, -2e-3)))));
+        // 20 000 triangles are examined, 20 001 are not (the faces repeated).
+        let mut big = tetra(None);
+        big.indices = big.indices.repeat(CONVEXITY_MAX_TRIANGLES / 4);
+        assert_eq!(big.indices.len(), 3 * CONVEXITY_MAX_TRIANGLES);
+        assert!(is_convex(&big));
+        big.indices.extend([0, 2, 1]);
+        assert!(!is_convex(&big));
+    }
+
+    #[test]
+    fn the_light_set_code_needs_every_count_under_ten() {
+        let base = FeatureSet::of(&crate::scene::default_scene(), OutputNeeds::DISPLAY);
+        let with = |d, p, s| FeatureSet {
+            directional_lights: d,
+            point_lights: p,
+            spot_lights: s,
+            ..base
+        };
+        for ((d, p, s), code) in [
+            ((0, 0, 0), Some(0)),
+            ((1, 2, 3), Some(123)),
+            ((3, 0, 7), Some(307)),
+            ((9, 9, 9), Some(999)),
+            ((10, 0, 0), None),
+            ((0, 10, 0), None),
+            ((0, 0, 10), None),
+            ((9, 10, 9), None),
+        ] {
+            let f = with(d, p, s);
+            assert_eq!(f.light_set(), code, "{d} {p} {s}");
+            assert_eq!(f.lights(), d + p + s);
+        }
+    }
+
+    #[test]
+    fn a_probe_volume_counts_from_two_probes_and_only_when_it_contributes() {
+        use crate::lighting::{AmbientModel, ProbeGrid, ProbeVolume};
+        let volume = |n: u32, m_a: f32| {
+            let mut s = scene(&format!(
+                "{}[[objects]]\nmesh = \"sphere\"\n[objects.material]\ndiffuse = [0.5, 0.5, 0.5]\nambient = [{m_a}, {m_a}, {m_a}]\n",
+                light("d")
+            ));
+            let model = AmbientModel::Constant {
+                color: glam::Vec3::splat(0.3),
+            };
+            s.ambient = Ambient::Volume(std::sync::Arc::new(ProbeVolume {
+                grid: ProbeGrid {
+                    min: glam::Vec3::splat(-1.0),
+                    max: glam::Vec3::splat(1.0),
+                    counts: [n, 1, 1],
+                },
+                probes: vec![model; n as usize],
+            }));
+            FeatureSet::of(&s, OutputNeeds::DISPLAY)
+        };
+        assert_eq!(
+            volume(1, 0.5).volume_probes,
+            0,
+            "one probe is its global model"
+        );
+        assert_eq!(volume(2, 0.5).volume_probes, 2);
+        assert_eq!(volume(3, 0.5).volume_probes, 3);
+        assert_eq!(volume(3, 0.0).volume_probes, 0, "m_A = 0 everywhere");
+        assert_eq!(volume(3, 0.0).ambient, AmbientKind::None);
+        assert_eq!(volume(3, 0.0).scene_ambient, AmbientKind::Constant);
+        assert_eq!(volume(3, 0.5).ambient, AmbientKind::Constant);
+    }
+
     #[test]
     fn the_target_format_follows_the_outputs() {
         assert_eq!(
