@@ -1,19 +1,21 @@
 #!/usr/bin/env bash
-# Mutation testing of the numerical core with cargo-mutants (not part of CI: each mutant is a
-# rebuild). Runs each module with the test binaries that exercise it, then prints caught /
-# missed / unviable / timeout per module.
+# Mutation testing of the numerical core and the renderer's logic with cargo-mutants (not part
+# of CI: each mutant is a rebuild). Runs each module with the test binaries that exercise it,
+# then prints caught / missed / unviable / timeout per module.
 #
-#   scripts/mutants.sh [--shard K/N] [--module lighting|reference|compare|scene]... [--iterate]
-#                      [--in-place] [--tests ARGS] [--timeout SECS]
+#   scripts/mutants.sh [--shard K/N]
+#                      [--module lighting|reference|compare|scene|render|frame|stats|regress]... [--iterate]
+#                      [--in-place] [--tests ARGS] [--timeout SECS] [--re REGEX]...
 #
 # --shard K/N   test the K-th of N round-robin slices of each module's mutants (deterministic:
 #               cargo-mutants numbers mutants in source order); default: all of them.
-# --module M    only these modules (repeatable); default: all four.
+# --module M    only these modules (repeatable); default: all eight.
 # --iterate     re-test only what a previous run in mutants.out/ did not catch.
 # --in-place    mutate and build this tree itself (no scratch copy; use on a throw-away copy).
 # --tests ARGS  cargo test target arguments to use instead of each module's own list
 #               (e.g. "--lib --test cpu" to measure the suite without a binary).
 # --timeout S   seconds one mutant's tests may run before it counts as a timeout (default 300).
+# --re REGEX    only the mutants whose names match (repeatable; re-test survivors by exact name).
 # Every mutant runs the test binaries that exercise its module (tests/cpu, tests/gpu, tests/cli
 # hold one kind of test each; the slow files, tests/gpu/environment_scale.rs and
 # tests/cli/study.rs, ~30 s each, share their binaries with the rest, so one pass runs all).
@@ -37,20 +39,17 @@ while [[ $# -gt 0 ]]; do
         --tests) tests_override="$2"; shift 2 ;;
         --in-place) where=(--in-place); shift ;;
         --timeout) timeout="$2"; shift 2 ;;
-        -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+        --re) extra+=(--re "$2"); shift 2 ;;
+        -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
         *) echo "mutants.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     esac
 done
-[[ ${#modules[@]} -eq 0 ]] && modules=(lighting reference compare scene)
+[[ ${#modules[@]} -eq 0 ]] && modules=(lighting reference compare scene render frame stats regress)
 if [[ -n "$shard" && ! "$shard" =~ ^[0-9]+/[1-9][0-9]*$ ]]; then
     echo "mutants.sh: --shard wants K/N with 0 <= K < N, got '$shard'" >&2
     exit 2
 fi
 
-if ! cargo mutants --version >/dev/null 2>&1; then
-    echo "installing cargo-mutants (cargo install --locked cargo-mutants)" >&2
-    cargo install --locked cargo-mutants
-fi
 
 # The files of each module, and the test binaries that exercise them (the rest of the suite
 # is GPU- or CLI-heavy and adds build and run time without testing these files more).
@@ -60,7 +59,12 @@ files_of() {
         reference) echo "engine/reference/**" ;;
         compare) echo "engine/compare.rs" ;;
         scene) echo "engine/scene/**" ;;
-        *) echo "mutants.sh: unknown module '$1' (lighting, reference, compare, scene)" >&2
+        render) echo "engine/render/**" ;;
+        frame) echo "engine/frame.rs" ;;
+        stats) echo "engine/stats.rs" ;;
+        regress) echo "engine/regress/**" ;;
+        *) echo "mutants.sh: unknown module '$1' (lighting, reference, compare, scene, render," \
+                "frame, stats, regress)" >&2
            exit 2 ;;
     esac
 }
@@ -73,8 +77,28 @@ tests_of() {
         reference) echo "--lib --test cpu --test gpu" ;;
         compare) echo "--lib --test cpu --test gpu" ;;
         scene) echo "--lib --test cpu --test cli" ;;
+        # The renderer: its unit tests (the feature analysis, layouts), the layout mirrors in
+        # tests/cpu and every frame test in tests/gpu (tests/cli renders through them too, at
+        # twice the run time, without reaching code the GPU tests do not).
+        render) echo "--lib --test cpu --test gpu" ;;
+        # Frames are written and read back by the command line (PNG, EXR, goldens).
+        frame) echo "--lib --test cpu --test cli" ;;
+        # Percentiles and intervals: unit tests, and the bench commands' reports.
+        stats) echo "--lib --test cli" ;;
+        # The regression runner: unit tests, tests/cpu's properties, `ambit regress` in tests/cli.
+        regress) echo "--lib --test cpu --test cli" ;;
     esac
 }
+
+# Unknown modules are refused before anything is installed or built.
+for m in "${modules[@]}"; do
+    files_of "$m" >/dev/null
+done
+
+if ! cargo mutants --version >/dev/null 2>&1; then
+    echo "installing cargo-mutants (cargo install --locked cargo-mutants)" >&2
+    cargo install --locked cargo-mutants
+fi
 
 # Test binaries run only on what the first pass misses: none since the slow files share the
 # binaries above (kept for a future slow binary of its own).
