@@ -115,6 +115,9 @@ run_pass() {
     # Every listed binary runs even after one fails (the log says which tests caught what);
     # no debug info for this crate: the rebuild per mutant is the cost.
     args+=(--cargo-arg=--no-fail-fast --cargo-arg=--config=profile.dev.package.ambit.debug=0)
+    # The integration binaries require the test hooks (Cargo.toml, `test-support`): without
+    # the feature cargo refuses to build them and every mutant would count as unviable.
+    args+=(--features test-support)
     mkdir -p "$out"
     nice -n 19 cargo mutants "${args[@]}" || true
 }

@@ -334,3 +334,63 @@ fn ambient_term_is_l_a_times_m_a() {
     }
     assert!(seen.iter().all(|&n| n > 100), "{seen:?}");
 }
+
+/// Two one-sided spheres that overlap on screen, the near one listed (so drawn) first and the
+/// far one after it: only the depth test keeps the near one in front, so the plan must keep
+/// depth, and the frame must match the reference. The far one moved aside, nothing overlaps:
+/// depth is dropped and the frame still matches. (Scale 1.25: a bound that divided the radius
+/// by the scale would see the overlapping pair ~10 pixels apart.)
+#[test]
+fn overlapping_one_sided_objects_drawn_far_after_near_match_the_reference() {
+    use ambit::render::FrameOptions;
+    let text = |far_x: f32| {
+        format!(
+            r#"
+[output]
+width = {W}
+height = {H}
+background = [0.05, 0.05, 0.08]
+
+[camera]
+projection = "perspective"
+position = [0.0, 0.0, 6.0]
+target = [0.0, 0.0, 0.0]
+fov_y_degrees = 45.0
+
+[[objects]]
+mesh = "sphere"
+segments = 32
+rings = 16
+translation = [-1.2, 0.0, 0.0]
+scale = 1.25
+[objects.material]
+diffuse = [0.8, 0.2, 0.1]
+
+[[objects]]
+mesh = "sphere"
+segments = 32
+rings = 16
+translation = [{far_x}, 0.0, -3.0]
+scale = 1.25
+[objects.material]
+diffuse = [0.1, 0.3, 0.9]
+
+{SUN}
+"#
+        )
+    };
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        for (name, far_x, depth) in [
+            ("far_after_near_overlapping", 0.8, true),
+            ("far_after_near_apart", 3.0, false),
+        ] {
+            let scene = parse_scene(&text(far_x), Path::new(name), Path::new("."))
+                .and_then(|d| d.resolve())
+                .unwrap();
+            let plan = Renderer::plan(&scene, &FrameOptions::default());
+            assert_eq!(plan.depth, depth, "{name}: depth in the plan");
+            judge(&mut renderer, name, &scene);
+        }
+    });
+}
