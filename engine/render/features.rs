@@ -881,8 +881,8 @@ mod tests {
                 (Vec3::new(1.5, 0.5, 0.5), 1.5),
                 (Vec3::new(0.25, 1.25, 0.75), 1.25),
             ] {
-                let without_margin = stretch as f64 + 1.0 / 32.0;
-                let threshold = stretch as f64 * (1.0 + 1e-5) + 1.0 / 32.0;
+                let without_margin = stretch + 1.0 / 32.0;
+                let threshold = stretch * (1.0 + 1e-5) + 1.0 / 32.0;
                 // The sphere's relative margin 1e-5 moves the threshold by stretch·1e-5:
                 // halfway between is still an overlap; beyond it, not.
                 let between = 0.5 * (without_margin + threshold);
