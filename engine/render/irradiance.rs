@@ -731,7 +731,8 @@ impl IrradianceFilter {
         let last = dispatches.len() - 1;
         rec.bind_program(&self.program);
         for (k, &(b, first, count)) in dispatches.iter().enumerate() {
-            if k > 0 {
+            let (barrier, flags) = chunk_order(k, last);
+            if barrier {
                 between(rec);
             }
             rec.bind_set(&sets[b]);
@@ -739,7 +740,7 @@ impl IrradianceFilter {
                 resolution,
                 first,
                 count,
-                flags: u32::from(k > 0) | (u32::from(k == last) << 1),
+                flags,
             });
             rec.dispatch(groups, groups, 6);
         }
@@ -816,12 +817,27 @@ fn output_cube(gpu: &Gpu, resolution: u32) -> Result<Image, VkError> {
     )
 }
 
+/// For chunk `k` of chunks `0..=last`: whether the barrier precedes it (every chunk after the
+/// first reads the sum the previous one wrote) and its push-constant flags (bit 0: add to the
+/// running sum, bit 1: the last chunk, which writes the result).
+fn chunk_order(k: usize, last: usize) -> (bool, u32) {
+    (k > 0, u32::from(k > 0) | (u32::from(k == last) << 1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::lighting::util::fibonacci_sphere;
     use crate::lighting::Procedural;
     use glam::DVec3;
+
+    #[test]
+    fn every_chunk_after_the_first_waits_for_the_previous_one() {
+        let order = |n: usize| (0..n).map(|k| chunk_order(k, n - 1)).collect::<Vec<_>>();
+        assert_eq!(order(1), [(false, 2)]);
+        assert_eq!(order(2), [(false, 0), (true, 3)]);
+        assert_eq!(order(4), [(false, 0), (true, 1), (true, 1), (true, 3)]);
+    }
 
     /// The walk of `irradiance_walk.comp` over one buffer, on the CPU in f64 from the f32
     /// nodes: `E/π` per channel.
