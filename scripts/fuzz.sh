@@ -3,8 +3,8 @@
 #
 #   scripts/fuzz.sh [--smoke] [TARGET|all] [SECONDS]     default: all targets, 600 s each
 #
-# --smoke: the short run CI does (scripts/lint.sh: every target 7 s): an unoptimised
-# instrumented build (dev profile, ~4 min clean on 2 cores instead of ~8) into
+# --smoke: the short run CI does (scripts/lint.sh: every target 6 s): an unoptimised
+# instrumented build (dev profile, 5.6 CPU-min clean instead of ~16) into
 # target/fuzz/smoke, run on a fresh corpus of the seeds only (the long-run corpora are not
 # touched). It proves the targets build, start and survive their seeds plus a few thousand
 # mutations; finding bugs is the long run's job.
@@ -17,7 +17,7 @@
 # Corpora grow in target/fuzz/corpus/TARGET (seeded from the repository's samples and, where
 # present, ../shared/data); crashes are written to fuzz/artifacts/TARGET/ and make the script
 # exit 1. Each target's figures (runs, executions per second, corpus, crashes) go to
-# target/fuzz/TARGET.stats and are printed at the end.
+# target/fuzz/TARGET.stats (smoke-TARGET.stats) and are printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -42,9 +42,11 @@ scripts/install-deps.sh fuzz
 host=$(rustc -vV | sed -n 's/^host: //p')
 out=$root/target/fuzz
 profile=release
+tag=
 export CARGO_TARGET_DIR=$out/build
 if [ "$smoke" = 1 ]; then
   profile=debug
+  tag=smoke-
   export CARGO_TARGET_DIR=$out/smoke
 fi
 export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
@@ -82,7 +84,7 @@ for t in "${targets[@]}"; do
       cp "$f" "$corpus/seed-$(sha1sum <"$f" | cut -c1-16)"
     done
   done
-  log=$out/$t.log
+  log=$out/$tag$t.log
   echo "fuzz: $t for ${seconds} s (corpus $corpus: $(find "$corpus" -type f | wc -l) files)" >&2
   set +e
   "$CARGO_TARGET_DIR/$host/$profile/$t" "$corpus" \
@@ -95,7 +97,7 @@ for t in "${targets[@]}"; do
   files=$(find "$corpus" -type f | wc -l)
   [ "$code" -ne 0 ] && crashed=1
   printf '%s: %s s, %s runs, %s exec/s, corpus %s files, exit %s\n' \
-    "$t" "$seconds" "${runs:-?}" "${rate:-?}" "$files" "$code" | tee "$out/$t.stats" >&2
+    "$t" "$seconds" "${runs:-?}" "${rate:-?}" "$files" "$code" | tee "$out/$tag$t.stats" >&2
   if [ "$code" -ne 0 ]; then
     grep -m3 -E "ERROR|panicked|SUMMARY|Test unit written" "$log" >&2 || true
   fi
