@@ -11,7 +11,10 @@ if [ "${CI:-}" = "true" ]; then
   export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
   export CARGO_PROFILE_DEV_DEBUG="${CARGO_PROFILE_DEV_DEBUG:-false}"
 fi
-cargo test --all-targets --features test-support "$@"
+# Every test target: the library's unit tests, tests/{cpu,gpu,cli} (which build the `ambit`
+# binary they run) and the samples. Not `--all-targets`, which would also build a test harness
+# of the binary, whose tests are compiled into tests/cli (Cargo.toml, `[[bin]] test = false`).
+cargo test --tests --examples --features test-support "$@"
 # Doctests (not part of --all-targets). The API docs are built by scripts/lint.sh, with fmt
 # and clippy: a clean `cargo doc` checks every dependency again (~2.5 min).
 cargo test --doc --features test-support
