@@ -144,7 +144,7 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     write_in(path, Folder::Create, bytes)
 }
 
-/// [`write`], with the folder rule given.
+/// [`write()`], with the folder rule given.
 pub fn write_in(path: &Path, folder: Folder, bytes: &[u8]) -> Result<(), WriteError> {
     write_with_in(path, folder, |tmp| {
         std::fs::write(tmp, bytes).map_err(|e| e.to_string())

@@ -1,7 +1,7 @@
 //! The bake: every probe of a volume captured by rendering the scene, then each capture
 //! reduced to the volume's model, bounce after bounce ([`bake_with`]: the bounce loop, the
 //! environment at the capture's size, the back-face count), by a step the caller supplies:
-//! - [`bake`] / [`cpu_bounce`]: a capture function renders each face (the CPU reference's
+//! - [`bake_model`] / [`cpu_bounce`]: a capture function renders each face (the CPU reference's
 //!   raster, or a GPU frame read back), the faces become a cube on the CPU and each cube is
 //!   fitted like any environment ([`crate::lighting::fit::fit_model`], default options);
 //! - the GPU renderer's bake (`render::Renderer::bake`) renders the faces into one buffer,
@@ -80,7 +80,7 @@ pub struct BakeOutput {
     /// Per probe, the fraction of capture directions that see a back face (x fastest).
     pub back_faces: Vec<f64>,
     /// The last bounce's capture of each probe (x fastest): always from the CPU path
-    /// ([`bake`]); from the GPU bake only when the renderer keeps them.
+    /// ([`bake_model`]); from the GPU bake only when the renderer keeps them.
     pub captures: Vec<Arc<Cubemap>>,
     /// The last bounce's moments of each probe (x fastest) where they were reduced on the
     /// GPU; empty from the CPU path.
