@@ -77,10 +77,10 @@ fn main() {
                     let spv = out.join(format!("{ident}.spv"));
                     let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_ne_bytes()).collect();
                     write_if_changed(&spv, &bytes);
-                    if let Some(model) = reference_model(&name, &defines) {
+                    if let Some(model) = reference_model(&name, &defines, false) {
                         model_costs[model] = spirv_cost::static_cost(&words);
                     }
-                    if let Some(model) = reference_volume_model(&name, &defines) {
+                    if let Some(model) = reference_model(&name, &defines, true) {
                         volume_costs[model] = spirv_cost::static_cost(&words);
                     }
                     emit(
@@ -155,37 +155,25 @@ fn compile_all<'a>(
     })
 }
 
-/// The features of the variants whose costs `lighting::auto` bakes in: one directional light,
-/// no specular, no emission, perspective. Returns the variant's ambient model id.
-fn reference_model(file: &str, defines: &[(String, String)]) -> Option<usize> {
+/// The variants whose costs `lighting::auto` bakes in: one directional light, no specular,
+/// no emission, and either perspective (the global models: `volume` false) or
+/// `AMBIENT_VOLUME=1` (the probe volumes, whose projection is left to run time). Returns the
+/// variant's ambient model id.
+fn reference_model(file: &str, defines: &[(String, String)], volume: bool) -> Option<usize> {
     let get = |k: &str| {
         defines
             .iter()
             .find(|(n, _)| n == k)
             .map(|(_, v)| v.as_str())
     };
-    let reference = file == "forward.frag"
-        && defines.len() == 5
-        && get("LIGHT_SET") == Some("100")
-        && get("SPECULAR") == Some("0")
-        && get("EMISSION") == Some("0")
-        && get("ORTHOGRAPHIC") == Some("0");
-    reference.then(|| get("AMBIENT_MODEL")?.parse().ok())?
-}
-
-/// The probe-volume variants whose costs `lighting::auto` bakes in: the features of
-/// [`reference_model`] with `AMBIENT_VOLUME=1` (the projection is left to run time in these
-/// variants). Returns the variant's ambient model id.
-fn reference_volume_model(file: &str, defines: &[(String, String)]) -> Option<usize> {
-    let get = |k: &str| {
-        defines
-            .iter()
-            .find(|(n, _)| n == k)
-            .map(|(_, v)| v.as_str())
+    let kind = if volume {
+        get("AMBIENT_VOLUME") == Some("1")
+    } else {
+        get("ORTHOGRAPHIC") == Some("0")
     };
     let reference = file == "forward.frag"
         && defines.len() == 5
-        && get("AMBIENT_VOLUME") == Some("1")
+        && kind
         && get("LIGHT_SET") == Some("100")
         && get("SPECULAR") == Some("0")
         && get("EMISSION") == Some("0");

@@ -99,25 +99,11 @@ fn on_faulty_disk(scratch: &Scratch, before: &Path, fault: Fault, args: &[&str])
         cp -a "$DISK/." "$AFTER/" || exit 94
         exit $code
     "#;
-    let o: Output = Command::new("unshare")
-        .args(["--mount", "--map-root-user", "sh", "-c", script, "sh"])
-        .args(args)
-        .env("DISK", &disk)
-        .env("BEFORE", before)
-        .env("AFTER", &after)
-        .env(
-            "FAULT",
-            match fault {
-                Fault::Full => "full",
-                Fault::ReadOnly => "ro",
-            },
-        )
-        .env("AMBIT", bin())
-        .env_remove("AMBIT_DEVICE")
-        .env("AMBIT_VALIDATION", "require")
-        .stdout(Stdio::null())
-        .output()
-        .expect("run unshare (util-linux)");
+    let fault = match fault {
+        Fault::Full => "full",
+        Fault::ReadOnly => "ro",
+    };
+    let o = in_mount_namespace(script, args, &disk, before, &after, ("FAULT", fault));
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(
         !matches!(o.status.code(), Some(90..=94)),
@@ -129,6 +115,32 @@ fn on_faulty_disk(scratch: &Scratch, before: &Path, fault: Fault, args: &[&str])
         stderr,
         after: files(&after),
     }
+}
+
+/// Runs the shell `script` (arguments `args`) as root of a private mount namespace, with
+/// `$DISK`, `$BEFORE`, `$AFTER`, `$AMBIT` (the binary, validation required) and one more
+/// variable (`name`, `value`) set; stdout dropped.
+fn in_mount_namespace(
+    script: &str,
+    args: &[&str],
+    disk: &Path,
+    before: &Path,
+    after: &Path,
+    (name, value): (&str, &str),
+) -> Output {
+    Command::new("unshare")
+        .args(["--mount", "--map-root-user", "sh", "-c", script, "sh"])
+        .args(args)
+        .env("DISK", disk)
+        .env("BEFORE", before)
+        .env("AFTER", after)
+        .env(name, value)
+        .env("AMBIT", bin())
+        .env_remove("AMBIT_DEVICE")
+        .env("AMBIT_VALIDATION", "require")
+        .stdout(Stdio::null())
+        .output()
+        .expect("run unshare (util-linux)")
 }
 
 /// The run failed as the contract says: exit 2, one line, no panic, no validation message,
@@ -503,24 +515,11 @@ fn the_goldens_folder_made_read_only_or_removed_during_a_run() {
             if [ -d "$DISK/suite" ]; then cp -a "$DISK/suite/." "$AFTER/" || exit 94; fi
             exit $code
         "#;
-        let o = Command::new("unshare")
-            .args(["--mount", "--map-root-user", "sh", "-c", script])
-            .env("DISK", &disk)
-            .env("BEFORE", &before)
-            .env("AFTER", &after)
-            .env(
-                "MIDWAY",
-                match midway {
-                    Midway::ReadOnly => "ro",
-                    Midway::Removed => "removed",
-                },
-            )
-            .env("AMBIT", bin())
-            .env_remove("AMBIT_DEVICE")
-            .env("AMBIT_VALIDATION", "require")
-            .stdout(Stdio::null())
-            .output()
-            .expect("run unshare (util-linux)");
+        let name = match midway {
+            Midway::ReadOnly => "ro",
+            Midway::Removed => "removed",
+        };
+        let o = in_mount_namespace(script, &[], &disk, &before, &after, ("MIDWAY", name));
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         assert!(
             !matches!(o.status.code(), Some(90..=95)),
