@@ -99,6 +99,22 @@ impl DisplayImage {
         Ok(out)
     }
 
+    /// Starts encoding the PNG on a thread of its own (`png encoder`), so that the caller's
+    /// next work overlaps it: `ambit render` tears its device down meanwhile (~25 ms of a
+    /// 1080p frame's ~30 ms encoding). [`PngEncoding::save`] waits and writes.
+    pub fn encode_png_in_background(self, compression: PngCompression) -> PngEncoding {
+        let image = std::sync::Arc::new(self);
+        let shared = std::sync::Arc::clone(&image);
+        match std::thread::Builder::new()
+            .name("png encoder".into())
+            .spawn(move || shared.encode_png(compression))
+        {
+            Ok(handle) => PngEncoding(Encoding::Thread(handle)),
+            // No thread to be had: encode here, now.
+            Err(_) => PngEncoding(Encoding::Done(image.encode_png(compression))),
+        }
+    }
+
     /// Writes the PNG atomically.
     pub fn save_png(&self, path: &Path, compression: PngCompression) -> Result<(), FrameError> {
         self.save_png_in(path, compression, Folder::Create)
@@ -118,6 +134,33 @@ impl DisplayImage {
                 reason,
             })?;
         Ok(crate::atomic::write_in(path, folder, &bytes)?)
+    }
+}
+
+/// A PNG being encoded ([`DisplayImage::encode_png_in_background`]).
+pub struct PngEncoding(Encoding);
+
+enum Encoding {
+    Thread(std::thread::JoinHandle<Result<Vec<u8>, String>>),
+    Done(Result<Vec<u8>, String>),
+}
+
+impl PngEncoding {
+    /// Waits for the encoding and writes the PNG atomically, as [`DisplayImage::save_png`]
+    /// does (an encoding error is reported for `path`, and nothing is written).
+    pub fn save(self, path: &Path) -> Result<(), FrameError> {
+        let encoded = match self.0 {
+            Encoding::Thread(handle) => match handle.join() {
+                Ok(result) => result,
+                Err(panic) => std::panic::resume_unwind(panic),
+            },
+            Encoding::Done(result) => result,
+        };
+        let bytes = encoded.map_err(|reason| FrameError::Write {
+            path: path.to_owned(),
+            reason,
+        })?;
+        Ok(crate::atomic::write_in(path, Folder::Create, &bytes)?)
     }
 }
 
@@ -272,5 +315,46 @@ mod tests {
         let g = Frame::load(&path).unwrap();
         std::fs::remove_file(&path).unwrap();
         assert_eq!(f, g);
+    }
+
+    #[test]
+    fn a_png_encoded_in_the_background_is_the_same_file_and_fails_the_same_way() {
+        let dir = std::env::temp_dir().join(format!("ambit-frame-bg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = Frame {
+            width: 9,
+            height: 4,
+            pixels: (0..36)
+                .map(|i| Vec4::new(i as f32 / 35.0, 0.25, 1.0, 1.0))
+                .collect(),
+        };
+        let d = DisplayImage::from_frame(&f);
+        let (here, there) = (dir.join("here.png"), dir.join("sub/there.png"));
+        d.save_png(&here, PngCompression::Fast).unwrap();
+        d.clone()
+            .encode_png_in_background(PngCompression::Fast)
+            .save(&there)
+            .unwrap();
+        assert_eq!(
+            std::fs::read(&here).unwrap(),
+            std::fs::read(&there).unwrap()
+        );
+        // An image the encoder refuses (no pixels) is reported for its path; nothing written.
+        let empty = DisplayImage {
+            width: 0,
+            height: 0,
+            rgb: Vec::new(),
+        };
+        let refused = dir.join("refused.png");
+        let err = empty
+            .encode_png_in_background(PngCompression::Fast)
+            .save(&refused)
+            .unwrap_err();
+        assert!(
+            matches!(&err, FrameError::Write { path, .. } if path == &refused),
+            "{err}"
+        );
+        assert!(!refused.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

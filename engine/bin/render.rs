@@ -174,12 +174,18 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
             100.0 * t.relative_std_error(),
             100.0 * t.term_relative_std_error()
         ));
-        (DisplayImage::from_frame(&t.frame), Some(t.frame))
+        (
+            DisplayImage::from_frame(&t.frame).encode_png_in_background(png),
+            Some(t.frame),
+        )
     } else if args.reference {
         bar.set_message("rendering with the CPU reference");
         let _t = phase("reference render");
         let r = ambit::reference::render(&scene, &ambit::reference::ReferenceOptions::default())?;
-        (DisplayImage::from_frame(&r.frame), Some(r.frame))
+        (
+            DisplayImage::from_frame(&r.frame).encode_png_in_background(png),
+            Some(r.frame),
+        )
     } else {
         let t = Instant::now();
         let p = phase("open device");
@@ -232,18 +238,26 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
             log::info!("gpu pass {pass}: {ms:.3} ms");
         }
         let _t = phase("read back");
+        // The PNG encodes on its own thread while the renderer and the device are torn
+        // down at the end of this block.
         if exr.is_some() {
             let frame = renderer.frame()?;
-            (DisplayImage::from_frame(&frame), Some(frame))
+            (
+                DisplayImage::from_frame(&frame).encode_png_in_background(png),
+                Some(frame),
+            )
         } else {
-            (renderer.display_image()?, None)
+            (
+                renderer.display_image()?.encode_png_in_background(png),
+                None,
+            )
         }
     };
     let elapsed = start.elapsed();
     let t = Instant::now();
     bar.set_message("writing");
     let p = phase("write PNG");
-    display.save_png(out, png).context("writing the PNG")?;
+    display.save(out).context("writing the PNG")?;
     log::info!(
         "PNG encoded and written in {:.1} ms",
         t.elapsed().as_secs_f64() * 1e3

@@ -310,39 +310,6 @@ impl fmt::Display for FeatureSet {
     }
 }
 
-/// Whether `mesh` is convex and closed as far as culling needs: every vertex lies on or
-/// behind the plane of every triangle (within a relative `1e-5`). Then, with back faces
-/// culled, no two of its front faces cover the same pixel. Meshes of more than
-/// [`CONVEXITY_MAX_TRIANGLES`] triangles are not examined (reported non-convex).
-pub fn is_convex(mesh: &crate::scene::Mesh) -> bool {
-    let tris = mesh.indices.len() / 3;
-    if !(4..=CONVEXITY_MAX_TRIANGLES).contains(&tris) || mesh.indices.len() % 3 != 0 {
-        return false;
-    }
-    let extent = mesh
-        .positions
-        .iter()
-        .fold(0.0f32, |m, p| m.max(p.abs().max_element()));
-    let tolerance = 1e-5 * extent.max(f32::MIN_POSITIVE);
-    mesh.indices.chunks_exact(3).all(|t| {
-        let [a, b, c] = [0, 1, 2].map(|k| mesh.positions.get(t[k] as usize).copied());
-        let (Some(a), Some(b), Some(c)) = (a, b, c) else {
-            return false;
-        };
-        let n = (b - a).cross(c - a);
-        let len = n.length();
-        if len == 0.0 {
-            // Degenerate triangles (the sphere's poles have none) cover nothing.
-            return true;
-        }
-        let n = n / len;
-        mesh.positions.iter().all(|p| n.dot(*p - a) <= tolerance)
-    })
-}
-
-/// The largest mesh [`is_convex`] examines (the check costs triangles × vertices).
-pub const CONVEXITY_MAX_TRIANGLES: usize = 20_000;
-
 /// Whether the frame needs a depth buffer at all. It does not when every object is one-sided
 /// with a convex mesh (`convex(i)` for object `i`) and the screen rectangles that bound the
 /// objects' bounding spheres (exact tangent bounds, a pixel of margin, every sphere wholly in
@@ -624,6 +591,7 @@ mod tests {
     use std::path::Path;
 
     use super::*;
+    use crate::render::convexity::is_convex;
     use crate::scene::parse_scene;
 
     const CAMERA: &str =
@@ -748,25 +716,6 @@ mod tests {
         assert_eq!((f.one_sided_objects, f.two_sided_objects), (1, 2));
         let v = choose_variant(&f, ShaderSelection::Specialized);
         assert_eq!(v.module.define("ORTHOGRAPHIC"), Some("1"));
-    }
-
-    #[test]
-    fn convexity_of_the_built_in_and_a_dented_mesh() {
-        use crate::scene::Mesh;
-        assert!(is_convex(&Mesh::sphere(64, 32)));
-        assert!(is_convex(&Mesh::sphere(5, 3)));
-        assert!(is_convex(&Mesh::cube()));
-        assert!(
-            !is_convex(&Mesh::plane()),
-            "too few triangles to enclose anything"
-        );
-        let mut dented = Mesh::cube();
-        // Push one corner of the +X face inward: the faces around it now see it in front.
-        let corner = dented.positions[0];
-        for p in dented.positions.iter_mut().filter(|p| **p == corner) {
-            *p *= 0.5;
-        }
-        assert!(!is_convex(&dented));
     }
 
     fn spheres(centres: &[[f32; 3]]) -> Scene {
@@ -1119,54 +1068,6 @@ mod tests {
         assert!(sphere_ndc_bounds(Vec3::new(0.0, 0.0, -1.0), 1.0, &persp, proj).is_none());
         assert!(sphere_ndc_bounds(Vec3::new(0.3, 0.0, -1.0), 1.5, &persp, proj).is_none());
         assert!(sphere_ndc_bounds(Vec3::new(0.0, 0.0, -1.0), 0.99, &persp, proj).is_some());
-    }
-
-    #[test]
-    fn convexity_examines_meshes_of_4_to_20000_whole_triangles() {
-        use crate::scene::Mesh;
-        use glam::Vec3;
-        // The corner tetrahedron of side 100, faces wound outward.
-        let tetra = |extra: Option<Vec3>| {
-            let mut positions = vec![
-                Vec3::ZERO,
-                Vec3::new(100.0, 0.0, 0.0),
-                Vec3::new(0.0, 100.0, 0.0),
-                Vec3::new(0.0, 0.0, 100.0),
-            ];
-            positions.extend(extra);
-            Mesh {
-                normals: vec![Vec3::Y; positions.len()],
-                positions,
-                indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
-            }
-        };
-        assert!(is_convex(&tetra(None)));
-        // Three of its faces enclose nothing.
-        let mut open = tetra(None);
-        open.indices.truncate(9);
-        assert!(!is_convex(&open));
-        // A stray index (not a whole triangle), or one past the vertices.
-        let mut stray = tetra(None);
-        stray.indices.push(0);
-        assert!(!is_convex(&stray));
-        let mut past = tetra(None);
-        past.indices[11] = 4;
-        assert!(!is_convex(&past));
-        // A zero-area triangle covers nothing and is ignored.
-        let mut degenerate = tetra(None);
-        degenerate.indices.extend([0, 1, 1]);
-        assert!(is_convex(&degenerate));
-        // The tolerance is 1e-5 of the extent (100): a vertex 5e-4 in front of the z = 0 face
-        // is on it, 2e-3 in front is not.
-        assert!(is_convex(&tetra(Some(Vec3::new(10.0, 10.0, -5e-4)))));
-        assert!(!is_convex(&tetra(Some(Vec3::new(10.0, 10.0, -2e-3)))));
-        // 20 000 triangles are examined, 20 001 are not (the faces repeated).
-        let mut big = tetra(None);
-        big.indices = big.indices.repeat(CONVEXITY_MAX_TRIANGLES / 4);
-        assert_eq!(big.indices.len(), 3 * CONVEXITY_MAX_TRIANGLES);
-        assert!(is_convex(&big));
-        big.indices.extend([0, 2, 1]);
-        assert!(!is_convex(&big));
     }
 
     #[test]

@@ -13,6 +13,7 @@
 //! | [`CacheLimits`], [`upload_cubemap`] | `resident` | the GPU-resident scene: meshes and cubes, uploaded on first need, evicted |
 //! | [`RenderError`] | `error` | the renderer's errors |
 //! | — | `forward` | the forward pass (`new` once, `prepare` + `record` per frame) |
+//! | — | `convexity` | whether a mesh is convex (depth elision), through a tree of bounding balls |
 //! | — | `deletion` | deferred deletion: retired objects kept until the GPU is past their last use |
 //!
 //! Public modules: [`gpu_layout`] (the layouts the shaders mirror, [`gpu_layout::pack_ambient`]),
@@ -23,6 +24,7 @@
 //! `test_support` (round trips through the GPU for the Vulkan layer's tests).
 #![warn(missing_docs)]
 
+mod convexity;
 mod deletion;
 mod error;
 mod explain;

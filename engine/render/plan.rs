@@ -52,7 +52,7 @@ pub struct FramePlan {
 }
 
 /// The plan of `scene` under `options`; `convex(i)`: whether object `i`'s mesh is convex
-/// (see `features::is_convex`).
+/// (see `convexity::is_convex`).
 pub(crate) fn plan(
     scene: &Scene,
     options: &FrameOptions,

@@ -11,9 +11,10 @@
 
 use ash::vk;
 
+use super::convexity::is_convex;
 use super::deletion::DeletionQueue;
 use super::error::RenderError;
-use super::features::{is_convex, ShaderSelection, TargetFormat};
+use super::features::{ShaderSelection, TargetFormat};
 use super::forward::{Draw, ForwardFrame, ForwardPass, FrameInputs};
 use super::gpu_layout::FrameUniforms;
 use super::plan::{plan, FrameOptions, FramePlan};

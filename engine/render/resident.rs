@@ -21,9 +21,9 @@ use std::sync::{Arc, Weak};
 
 use ash::vk;
 
+use super::convexity::is_convex;
 use super::deletion::DeletionQueue;
 use super::error::RenderError;
-use super::features::is_convex;
 use super::gpu_layout::{pack_ambient, PackedAmbient};
 use super::irradiance::IrradianceFilter;
 use crate::lighting::image::cubemap::Cubemap;

@@ -210,19 +210,89 @@ impl Targets {
                 DisplayImage { width, height, rgb }
             }
             TargetFormat::Rgba16F => {
-                let table = half_srgb8_table();
-                let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
-                for row in self.readback.rows() {
-                    for t in row.chunks_exact(8) {
-                        for c in 0..3 {
-                            let h = u16::from_le_bytes([t[2 * c], t[2 * c + 1]]);
-                            rgb.push(table[h as usize]);
-                        }
-                    }
-                }
+                let rows: Vec<&[u8]> = self.readback.rows().collect();
+                let mut rgb = vec![0u8; width as usize * height as usize * 3];
+                encode_half_rows(&rows, &mut rgb);
                 DisplayImage { width, height, rgb }
             }
             TargetFormat::Rgba32F => DisplayImage::from_frame(&self.frame()),
         }
+    }
+}
+
+/// Display codes (sRGB, 8-bit RGB, alpha dropped) of RGBA16F `rows` into `rgb` (3 bytes a
+/// texel, rows back to back), through the table of every half's code. A 1080p frame is split
+/// into row bands over the cores (~2 M texels: 17 ms on one thread of the 2-core machine).
+fn encode_half_rows(rows: &[&[u8]], rgb: &mut [u8]) {
+    let Some(first) = rows.first() else {
+        return;
+    };
+    let row_out = first.len() / 8 * 3;
+    debug_assert_eq!(rgb.len(), rows.len() * row_out);
+    let table = half_srgb8_table();
+    let band = |rows: &[&[u8]], out: &mut [u8]| {
+        for (row, out) in rows.iter().zip(out.chunks_exact_mut(row_out)) {
+            for (t, o) in row.chunks_exact(8).zip(out.chunks_exact_mut(3)) {
+                o[0] = table[u16::from_le_bytes([t[0], t[1]]) as usize];
+                o[1] = table[u16::from_le_bytes([t[2], t[3]]) as usize];
+                o[2] = table[u16::from_le_bytes([t[4], t[5]]) as usize];
+            }
+        }
+    };
+    // Threads pay off from about 256 K texels (a thread costs ~20 µs to start).
+    let threads = if rows.len() * row_out < 3 << 18 {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get().min(8))
+    };
+    if threads <= 1 || row_out == 0 {
+        band(rows, rgb);
+        return;
+    }
+    let per = rows.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        for (rows, out) in rows.chunks(per).zip(rgb.chunks_mut(per * row_out)) {
+            scope.spawn(move || band(rows, out));
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::readback::half_table;
+
+    #[test]
+    fn half_rows_encode_to_each_halfs_display_code_on_one_thread_and_on_several() {
+        // Every 16-bit pattern appears (NaN, ±Inf, negatives, subnormals), in frames below
+        // and above the threading threshold, with rows longer than the texels (a pitch).
+        for (width, height) in [(3usize, 2usize), (1024, 300), (1000, 301)] {
+            let pitch = width * 8 + 24;
+            let mut bytes = vec![0u8; pitch * height];
+            let mut k: u32 = 7;
+            for r in 0..height {
+                for t in bytes[r * pitch..r * pitch + width * 8].chunks_exact_mut(2) {
+                    k = k.wrapping_mul(2_654_435_761).wrapping_add(40_503);
+                    t.copy_from_slice(&((k >> 16) as u16).to_le_bytes());
+                }
+            }
+            let rows: Vec<&[u8]> = (0..height)
+                .map(|r| &bytes[r * pitch..r * pitch + width * 8])
+                .collect();
+            let mut rgb = vec![0u8; width * height * 3];
+            encode_half_rows(&rows, &mut rgb);
+            let table = half_table();
+            for (i, px) in rgb.chunks_exact(3).enumerate() {
+                let (r, x) = (i / width, i % width);
+                for c in 0..3 {
+                    let at = r * pitch + x * 8 + 2 * c;
+                    let h = u16::from_le_bytes([bytes[at], bytes[at + 1]]);
+                    let want = crate::color::encode_srgb8(table[h as usize]);
+                    assert_eq!(px[c], want, "{width}x{height} texel {i} channel {c}");
+                }
+            }
+        }
+        // No rows: nothing to do.
+        encode_half_rows(&[], &mut []);
     }
 }
