@@ -21,6 +21,7 @@
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
+use super::pass_timer::PassTimer;
 use super::readback::Readback;
 use super::shaders;
 use crate::lighting::image::cubemap::Cubemap;
@@ -506,13 +507,15 @@ impl IrradianceFilter {
         let (bx, by) = block.size();
         let (gx, gy) = (resolution.div_ceil(8 * bx), resolution.div_ceil(8 * by));
         let write = ExternalState::from(ImageState::ComputeWrite);
+        let timer = PassTimer::for_trace(gpu)?;
         let mut started = false;
         for (k, part) in parts.iter().enumerate() {
             let mut first = true;
             loop {
                 pending.write(0, &0u32.to_ne_bytes());
                 let flags = if first { WALK_FIRST } else { 0 } | if started { WALK_ADD } else { 0 };
-                gpu.submit("irradiance walk", |rec| {
+                let point = gpu.submit("irradiance walk", |rec| {
+                    timer.start(rec);
                     match (&target, started) {
                         (WalkTarget::Own(cube), false) => rec.barrier(
                             &[(cube, ImageState::Undefined, ImageState::ComputeWrite)],
@@ -550,12 +553,14 @@ impl IrradianceFilter {
                         flags,
                     });
                     rec.dispatch(gx, gy, 6);
+                    timer.stop(rec);
                     rec.barrier(
                         &[],
                         &[(&pending, BufferState::ComputeWrite, BufferState::HostRead)],
                     );
-                    Ok(())
+                    Ok(rec.use_point())
                 })?;
+                timer.emit(gpu, "irradiance filter", point.submission())?;
                 started = true;
                 first = false;
                 let word: [u8; 4] = pending.read()[..4].try_into().expect("4 bytes");
@@ -759,7 +764,9 @@ impl IrradianceFilter {
         let (buffers, dispatches) = Self::node_buffers(gpu, nodes, chunk)?;
         let cube = output_cube(gpu, resolution)?;
         let sets = self.sets(gpu, &buffers, DescriptorWrite::StorageImage(&cube))?;
-        gpu.submit("irradiance filter", |rec| {
+        let timer = PassTimer::for_trace(gpu)?;
+        let point = gpu.submit("irradiance filter", |rec| {
+            timer.start(rec);
             rec.barrier(
                 &[(&cube, ImageState::Undefined, ImageState::ComputeWrite)],
                 &[],
@@ -768,9 +775,11 @@ impl IrradianceFilter {
                 // Each chunk reads what the previous one wrote.
                 rec.transition(&[(&cube, ImageState::ComputeWrite)], &[]);
             });
+            timer.stop(rec);
             rec.transition(&[(&cube, ImageState::ShaderRead)], &[]);
-            Ok(())
+            Ok(rec.use_point())
         })?;
+        timer.emit(gpu, "irradiance filter", point.submission())?;
         Ok(cube)
     }
 }

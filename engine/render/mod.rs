@@ -18,6 +18,7 @@
 //!
 //! Public modules: [`gpu_layout`] (the layouts the shaders mirror, [`gpu_layout::pack_ambient`]),
 //! [`irradiance`] (the irradiance-filter pass), [`probe`] (the ambient probe pass),
+//! [`pass_timer`] (GPU pass times of the compute passes for the trace),
 //! [`probe_reduce`] (the GPU bake's reduction of probe captures to their moments),
 //! [`readback`] (image readback and half-float tables), [`shaders`] (the compiled modules),
 //! [`targets`] (the renderer's offscreen targets), and, with the `test-support` feature,
@@ -33,6 +34,7 @@ pub mod filter_bench;
 mod forward;
 pub mod gpu_layout;
 pub mod irradiance;
+pub mod pass_timer;
 mod plan;
 pub mod probe;
 pub mod probe_env;

@@ -7,6 +7,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use super::gpu_layout::{pack_ambient, FrameUniforms, PackedAmbient};
+use super::pass_timer::PassTimer;
 use super::readback::Readback;
 use super::resident::upload_cubemap;
 use super::shaders;
@@ -112,7 +113,9 @@ impl AmbientProbe {
             ],
         )?;
         let push = ProbePush { width, height };
-        gpu.submit("ambient probe", |rec| {
+        let timer = PassTimer::for_trace(gpu)?;
+        let point = gpu.submit("ambient probe", |rec| {
+            timer.start(rec);
             rec.barrier(
                 &[(&target, ImageState::Undefined, ImageState::ComputeWrite)],
                 &[],
@@ -121,9 +124,11 @@ impl AmbientProbe {
             rec.bind_set(&set);
             rec.push_constants(&push);
             rec.dispatch(width.div_ceil(8), height.div_ceil(8), 1);
+            timer.stop(rec);
             readback.record(rec, &target, ImageState::ComputeWrite);
-            Ok(())
+            Ok(rec.use_point())
         })?;
+        timer.emit(gpu, "ambient probe", point.submission())?;
         Ok(Frame {
             width,
             height,

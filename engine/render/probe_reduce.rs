@@ -15,6 +15,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
 
+use super::pass_timer::PassTimer;
 use super::shaders;
 use crate::lighting::fit::moments::{moment_weights, CaptureMoments, MOMENT_ROWS};
 use crate::lighting::image::cubemap::Cubemap;
@@ -236,7 +237,9 @@ impl ProbeReduction {
             flags: u32::from(self.has_environment),
             first_probe: first as u32,
         };
-        gpu.submit("probe reduction", |rec| {
+        let timer = PassTimer::for_trace(gpu)?;
+        let point = gpu.submit("probe reduction", |rec| {
+            timer.start(rec);
             // The copies of the earlier submissions (earlier in submission order: in this
             // barrier's first scope), and the previous batch's writes of the moments.
             rec.barrier(
@@ -258,6 +261,7 @@ impl ProbeReduction {
             rec.bind_set(&set);
             rec.push_constants(&push);
             rec.dispatch(count as u32, 1, 1);
+            timer.stop(rec);
             rec.barrier(
                 &[],
                 &[
@@ -274,8 +278,9 @@ impl ProbeReduction {
                     ),
                 ],
             );
-            Ok(())
-        })
+            Ok(rec.use_point())
+        })?;
+        timer.emit(gpu, "probe reduction", point.submission())
     }
 
     /// The moments of every probe, as the dispatches left them (f32 sums, widened).

@@ -572,18 +572,10 @@ impl Renderer {
         t: &[f64],
         submission: u64,
     ) -> Result<(), RenderError> {
-        let last = t[passes.len()];
-        let place = self.gpu.place_timestamps(last)?;
-        let clock = match place.anchor {
-            crate::vk::Anchor::Calibrated => crate::trace::GpuClock::Calibrated,
-            crate::vk::Anchor::Fence => crate::trace::GpuClock::Fence,
-        };
-        let device = &self.gpu.info().name;
-        for (i, (name, _)) in passes.iter().enumerate() {
-            let span = (place.instant(t[i]), place.instant(t[i + 1]));
-            crate::trace::gpu_pass(device, name, submission, span, clock);
-        }
-        Ok(())
+        let names: Vec<&'static str> = passes.iter().map(|(name, _)| *name).collect();
+        Ok(super::pass_timer::emit_passes(
+            &self.gpu, &names, t, submission,
+        )?)
     }
 }
 

@@ -142,7 +142,14 @@ pub fn check_trace(path: &Path, process: &str) -> Trace {
     }
     for g in &gpu {
         assert!(
-            ["forward", "readback"].contains(&g.name.as_str()),
+            [
+                "forward",
+                "readback",
+                "irradiance filter",
+                "ambient probe",
+                "probe reduction"
+            ]
+            .contains(&g.name.as_str()),
             "{}",
             g.name
         );
@@ -285,8 +292,54 @@ fn regress_and_bake_write_traces() {
     assert!(o.status.success(), "{}", text(&o));
     let t = check_trace(&trace, "ambit bake");
     assert!(t.has_phase("bake probes"));
-    // Two probes of six faces, each one frame.
+    // Two probes of six faces, each one frame, then the captures reduced on the GPU.
     assert!(t.gpu.iter().filter(|g| g.name == "forward").count() >= 12);
+    let reductions: Vec<&Span> = t
+        .gpu
+        .iter()
+        .filter(|g| g.name == "probe reduction")
+        .collect();
+    assert!(!reductions.is_empty());
+    let last_capture = t
+        .gpu
+        .iter()
+        .filter(|g| g.name == "forward")
+        .map(|g| g.end)
+        .max();
+    assert!(reductions.iter().any(|r| Some(r.start) >= last_capture));
+}
+
+#[test]
+fn the_irradiance_filter_runs_on_the_gpu_track_before_the_frame() {
+    let dir = temp_dir("filter");
+    let trace = dir.join("filter.json");
+    let o = ambit()
+        .arg("render")
+        .arg(sample("environment_cubemap.toml"))
+        .args(["--width", "32", "--height", "24", "--out"])
+        .arg(dir.join("f.png"))
+        .arg("--trace")
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let t = check_trace(&trace, "ambit render");
+    assert!(t.has_phase("filter"));
+    let filters: Vec<&Span> = t
+        .gpu
+        .iter()
+        .filter(|g| g.name == "irradiance filter")
+        .collect();
+    let forward: Vec<&Span> = t.gpu.iter().filter(|g| g.name == "forward").collect();
+    assert!(!filters.is_empty() && forward.len() == 1, "{:?}", t.gpu);
+    // The cube is filtered (each dispatch round a submission of its own, in order) before
+    // the frame samples it; every pass lies in its submission (check_trace).
+    for pair in filters.windows(2) {
+        assert!(pair[0].end <= pair[1].start + 1);
+    }
+    assert!(filters.iter().all(|f| f.end <= forward[0].start + 1));
+    // The filter's GPU time is a real part of its CPU span: each pass lasts longer than 0.
+    assert!(filters.iter().all(|f| f.end > f.start));
 }
 
 #[test]
