@@ -14,7 +14,9 @@
 // keeps the index of the next node it needs (`until`), the block steps to the smallest, and a
 // node is loaded once for the eight (neighbouring texels visit nearly the same nodes when a
 // block is no wider than the pyramid's finest cells, and the gathers are what costs on
-// llvmpipe). Each texel's sum is exactly its own walk's. The default variant walks one texel.
+// llvmpipe). Each texel's sum is exactly its own walk's. The `wider` variant walks a 4 × 4 block
+// the same way (from 128², where sixteen texels still share most nodes). The default variant
+// walks one texel.
 //
 // One dispatch walks at most params.steps nodes per block, then leaves where it stopped in
 // `progress` and the running sum in the image, and raises `pending` when it has not reached
@@ -23,8 +25,12 @@
 // engine/render/irradiance.rs. The cube is written through a 2D-array view.
 #include "cube.glsl"
 // @variant wide WIDE=1u
+// @variant wider WIDE=1u WIDER=1u
 
-#ifdef WIDE
+#ifdef WIDER
+#define BLOCK_X 4u
+#define BLOCK_Y 4u
+#elif defined(WIDE)
 #define BLOCK_X 4u
 #define BLOCK_Y 2u
 #else
@@ -212,7 +218,114 @@ void main() {
         s7 = imageLoad(irradiance, ivec3(t7)).rgb;
     }
 #endif
-#ifdef WIDE
+#ifdef WIDER
+    uvec3 t8 = t0 + uvec3(0u, 2u, 0u);
+    bool in8 = t8.x < res && t8.y < res;
+    uint u8 = in8 ? 0u : count;
+    vec3 s8 = vec3(0.0);
+    vec3 n8 = texel_dir(t8);
+    if (in8 && !first) {
+        u8 = progress.next[texel_index(t8)];
+    }
+    if (in8 && add) {
+        s8 = imageLoad(irradiance, ivec3(t8)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uvec3 t9 = t0 + uvec3(1u, 2u, 0u);
+    bool in9 = t9.x < res && t9.y < res;
+    uint u9 = in9 ? 0u : count;
+    vec3 s9 = vec3(0.0);
+    vec3 n9 = texel_dir(t9);
+    if (in9 && !first) {
+        u9 = progress.next[texel_index(t9)];
+    }
+    if (in9 && add) {
+        s9 = imageLoad(irradiance, ivec3(t9)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uvec3 t10 = t0 + uvec3(2u, 2u, 0u);
+    bool in10 = t10.x < res && t10.y < res;
+    uint u10 = in10 ? 0u : count;
+    vec3 s10 = vec3(0.0);
+    vec3 n10 = texel_dir(t10);
+    if (in10 && !first) {
+        u10 = progress.next[texel_index(t10)];
+    }
+    if (in10 && add) {
+        s10 = imageLoad(irradiance, ivec3(t10)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uvec3 t11 = t0 + uvec3(3u, 2u, 0u);
+    bool in11 = t11.x < res && t11.y < res;
+    uint u11 = in11 ? 0u : count;
+    vec3 s11 = vec3(0.0);
+    vec3 n11 = texel_dir(t11);
+    if (in11 && !first) {
+        u11 = progress.next[texel_index(t11)];
+    }
+    if (in11 && add) {
+        s11 = imageLoad(irradiance, ivec3(t11)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uvec3 t12 = t0 + uvec3(0u, 3u, 0u);
+    bool in12 = t12.x < res && t12.y < res;
+    uint u12 = in12 ? 0u : count;
+    vec3 s12 = vec3(0.0);
+    vec3 n12 = texel_dir(t12);
+    if (in12 && !first) {
+        u12 = progress.next[texel_index(t12)];
+    }
+    if (in12 && add) {
+        s12 = imageLoad(irradiance, ivec3(t12)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uvec3 t13 = t0 + uvec3(1u, 3u, 0u);
+    bool in13 = t13.x < res && t13.y < res;
+    uint u13 = in13 ? 0u : count;
+    vec3 s13 = vec3(0.0);
+    vec3 n13 = texel_dir(t13);
+    if (in13 && !first) {
+        u13 = progress.next[texel_index(t13)];
+    }
+    if (in13 && add) {
+        s13 = imageLoad(irradiance, ivec3(t13)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uvec3 t14 = t0 + uvec3(2u, 3u, 0u);
+    bool in14 = t14.x < res && t14.y < res;
+    uint u14 = in14 ? 0u : count;
+    vec3 s14 = vec3(0.0);
+    vec3 n14 = texel_dir(t14);
+    if (in14 && !first) {
+        u14 = progress.next[texel_index(t14)];
+    }
+    if (in14 && add) {
+        s14 = imageLoad(irradiance, ivec3(t14)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uvec3 t15 = t0 + uvec3(3u, 3u, 0u);
+    bool in15 = t15.x < res && t15.y < res;
+    uint u15 = in15 ? 0u : count;
+    vec3 s15 = vec3(0.0);
+    vec3 n15 = texel_dir(t15);
+    if (in15 && !first) {
+        u15 = progress.next[texel_index(t15)];
+    }
+    if (in15 && add) {
+        s15 = imageLoad(irradiance, ivec3(t15)).rgb;
+    }
+#endif
+#ifdef WIDER
+    uint i = min(min(min(min(u0, u1), min(u2, u3)), min(min(u4, u5), min(u6, u7))),
+                 min(min(min(u8, u9), min(u10, u11)), min(min(u12, u13), min(u14, u15))));
+#elif defined(WIDE)
     uint i = min(min(min(u0, u1), min(u2, u3)), min(min(u4, u5), min(u6, u7)));
 #else
     uint i = u0;
@@ -248,7 +361,34 @@ void main() {
 #ifdef WIDE
         visit(n7, s7, u7, i, node.cone, node.r, node.g, node.b, skip);
 #endif
-#ifdef WIDE
+#ifdef WIDER
+        visit(n8, s8, u8, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        visit(n9, s9, u9, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        visit(n10, s10, u10, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        visit(n11, s11, u11, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        visit(n12, s12, u12, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        visit(n13, s13, u13, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        visit(n14, s14, u14, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        visit(n15, s15, u15, i, node.cone, node.r, node.g, node.b, skip);
+#endif
+#ifdef WIDER
+        i = min(min(min(min(u0, u1), min(u2, u3)), min(min(u4, u5), min(u6, u7))),
+                min(min(min(u8, u9), min(u10, u11)), min(min(u12, u13), min(u14, u15))));
+#elif defined(WIDE)
         i = min(min(min(u0, u1), min(u2, u3)), min(min(u4, u5), min(u6, u7)));
 #else
         i = u0;
@@ -301,6 +441,54 @@ void main() {
     if (in7) {
         progress.next[texel_index(t7)] = u7;
         imageStore(irradiance, ivec3(t7), vec4(s7, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in8) {
+        progress.next[texel_index(t8)] = u8;
+        imageStore(irradiance, ivec3(t8), vec4(s8, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in9) {
+        progress.next[texel_index(t9)] = u9;
+        imageStore(irradiance, ivec3(t9), vec4(s9, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in10) {
+        progress.next[texel_index(t10)] = u10;
+        imageStore(irradiance, ivec3(t10), vec4(s10, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in11) {
+        progress.next[texel_index(t11)] = u11;
+        imageStore(irradiance, ivec3(t11), vec4(s11, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in12) {
+        progress.next[texel_index(t12)] = u12;
+        imageStore(irradiance, ivec3(t12), vec4(s12, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in13) {
+        progress.next[texel_index(t13)] = u13;
+        imageStore(irradiance, ivec3(t13), vec4(s13, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in14) {
+        progress.next[texel_index(t14)] = u14;
+        imageStore(irradiance, ivec3(t14), vec4(s14, 1.0));
+    }
+#endif
+#ifdef WIDER
+    if (in15) {
+        progress.next[texel_index(t15)] = u15;
+        imageStore(irradiance, ivec3(t15), vec4(s15, 1.0));
     }
 #endif
 }

@@ -234,11 +234,20 @@ pub enum WalkBlock {
     /// A 4 × 2 block per invocation (the `wide` variant): each node is loaded once for eight
     /// texels.
     Wide,
+    /// A 4 × 4 block per invocation (the `wider` variant): each node loaded once for
+    /// sixteen texels.
+    Wider,
 }
 
 /// Face sizes from which the walk takes [`WalkBlock::Wide`]: below, a block spans so wide an
 /// angle that its texels' walks share few nodes (measured: `ambit ambient filter`, README).
 pub const WIDE_FROM: u32 = 32;
+
+/// Face sizes from which the walk takes [`WalkBlock::Wider`]. Measured with `ambit ambient
+/// filter` on the 32,768-sample Grace probe, release, quiet 2-core machine, alternating:
+/// at 128² 795 and 834 ms against 1097 and 911 ms for 4 × 2 blocks; at 64² 250 and 277 ms
+/// against 335 and 220 ms (not told apart), so 64² keeps the 4 × 2 block.
+pub const WIDER_FROM: u32 = 128;
 
 /// How [`IrradianceFilter::run_walk`] runs: what the renderer uses
 /// ([`WalkOptions::for_resolution`]), or smaller pieces for tests.
@@ -266,7 +275,9 @@ impl WalkOptions {
 impl WalkBlock {
     /// The block the walk uses for a `resolution`² cube.
     pub fn for_resolution(resolution: u32) -> WalkBlock {
-        if resolution >= WIDE_FROM {
+        if resolution >= WIDER_FROM {
+            WalkBlock::Wider
+        } else if resolution >= WIDE_FROM {
             WalkBlock::Wide
         } else {
             WalkBlock::Texel
@@ -278,6 +289,7 @@ impl WalkBlock {
         match self {
             WalkBlock::Texel => (1, 1),
             WalkBlock::Wide => (4, 2),
+            WalkBlock::Wider => (4, 4),
         }
     }
 }
@@ -303,6 +315,7 @@ pub struct IrradianceFilter {
     program: Program,
     walk: Program,
     walk_wide: Program,
+    walk_wider: Program,
 }
 
 /// Where the walk writes: a cube of ambit's, or a caller's with its states.
@@ -339,6 +352,11 @@ impl IrradianceFilter {
                 gpu,
                 "irradiance walk (4 × 2 texels)",
                 shaders::module("irradiance_walk.comp", "wide"),
+            )?,
+            walk_wider: Program::compute(
+                gpu,
+                "irradiance walk (4 × 4 texels)",
+                shaders::module("irradiance_walk.comp", "wider"),
             )?,
         })
     }
@@ -434,6 +452,7 @@ impl IrradianceFilter {
         let program = match block {
             WalkBlock::Texel => &self.walk,
             WalkBlock::Wide => &self.walk_wide,
+            WalkBlock::Wider => &self.walk_wider,
         };
         if resolution == 0 {
             return Err(VkError::Zero {
@@ -836,6 +855,21 @@ fn chunk_order(k: usize, last: usize) -> (bool, u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_walk_widens_its_blocks_at_32_and_128_texels() {
+        let block = |r| WalkOptions::for_resolution(r).block;
+        assert_eq!(block(1), WalkBlock::Texel);
+        assert_eq!(block(31), WalkBlock::Texel);
+        assert_eq!(block(32), WalkBlock::Wide);
+        assert_eq!(block(127), WalkBlock::Wide);
+        assert_eq!(block(128), WalkBlock::Wider);
+        assert_eq!(block(4096), WalkBlock::Wider);
+        let sizes: Vec<_> = [WalkBlock::Texel, WalkBlock::Wide, WalkBlock::Wider]
+            .map(WalkBlock::size)
+            .to_vec();
+        assert_eq!(sizes, [(1, 1), (4, 2), (4, 4)]);
+    }
     use crate::lighting::util::fibonacci_sphere;
     use crate::lighting::Procedural;
     use glam::DVec3;

@@ -70,7 +70,7 @@ fn the_walk_is_the_cpu_cut_and_within_its_bound_of_the_brute_force() {
                             .unwrap(),
                     )
                 });
-                for block in [WalkBlock::Texel, WalkBlock::Wide] {
+                for block in [WalkBlock::Texel, WalkBlock::Wide, WalkBlock::Wider] {
                     let options = WalkOptions {
                         block,
                         ..WalkOptions::for_resolution(resolution)
@@ -128,7 +128,7 @@ fn a_walk_resumed_over_dispatches_and_split_over_buffers_sums_the_same() {
     let tree = pyramid.walk_tree(resolution);
     common::with_gpu(|gpu| {
         let filter = IrradianceFilter::new(gpu).unwrap();
-        for block in [WalkBlock::Texel, WalkBlock::Wide] {
+        for block in [WalkBlock::Texel, WalkBlock::Wide, WalkBlock::Wider] {
             let run = |steps, nodes_per_buffer| {
                 let options = WalkOptions {
                     steps,
