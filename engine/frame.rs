@@ -357,4 +357,29 @@ mod tests {
         assert!(!refused.exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
+
+    #[test]
+    fn srgb8_codes_are_the_transfer_function_of_each_channel() {
+        // Published points of the sRGB encoding (IEC 61966-2-1), clamped outside [0, 1].
+        let f = Frame {
+            width: 3,
+            height: 2,
+            pixels: vec![
+                Vec4::new(0.0, 1.0, 0.6, 1.0),
+                Vec4::new(0.0031308, 0.2140, 0.0, 0.0),
+                Vec4::new(-1.0, 2.0, 0.01, 1.0),
+                Vec4::new(0.18, 0.9, 0.05, 1.0),
+                Vec4::new(1.0, 0.0, 1.0, 1.0),
+                Vec4::new(0.001, 0.7, 0.3, 1.0),
+            ],
+        };
+        let codes = f.to_srgb8();
+        assert_eq!(codes[0], [0, 255, 203]);
+        assert_eq!(codes[1], [10, 127, 0]);
+        assert_eq!(codes[2], [0, 255, 25]);
+        assert_eq!(codes[4], [255, 0, 255]);
+        let display = DisplayImage::from_frame(&f);
+        let flat: Vec<u8> = codes.iter().flatten().copied().collect();
+        assert_eq!(flat, display.rgb);
+    }
 }
