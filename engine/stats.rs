@@ -107,6 +107,24 @@ mod tests {
     use super::*;
 
     #[test]
+    fn splitmix64_gives_the_reference_sequence() {
+        // Vigna's splitmix64.c from seed 1234567, as published (e.g. Rosetta Code's
+        // "Pseudo-random numbers/Splitmix64").
+        let mut rng = SplitMix64(1_234_567);
+        let first: Vec<u64> = (0..5).map(|_| rng.next()).collect();
+        assert_eq!(
+            first,
+            [
+                6_457_827_717_110_365_317,
+                3_203_168_211_198_807_973,
+                9_817_491_932_198_370_423,
+                4_593_380_528_125_082_431,
+                16_408_922_859_458_223_821,
+            ]
+        );
+    }
+
+    #[test]
     fn percentiles_interpolate_like_numpy() {
         // numpy.percentile([1, 2, 3, 4], [10, 50, 90]) = [1.3, 2.5, 3.7]
         let v = [4.0, 1.0, 3.0, 2.0];

@@ -192,13 +192,8 @@ pub fn render(options: &GpuOptions, args: &RenderArgs) -> Result<ExitCode> {
         let gpu = Gpu::new(options)?;
         p.end();
         log::info!("device opened in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
-        let limit = gpu.info().max_image_dimension_2d;
-        if scene.width > limit || scene.height > limit {
-            bail!(
-                "{}x{} exceeds the device's largest image ({limit}x{limit}); use --width/--height",
-                scene.width,
-                scene.height
-            );
+        if let Some(why) = gpu.info().frame_too_large(scene.width, scene.height) {
+            bail!("{why}; use --width/--height");
         }
         let t = Instant::now();
         let p = phase("render on GPU");

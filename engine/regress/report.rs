@@ -396,6 +396,34 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_metrics_row_shows_the_psnr_to_two_decimals_or_identical() {
+        use crate::compare::{compare, Tolerance};
+        use crate::frame::Frame;
+        use glam::Vec4;
+        let expected = Frame::filled(4, 2, Vec4::new(0.5, 0.5, 0.5, 1.0));
+        let same = compare(&expected, &expected, &Tolerance::default(), None).unwrap();
+        assert!(metrics_html("golden", &same).contains("<td>∞ (identical)</td>"));
+        // One pixel's red 51 codes off (0.2 of the peak) in 8 pixels × 3 channels: mean
+        // squared error 0.04 / 24, PSNR 10·log10(24 / 0.04) = 27.78 dB.
+        let mut actual = expected.clone();
+        let codes = |v: f32| crate::color::encode_srgb8(v) as f64;
+        let mut red = 0.5f32;
+        while codes(red) < codes(0.5) + 51.0 {
+            red += 1e-4;
+        }
+        actual.pixels[3].x = red;
+        let r = compare(&actual, &expected, &Tolerance::default(), None).unwrap();
+        assert_eq!(codes(red) - codes(0.5), 51.0);
+        let want = 10.0 * (24.0f64 / 0.04).log10();
+        assert!((r.psnr_db - want).abs() < 1e-9, "{} vs {want}", r.psnr_db);
+        assert!(
+            metrics_html("golden", &r).contains("<td>27.78 dB</td>"),
+            "{}",
+            metrics_html("golden", &r)
+        );
+    }
+
+    #[test]
     fn escapes_markup_and_drops_control_characters() {
         assert_eq!(escape("a<b>&\"c'\u{1}"), "a&lt;b&gt;&amp;&quot;c&#39;");
     }

@@ -466,16 +466,8 @@ fn render_all(
                     continue;
                 }
             };
-            if scene.width > limit || scene.height > limit {
-                fail(
-                    k,
-                    format!(
-                        "{}: {}x{} exceeds the device's largest image ({limit}x{limit})",
-                        entries[k].scene.display(),
-                        scene.width,
-                        scene.height
-                    ),
-                );
+            if let Some(why) = crate::vk::frame_too_large(scene.width, scene.height, limit) {
+                fail(k, format!("{}: {why}", entries[k].scene.display()));
                 continue;
             }
             observer.rendering(&entries[k].name);

@@ -521,6 +521,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn policy_values_are_accepted_at_both_ends_of_their_range_and_refused_past_them() {
+        for (key, lo, hi) in Policy::RANGES {
+            assert_eq!(Policy::check_value(key, lo), Ok(lo as f32), "{key} at {lo}");
+            assert_eq!(Policy::check_value(key, hi), Ok(hi as f32), "{key} at {hi}");
+            let over = hi + hi.abs().max(1.0) * 1e-9;
+            let under = lo - lo.abs().max(1.0) * 1e-9;
+            for past in [over, under] {
+                let err = Policy::check_value(key, past).unwrap_err();
+                assert_eq!(err, format!("must be in {lo}..={hi} (got {past})"), "{key}");
+            }
+        }
+        assert!(Policy::check_value("tolerance", f64::NAN)
+            .unwrap_err()
+            .starts_with("must be finite"));
+    }
+
+    #[test]
     fn globs_and_substrings() {
         assert!(matches("env", "environment_sh9"));
         assert!(!matches("xyz", "environment_sh9"));

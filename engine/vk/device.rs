@@ -68,6 +68,21 @@ pub struct DeviceInfo {
     pub validation: bool,
 }
 
+impl DeviceInfo {
+    /// Why a `width × height` frame cannot be rendered on this device (a side over
+    /// `maxImageDimension2D`), or `None` when it can.
+    pub fn frame_too_large(&self, width: u32, height: u32) -> Option<String> {
+        frame_too_large(width, height, self.max_image_dimension_2d)
+    }
+}
+
+/// Why a `width × height` frame does not fit images of at most `limit` texels a side, or
+/// `None` when it does.
+pub fn frame_too_large(width: u32, height: u32, limit: u32) -> Option<String> {
+    (width > limit || height > limit)
+        .then(|| format!("{width}x{height} exceeds the device's largest image ({limit}x{limit})"))
+}
+
 /// What kind of device it is (`VkPhysicalDeviceType`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DeviceType {
@@ -921,5 +936,25 @@ impl Gpu {
             self.shared.device.destroy_buffer(buffer, None);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frame_fits_up_to_the_limit_on_each_side() {
+        assert_eq!(frame_too_large(16384, 16384, 16384), None);
+        assert_eq!(frame_too_large(1, 1, 1), None);
+        assert_eq!(
+            frame_too_large(16385, 8, 16384).as_deref(),
+            Some("16385x8 exceeds the device's largest image (16384x16384)")
+        );
+        assert_eq!(
+            frame_too_large(8, 16385, 16384).as_deref(),
+            Some("8x16385 exceeds the device's largest image (16384x16384)")
+        );
+        assert!(frame_too_large(9000, 9000, 8192).is_some());
     }
 }
