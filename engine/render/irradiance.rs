@@ -857,6 +857,40 @@ mod tests {
     use super::*;
 
     #[test]
+    fn auto_sums_every_sample_up_to_the_work_limit_and_walks_above_it() {
+        use glam::DVec3;
+        let env = |n: usize| {
+            Environment::from_samples(
+                (0..n)
+                    .map(|_| Sample {
+                        dir: DVec3::Z,
+                        solid_angle: 4.0 * std::f64::consts::PI / n as f64,
+                        radiance: DVec3::ONE,
+                    })
+                    .collect(),
+            )
+        };
+        // 2^22 = samples × 6 r²: at r = 16 (1536 texels), 2730 samples are under, 2731 over.
+        assert_eq!(
+            2730 * 1536 <= EXACT_WORK_LIMIT,
+            2731 * 1536 > EXACT_WORK_LIMIT
+        );
+        let resolve = |n, r, mode| IrradianceFilter::resolve(&env(n), r, mode);
+        assert_eq!(resolve(2730, 16, FilterMode::Auto), FilterMode::Exact);
+        assert_eq!(resolve(2731, 16, FilterMode::Auto), FilterMode::Walk);
+        // 6 r² holds a factor 3, so no count meets 2^22 exactly: the last cube under it for
+        // one sample is 836², the first over 837².
+        assert_eq!(resolve(1024, 32, FilterMode::Auto), FilterMode::Walk);
+        assert_eq!(resolve(1, 836, FilterMode::Auto), FilterMode::Exact);
+        assert_eq!(resolve(1, 837, FilterMode::Auto), FilterMode::Walk);
+        // The other modes are what they say.
+        for mode in [FilterMode::Exact, FilterMode::Pyramid, FilterMode::Walk] {
+            assert_eq!(resolve(1, 4, mode), mode);
+            assert_eq!(resolve(100_000, 64, mode), mode);
+        }
+    }
+
+    #[test]
     fn the_walk_widens_its_blocks_at_32_and_128_texels() {
         let block = |r| WalkOptions::for_resolution(r).block;
         assert_eq!(block(1), WalkBlock::Texel);

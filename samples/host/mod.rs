@@ -297,10 +297,17 @@ impl Host {
                 vk::MemoryPropertyFlags::DEVICE_LOCAL,
             )?;
             self.device.bind_image_memory(image, memory, 0)?;
-            let aspect = if format == vk::Format::D32_SFLOAT {
-                vk::ImageAspectFlags::DEPTH
-            } else {
-                vk::ImageAspectFlags::COLOR
+            let aspect = match format {
+                vk::Format::D16_UNORM
+                | vk::Format::X8_D24_UNORM_PACK32
+                | vk::Format::D32_SFLOAT => vk::ImageAspectFlags::DEPTH,
+                vk::Format::D16_UNORM_S8_UINT
+                | vk::Format::D24_UNORM_S8_UINT
+                | vk::Format::D32_SFLOAT_S8_UINT => {
+                    vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+                }
+                vk::Format::S8_UINT => vk::ImageAspectFlags::STENCIL,
+                _ => vk::ImageAspectFlags::COLOR,
             };
             let view_info = vk::ImageViewCreateInfo::default()
                 .image(image)

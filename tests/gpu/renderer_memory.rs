@@ -419,3 +419,105 @@ fn frames_of_one_scene_hold_flat() {
         );
     });
 }
+
+/// A caller's target is checked before anything is recorded: each listed colour format
+/// gives its target format, an unlisted one (same size and usage) is refused by name, and so
+/// is an unlisted depth format or a depth image of another size.
+#[test]
+fn a_callers_target_of_an_unlisted_format_or_size_is_refused_by_name() {
+    use ambit::render::{RenderError, TargetFormat};
+    let host = host::Host::new().unwrap();
+    let color = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+    let depth = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+    let listed = [
+        (vk::Format::R8G8B8A8_SRGB, TargetFormat::Rgba8Srgb),
+        (vk::Format::B8G8R8A8_SRGB, TargetFormat::Rgba8Srgb),
+        (vk::Format::R16G16B16A16_SFLOAT, TargetFormat::Rgba16F),
+        (vk::Format::R32G32B32A32_SFLOAT, TargetFormat::Rgba32F),
+    ];
+    let unlisted = [
+        vk::Format::R8G8B8A8_UNORM,
+        vk::Format::B8G8R8A8_UNORM,
+        vk::Format::R16G16B16A16_UNORM,
+    ];
+    let colors: Vec<host::HostImage> = listed
+        .iter()
+        .map(|(f, _)| *f)
+        .chain(unlisted)
+        .map(|f| host.image(8, 6, f, color).unwrap())
+        .collect();
+    let depths: Vec<host::HostImage> = [
+        (8, vk::Format::D32_SFLOAT),
+        (8, vk::Format::D32_SFLOAT_S8_UINT),
+        (4, vk::Format::D32_SFLOAT),
+    ]
+    .into_iter()
+    .map(|(w, f)| host.image(w, 6, f, depth).unwrap())
+    .collect();
+    {
+        let gpu = Gpu::from_raw(host.raw_gpu()).unwrap();
+        let mut renderer = Renderer::new(&gpu).unwrap();
+        let s = scene(1);
+        let mut attempt = |c: &host::HostImage, d: Option<&host::HostImage>| {
+            // SAFETY: the host's images and views, alive until the end of this test; the
+            // command buffer below completes before the renderer is dropped.
+            let (ci, di) = unsafe {
+                (
+                    ExternalImage::new_2d(c.image, c.view, c.format, c.width, c.height),
+                    d.map(|d| ExternalImage::new_2d(d.image, d.view, d.format, d.width, d.height)),
+                )
+            };
+            let target = RenderTarget {
+                color: TargetImage::new(
+                    &ci,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                )
+                .unwrap(),
+                depth: di.as_ref().map(|d| {
+                    TargetImage::new(
+                        d,
+                        vk::ImageLayout::UNDEFINED,
+                        vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+                    )
+                    .unwrap()
+                }),
+            };
+            let cb = host.begin().unwrap();
+            // SAFETY: a primary command buffer of the host's queue family, recording.
+            let mut cmd = unsafe { ExternalCommandBuffer::new(cb) };
+            let result = renderer.record(&s, &mut cmd, &target).map(|p| p.format);
+            host.submit_and_wait(&[cb]).unwrap();
+            // SAFETY: the host waited for the submission.
+            unsafe { gpu.recordings_completed(gpu.recordings()) };
+            result
+        };
+        for (c, (format, want)) in colors.iter().zip(listed) {
+            assert_eq!(attempt(c, None).unwrap(), want, "{format:?}");
+        }
+        for (c, format) in colors[listed.len()..].iter().zip(unlisted) {
+            let err = attempt(c, None).unwrap_err();
+            let says = format!("colour format {format:?} is not supported");
+            assert!(
+                matches!(&err, RenderError::Target(m) if m.contains(&says)),
+                "{err}"
+            );
+        }
+        let half = &colors[2];
+        assert_eq!(
+            attempt(half, Some(&depths[0])).unwrap(),
+            TargetFormat::Rgba16F
+        );
+        let err = attempt(half, Some(&depths[1])).unwrap_err().to_string();
+        assert!(
+            err.contains("depth format D32_SFLOAT_S8_UINT is not supported"),
+            "{err}"
+        );
+        let err = attempt(half, Some(&depths[2])).unwrap_err().to_string();
+        assert!(err.contains("differs from the colour extent"), "{err}");
+    }
+    for image in colors.into_iter().chain(depths) {
+        host.destroy_image(image);
+    }
+    host.finish().unwrap();
+}
