@@ -284,11 +284,11 @@ mod tests {
             let table = half_table();
             for (i, px) in rgb.chunks_exact(3).enumerate() {
                 let (r, x) = (i / width, i % width);
-                for c in 0..3 {
+                for (c, &got) in px.iter().enumerate() {
                     let at = r * pitch + x * 8 + 2 * c;
                     let h = u16::from_le_bytes([bytes[at], bytes[at + 1]]);
                     let want = crate::color::encode_srgb8(table[h as usize]);
-                    assert_eq!(px[c], want, "{width}x{height} texel {i} channel {c}");
+                    assert_eq!(got, want, "{width}x{height} texel {i} channel {c}");
                 }
             }
         }
