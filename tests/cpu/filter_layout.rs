@@ -60,8 +60,8 @@ fn the_walk_layouts_match_the_shader() {
             assert!(bindings.contains(&expected), "{who}: {expected:?}");
         }
     }
-    // The one-texel default and the 4 × 2 `wide` variant.
-    assert_eq!(seen, 2);
+    // The one-texel default, the 4 × 2 `wide` and the 4 × 4 `wider` variants.
+    assert_eq!(seen, 3);
 }
 
 /// The probe reduction's layouts (`ReducePush`, `GpuWeights` in
