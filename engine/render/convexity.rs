@@ -79,10 +79,7 @@ struct Ball {
 impl BallTree {
     fn new(all: &[Vec3]) -> BallTree {
         let (points, unbounded): (Vec<Vec3>, Vec<Vec3>) = all.iter().partition(|p| p.is_finite());
-        let (lo, hi) = points.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
+        let (lo, hi) = bounds(&points);
         let scale = Vec3::splat(1023.0) / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
         let mut sorted: Vec<(u32, Vec3)> = points
             .iter()
@@ -103,10 +100,7 @@ impl BallTree {
     /// Appends the node of `points[first..end]` and its subtree; returns its index.
     fn build(&mut self, first: usize, end: usize) -> usize {
         let pts = &self.points[first..end];
-        let (lo, hi) = pts.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
+        let (lo, hi) = bounds(pts);
         let centre = 0.5 * (lo + hi);
         let farthest = pts.iter().fold(0.0f32, |m, p| m.max(p.distance(centre)));
         // The distances round by a few ulps: widen the ball past them.
@@ -161,6 +155,14 @@ impl BallTree {
         }
         true
     }
+}
+
+/// The corners of the axis-aligned box around `points`.
+fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    points.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
 }
 
 /// The 30-bit Morton code of a point quantised to 10 bits per axis (`[0, 1023]`).
