@@ -549,6 +549,55 @@ mod tests {
         assert!(!matches("a*b*c", "a_x_b_y_d"));
     }
 
+    /// The glob as defined, by recursion: `*` takes nothing or one more character.
+    fn glob_by_definition(p: &[char], n: &[char]) -> bool {
+        match (p.first(), n.first()) {
+            (None, _) => n.is_empty(),
+            (Some('*'), _) => {
+                glob_by_definition(&p[1..], n) || (!n.is_empty() && glob_by_definition(p, &n[1..]))
+            }
+            (Some(&c), Some(&m)) => (c == '?' || c == m) && glob_by_definition(&p[1..], &n[1..]),
+            (Some(_), None) => false,
+        }
+    }
+
+    #[test]
+    fn globs_equal_their_definition_for_every_short_pattern_and_name() {
+        // Every pattern over {a, b, *, ?} up to 4 characters holding a wildcard, against every
+        // name over {a, b} up to 6: 310 × 127 pairs, all the ways stars can backtrack here.
+        fn words(alphabet: &[char], max: usize) -> Vec<Vec<char>> {
+            let mut all = vec![vec![]];
+            let mut last = vec![vec![]];
+            for _ in 0..max {
+                last = last
+                    .iter()
+                    .flat_map(|w| alphabet.iter().map(move |&c| [w.clone(), vec![c]].concat()))
+                    .collect();
+                all.extend(last.iter().cloned());
+            }
+            all
+        }
+        let names = words(&['a', 'b'], 6);
+        let mut checked = 0;
+        for p in words(&['a', 'b', '*', '?'], 4) {
+            if !p.iter().any(|&c| c == '*' || c == '?') {
+                continue;
+            }
+            let pattern: String = p.iter().collect();
+            for n in &names {
+                let name: String = n.iter().collect();
+                let expected = glob_by_definition(&p, n);
+                assert_eq!(
+                    matches(&pattern, &name),
+                    expected,
+                    "{pattern:?} on {name:?}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, (341 - 31) * 127);
+    }
+
     #[test]
     fn shards_partition_the_selection() {
         let entries: Vec<Entry> = (0..11)
