@@ -234,27 +234,8 @@ fn sync(path: &Path) -> std::io::Result<()> {
 mod tests {
     use super::*;
 
-    /// A fresh folder for one test, removed when the test ends (passing or not).
-    struct Scratch(PathBuf);
-
-    impl std::ops::Deref for Scratch {
-        type Target = PathBuf;
-        fn deref(&self) -> &PathBuf {
-            &self.0
-        }
-    }
-
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-
-    fn temp_dir(name: &str) -> Scratch {
-        let d = std::env::temp_dir().join(format!("ambit-atomic-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
+    fn temp_dir(name: &str) -> crate::testdata::Scratch {
+        crate::testdata::Scratch::new(&format!("atomic-{name}"))
     }
 
     fn names(dir: &Path) -> Vec<String> {

@@ -290,8 +290,7 @@ mod tests {
 
     #[test]
     fn unwritable_path_leaves_nothing_behind() {
-        let dir = std::env::temp_dir().join(format!("ambit-frame-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::testdata::Scratch::new("frame");
         // Missing folders are created; a file standing where a folder must be is not.
         std::fs::write(dir.join("blocker"), b"").unwrap();
         let f = Frame::filled(3, 2, Vec4::ONE);
@@ -307,20 +306,18 @@ mod tests {
 
     #[test]
     fn exr_round_trips_unclamped_values() {
-        let dir = std::env::temp_dir();
-        let path = dir.join(format!("ambit-frame-{}.exr", std::process::id()));
+        let dir = crate::testdata::Scratch::new("frame-exr");
+        let path = dir.join("f.exr");
         let mut f = Frame::filled(5, 3, Vec4::new(2.5, -0.25, 1e-3, 1.0));
         f.pixels[7] = Vec4::new(100.0, 0.5, 0.0, 0.0);
         f.save(&path).unwrap();
         let g = Frame::load(&path).unwrap();
-        std::fs::remove_file(&path).unwrap();
         assert_eq!(f, g);
     }
 
     #[test]
     fn a_png_encoded_in_the_background_is_the_same_file_and_fails_the_same_way() {
-        let dir = std::env::temp_dir().join(format!("ambit-frame-bg-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::testdata::Scratch::new("frame-bg");
         let f = Frame {
             width: 9,
             height: 4,
@@ -355,7 +352,6 @@ mod tests {
             "{err}"
         );
         assert!(!refused.exists());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

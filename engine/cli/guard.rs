@@ -266,11 +266,8 @@ fn inode(_path: &Path) -> Option<(u64, u64)> {
 mod tests {
     use super::*;
 
-    fn temp_dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("ambit-guard-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    fn temp_dir(name: &str) -> crate::testdata::Scratch {
+        crate::testdata::Scratch::new(&format!("guard-{name}"))
     }
 
     #[test]

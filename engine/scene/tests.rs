@@ -312,11 +312,9 @@ fn ambient_descs_equal_their_toml_tables() {
 /// A camera for the scenes below.
 const CAMERA: &str = "[camera]\nprojection = \"perspective\"\nposition = [0.0, 1.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_degrees = 50.0\n";
 
-/// A fresh folder under the system temp dir.
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("ambit_scene_{}_{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh folder under the system temp dir, removed when the test ends.
+fn temp_dir(name: &str) -> crate::testdata::Scratch {
+    crate::testdata::Scratch::new(&format!("scene-{name}"))
 }
 
 /// Parsing reads nothing but the text: a scene whose glTF file, environment and cost table do
@@ -414,7 +412,7 @@ fn resolving_shares_built_in_meshes_and_loads_each_gltf_once() {
         .unwrap()
         .resolve()
         .unwrap_or_else(|e| panic!("{e}"));
-    std::fs::remove_dir_all(&dir).unwrap();
+    drop(dir);
     let o = &scene.objects;
     assert_eq!(o.len(), 5);
     assert!(std::sync::Arc::ptr_eq(&o[0].mesh, &o[1].mesh));

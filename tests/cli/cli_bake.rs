@@ -157,7 +157,6 @@ fn bake_writes_json_and_files_that_load_back_bit_exact() {
         let got = frame.pixels[4 * 16 + 4].truncate();
         assert!((got - want).abs().max_element() < 1e-4, "{got} vs {want}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -202,7 +201,6 @@ fn bad_bakes_fail_in_one_line_and_write_nothing() {
         .output()
         .unwrap();
     assert_ne!(o.status.code(), Some(0));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `model = "auto"` with probes: `bake --json` keeps every key and adds `chosen` and `auto`

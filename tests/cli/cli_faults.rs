@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use ambit::testdata::Scratch;
+
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_ambit")
 }
@@ -22,25 +24,8 @@ fn repo() -> PathBuf {
 }
 
 /// A fresh folder for one test, removed when it ends.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Scratch {
-        let d = std::env::temp_dir().join(format!("ambit-faults-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
-    }
-
-    fn join(&self, p: &str) -> PathBuf {
-        self.0.join(p)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+fn scratch(name: &str) -> Scratch {
+    Scratch::new(&format!("faults-{name}"))
 }
 
 /// Every file under `dir`, by its path relative to `dir`.
@@ -228,7 +213,7 @@ fn disk_path(scratch: &Scratch, rel: &str) -> PathBuf {
 fn frames_on_a_full_or_read_only_disk_keep_the_previous_files() {
     for fault in [Fault::Full, Fault::ReadOnly] {
         for (flag, name) in [("--out", "frame.png"), ("--exr", "frame.exr")] {
-            let s = Scratch::new(&format!("frame-{fault:?}-{name}"));
+            let s = scratch(&format!("frame-{fault:?}-{name}"));
             let before = earlier(&s, &[(name, b"the previous frame")]);
             let out = disk_path(&s, name);
             // The PNG goes to a working disk when the EXR is the one under test.
@@ -247,7 +232,7 @@ fn frames_on_a_full_or_read_only_disk_keep_the_previous_files() {
 #[test]
 fn goldens_and_reports_on_a_full_disk_keep_the_previous_files() {
     // The suite lives on the full disk: `--update` cannot replace its stale golden.
-    let s = Scratch::new("goldens");
+    let s = scratch("goldens");
     let scene = small_scene(16, 12, 0.8);
     let stale = s.join("stale.png");
     ambit::frame::Frame::filled(16, 12, glam::Vec4::ONE)
@@ -290,7 +275,7 @@ fn goldens_and_reports_on_a_full_disk_keep_the_previous_files() {
         ("--junit", "junit.xml"),
         ("--json", "metrics.json"),
     ] {
-        let s2 = Scratch::new(&format!("report{flag}"));
+        let s2 = scratch(&format!("report{flag}"));
         let before = earlier(&s2, &[(rel, b"the previous report")]);
         let target = if flag == "--report" {
             disk_path(&s2, "report")
@@ -317,7 +302,7 @@ fn bake_outputs_on_a_full_disk_keep_the_previous_files() {
     let scene = repo().join("samples/scenes/cornell_box.toml");
     // (A `.ktx2` name is Bevy's layout, which the Cornell box's SH9 model cannot take.)
     for name in ["room.probes", "sub/room.probes"] {
-        let s = Scratch::new(&format!("bake-{name}"));
+        let s = scratch(&format!("bake-{name}"));
         let before = earlier(&s, &[(name, b"the previous bake")]);
         let out = disk_path(&s, name);
         let f = on_faulty_disk(
@@ -352,7 +337,7 @@ impl SplitMix {
 fn update_killed_at_random_points_leaves_every_golden_old_or_new() {
     const RUNS: usize = 50;
     const SCENES: usize = 12;
-    let s = Scratch::new("sigkill");
+    let s = scratch("sigkill");
     let suite = s.join("suite");
     std::fs::create_dir_all(&suite).unwrap();
     for k in 0..SCENES {
@@ -457,7 +442,7 @@ enum Midway {
 #[test]
 fn the_goldens_folder_made_read_only_or_removed_during_a_run() {
     const SCENES: usize = 30;
-    let s = Scratch::new("midway");
+    let s = scratch("midway");
     // The scenes stay on the working disk; suite.toml and the goldens beside it go on the
     // faulty one.
     let scenes = s.join("scenes");

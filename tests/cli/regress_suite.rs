@@ -5,7 +5,7 @@
 //! Every run requires the validation layer (`AMBIT_VALIDATION=require`) and fails on any
 //! message it logs (the binary logs validation errors and warnings as `vulkan: ...`).
 
-use crate::support::{ambit, temp_dir};
+use crate::support::{ambit, temp_dir, Scratch};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -74,7 +74,7 @@ ground = [0.1, 0.08, 0.05]
 }
 
 /// A folder suite of `n` scenes `s00`, `s01`, … without goldens.
-fn synthetic_suite(name: &str, n: usize, width: u32, height: u32) -> PathBuf {
+fn synthetic_suite(name: &str, n: usize, width: u32, height: u32) -> Scratch {
     let dir = temp_dir(name);
     for k in 0..n {
         std::fs::write(
@@ -801,7 +801,8 @@ fn run_suite_is_callable_by_an_embedder() {
     };
     let suite = synthetic_suite("embedder", 3, 32, 24);
     // Outside the suite: nothing but --update writes into it.
-    let json_path = temp_dir("embedder-out").join("run.json");
+    let out = temp_dir("embedder-out");
+    let json_path = out.join("run.json");
     let options = RunOptions {
         suite: suite.clone(),
         update: true,

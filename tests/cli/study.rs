@@ -318,7 +318,7 @@ fn quick_study(dir: &Path, data: Option<&Path>) -> serde_json::Value {
     let mut cmd = ambit();
     // The trace rides along (one quick study is all the test budget allows).
     cmd.args(["study", "--quick", "--out"]).arg(dir);
-    cmd.arg("--trace").arg(dir.with_extension("trace.json"));
+    cmd.arg("--trace").arg(dir.join("study.trace.json"));
     if let Some(d) = data {
         cmd.env("AMBIT_TEST_DATA", d);
     }
@@ -332,7 +332,7 @@ fn quick_study_agrees_with_ambient_fit_and_writes_its_outputs() {
     let data = ambit::testdata::dir();
     let dir = temp_dir("quick");
     let doc = quick_study(&dir, data.as_deref());
-    let trace = crate::cli_trace::check_trace(&dir.with_extension("trace.json"), "ambit study");
+    let trace = crate::cli_trace::check_trace(&dir.join("study.trace.json"), "ambit study");
     for word in [
         "decode",
         "pyramid",

@@ -1,8 +1,10 @@
 //! What every command-line test file needs: the `ambit` executable with the validation layer
 //! required, and a fresh temporary folder per test.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
+
+pub use ambit::testdata::Scratch;
 
 /// `ambit`, built for these tests, requiring the validation layer, on the default device.
 pub fn ambit() -> Command {
@@ -13,14 +15,12 @@ pub fn ambit() -> Command {
 }
 
 /// A fresh, empty folder `ambit-FILE-NAME-PID` in the temporary folder, `FILE` being the
-/// calling test file's name (so that two files' tests of the same name never share one).
+/// calling test file's name (so that two files' tests of the same name never share one),
+/// removed when the test ends.
 #[track_caller]
-pub fn temp_dir(name: &str) -> PathBuf {
+pub fn temp_dir(name: &str) -> Scratch {
     let file = Path::new(std::panic::Location::caller().file())
         .file_stem()
         .map_or_else(|| "cli".into(), |s| s.to_string_lossy().into_owned());
-    let d = std::env::temp_dir().join(format!("ambit-{file}-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    Scratch::new(&format!("{file}-{name}"))
 }

@@ -10,11 +10,8 @@ use std::time::Duration;
 use ambit::lighting::io;
 use ambit::scene::gltf_import::load_gltf;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-bad-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> ambit::testdata::Scratch {
+    ambit::testdata::Scratch::new(&format!("bad-{name}"))
 }
 
 /// Runs `f` on another thread; fails the test when it takes longer than `limit` (a hang).

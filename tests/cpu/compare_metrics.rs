@@ -213,7 +213,7 @@ fn heatmap_puts_each_error_at_its_own_pixel_and_marks_missing_ones() {
 
 #[test]
 fn failure_images_are_written_side_by_side() {
-    let dir = std::env::temp_dir().join(format!("ambit-compare-{}", std::process::id()));
+    let dir = ambit::testdata::Scratch::new("compare");
     let expected = grey_frame();
     let mut actual = expected.clone();
     actual.pixels[0].x = 1.0;
@@ -224,7 +224,6 @@ fn failure_images_are_written_side_by_side() {
     }
     let diff = image::open(dir.join("case.diff.png")).unwrap().to_rgb8();
     assert_eq!(diff.get_pixel(0, 0).0, [255, 0, 0]);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A frame of linear values `v` (RGB), alpha 1.

@@ -6,8 +6,6 @@
 
 use crate::common;
 
-use std::path::PathBuf;
-
 use ambit::scene::gltf_import::{load_gltf, GltfScene};
 use glam::Vec3;
 
@@ -32,8 +30,7 @@ fn gltf(buffer: &[u8], views: &str, accessors: &str, attributes: &str, node: &st
 
 /// Writes `json` and loads it; panics with the loader's message on error.
 fn load(name: &str, json: &str) -> GltfScene {
-    let dir: PathBuf = std::env::temp_dir().join(format!("ambit_gltf_acc_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ambit::testdata::Scratch::new(&format!("gltf-acc-{name}"));
     let path = dir.join(format!("{name}.gltf"));
     std::fs::write(&path, json).unwrap();
     let scene = load_gltf(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -324,8 +321,7 @@ fn a_sparse_index_past_the_end_names_the_accessor_and_its_element_count() {
         ],
         r#"{"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}"#,
     );
-    let dir = std::env::temp_dir().join(format!("ambit_gltf_acc_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ambit::testdata::Scratch::new("gltf-acc-sparse-past-end");
     let path = dir.join("sparse_past_end.gltf");
     std::fs::write(
         &path,

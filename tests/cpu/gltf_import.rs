@@ -10,24 +10,24 @@ use std::path::{Path, PathBuf};
 
 use ambit::scene::gltf_import::{load_gltf, GltfScene};
 use ambit::scene::{Light, Mesh, Projection, SceneError};
+use ambit::testdata::{Scratch, ScratchPath};
 use glam::Vec3;
 
 fn close(a: Vec3, b: Vec3) -> bool {
     a.abs_diff_eq(b, 1e-5)
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ambit_gltf_{}_{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
+fn temp_dir(name: &str) -> Scratch {
+    Scratch::new(&format!("gltf-{name}"))
 }
 
-/// Writes `json` to `<temp>/<name>` and loads it.
-fn load_text(name: &str, json: &str) -> (PathBuf, Result<GltfScene, SceneError>) {
-    let path = temp_dir(name).join(format!("{name}.gltf"));
+/// Writes `json` to `<scratch>/<name>.gltf` and loads it.
+fn load_text(name: &str, json: &str) -> (ScratchPath, Result<GltfScene, SceneError>) {
+    let dir = temp_dir(name);
+    let path = dir.join(format!("{name}.gltf"));
     std::fs::write(&path, json).expect("write glTF");
     let r = load_gltf(&path);
-    (path, r)
+    (dir.holding(path), r)
 }
 
 /// A one-mesh glTF with the given positions, u16 indices and optional normals, all in one
@@ -157,7 +157,7 @@ fn zero_normals_are_replaced_by_flat_normals() {
 fn bad_mesh_data_names_the_file_and_field() {
     let (path, r) = load_text("oob", &mesh_gltf(&TETRA, &[0, 1, 7], None, None));
     let e = r.expect_err("index 7 of 4");
-    assert_eq!(e.file, path);
+    assert_eq!(e.file, *path);
     assert_eq!(e.field, "meshes[0].primitives[0].indices");
     assert!(
         e.reason.contains("index 7") && e.reason.contains("4 vertices"),
@@ -466,7 +466,7 @@ fn node_instances_are_limited_to_two_to_the_twentieth() {
     r.expect("2^20 node instances load");
     let (path, r) = load_text("instances_over_limit", &one_node_listed((1 << 20) + 1));
     let e = r.expect_err("2^20 + 1 node instances");
-    assert_eq!(e.file, path);
+    assert_eq!(e.file, *path);
     assert!(
         e.to_string()
             .contains("too many node instances (over 2^20)"),
@@ -480,7 +480,7 @@ fn recursive_nodes_are_an_error_not_a_stack_overflow() {
                    "scenes": [{"nodes": [0]}]}"#;
     let (path, r) = load_text("cycle", json);
     let e = r.expect_err("cycle");
-    assert_eq!(e.file, path);
+    assert_eq!(e.file, *path);
     assert!(e.reason.contains("cycle"), "{e}");
 }
 
@@ -730,7 +730,7 @@ fn corrupted_glb_never_panics() {
             Ok(_) => loaded += 1,
             Err(e) => {
                 failed += 1;
-                assert_eq!(e.file, path);
+                assert_eq!(e.file, *path);
                 assert!(!e.to_string().contains("panicked"), "{e}");
             }
         }

@@ -530,8 +530,7 @@ fn fit_result_serializes_with_the_scene_file_keys() {
 
 #[test]
 fn bad_environment_files_fail_with_one_line_errors_naming_the_file() {
-    let dir = std::env::temp_dir().join(format!("ambit-lighting-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ambit::testdata::Scratch::new("lighting");
     // A 4x2 EXR with a NaN at pixel (3, 1).
     let mut data = vec![0.5f32; 4 * 2 * 3];
     data[(4 + 3) * 3 + 1] = f32::NAN;
@@ -560,13 +559,11 @@ fn bad_environment_files_fail_with_one_line_errors_naming_the_file() {
         io::load(&dir.join("x.png")),
         Err(EnvironmentError::Extension { .. })
     ));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn six_face_images_load_in_vulkan_order() {
-    let dir = std::env::temp_dir().join(format!("ambit-faces-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ambit::testdata::Scratch::new("faces");
     let cube = Cubemap::from_fn(3, |d| Vec3::new(d.x as f32, d.y as f32, d.z as f32 + 2.0));
     let mut paths = Vec::new();
     for (face, name) in cubemap::FACE_NAMES.iter().enumerate() {
@@ -589,7 +586,6 @@ fn six_face_images_load_in_vulkan_order() {
     bad[4] = &small;
     let msg = io::load_faces(bad).unwrap_err().to_string();
     assert!(msg.contains("small.exr") && msg.contains("2x2"), "{msg}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A procedural sun (a disc of radius α on a constant sky) has the closed-form irradiance of

@@ -265,8 +265,7 @@ fn one_emissive_wall_gives_the_fit_of_the_environment_each_probe_sees() {
 /// A bake written in either container and named by `file =` loads back bit for bit.
 #[test]
 fn baked_volumes_load_back_bit_exact_through_file() {
-    let dir = std::env::temp_dir().join(format!("ambit-probe-files-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ambit::testdata::Scratch::new("probe-files");
     for (model, name) in [
         ("six_direction", "v.ktx2"),
         ("six_direction", "v.probes"),
@@ -304,7 +303,6 @@ fn baked_volumes_load_back_bit_exact_through_file() {
             "{err}"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A probe volume's `l_A(x, n)` in the reference frame: halfway between two probes the frame

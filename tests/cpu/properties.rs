@@ -5,7 +5,7 @@
 //! Brief by default (`PROPTEST_CASES`, default 24 per property here) so CI stays quick; run
 //! longer with e.g. `PROPTEST_CASES=5000 cargo test --test properties`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use proptest::prelude::*;
 
@@ -24,10 +24,8 @@ fn config() -> ProptestConfig {
     }
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ambit-prop-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> ambit::testdata::Scratch {
+    ambit::testdata::Scratch::new(&format!("prop-{name}"))
 }
 
 fn one_line_naming(msg: &str, file: &str) -> Result<(), TestCaseError> {

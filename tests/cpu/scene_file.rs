@@ -39,10 +39,8 @@ fn close(a: Vec3, b: Vec3) -> bool {
 }
 
 /// A fresh folder under the system temp dir for files a test writes.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ambit_scene_file_{}_{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
+fn temp_dir(name: &str) -> ambit::testdata::Scratch {
+    ambit::testdata::Scratch::new(&format!("scene-file-{name}"))
 }
 
 #[test]

@@ -5,14 +5,13 @@
 #[allow(dead_code)]
 mod compiler;
 
+use ambit::testdata::Scratch;
 use std::collections::BTreeSet;
-use std::path::PathBuf;
 
 use compiler::{compile, expand, variants};
 
-fn tree(name: &str, files: &[(&str, &str)]) -> PathBuf {
-    let root = std::env::temp_dir().join(format!("ambit-shaders-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
+fn tree(name: &str, files: &[(&str, &str)]) -> Scratch {
+    let root = Scratch::new(&format!("shaders-{name}"));
     for (path, text) in files {
         let p = root.join(path);
         std::fs::create_dir_all(p.parent().unwrap()).unwrap();

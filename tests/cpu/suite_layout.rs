@@ -103,8 +103,7 @@ fn every_test_file_is_declared_by_one_of_the_few_binaries() {
 /// The checker itself, on a tree with each kind of mistake.
 #[test]
 fn the_layout_check_names_each_misplaced_file() {
-    let root = std::env::temp_dir().join(format!("ambit-suite-layout-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
+    let root = ambit::testdata::Scratch::new("suite-layout");
     let tests = root.join("tests");
     for dir in ["cpu/nested", "common", "regress", "loose"] {
         std::fs::create_dir_all(tests.join(dir)).unwrap();
@@ -139,5 +138,4 @@ fn the_layout_check_names_each_misplaced_file() {
         declared_modules("mod a;\n  pub mod b;\npub(crate) mod c;\nmod d { }\n// mod e;\n"),
         ["a", "b", "c"]
     );
-    std::fs::remove_dir_all(&root).unwrap();
 }

@@ -586,8 +586,7 @@ resolution = 16
 /// the size and the limit.
 #[test]
 fn absurd_sizes_are_refused_from_the_header() {
-    let dir = std::env::temp_dir().join(format!("ambit-huge-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ambit::testdata::Scratch::new("huge");
     // Radiance HDR: a valid header for 1,000,000 × 500,000 pixels and no pixel data.
     let hdr = dir.join("huge.hdr");
     std::fs::write(
@@ -638,6 +637,5 @@ fn absurd_sizes_are_refused_from_the_header() {
         e.starts_with(&hdr.display().to_string()) && !e.contains("too large"),
         "{e}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
     assert_eq!(io::MAX_SAMPLES, (24u64 << 30) / 112);
 }

@@ -7,7 +7,7 @@
 use crate::common;
 
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use ambit::lighting::fit::{fit, FitOptions, LUMINANCE};
 use ambit::lighting::io;
@@ -142,10 +142,9 @@ pub fn axis_irradiance(f: usize) -> DVec3 {
 }
 
 /// Writes the six face files into a folder of the calling test's own (`test`): the tests run
-/// in parallel threads of one process, and each removes its folder when done.
-fn face_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ambit-six-faces-{test}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// in parallel threads of one process, and each folder goes when its test is done with it.
+fn face_dir(test: &str) -> ambit::testdata::Scratch {
+    let dir = ambit::testdata::Scratch::new(&format!("six-faces-{test}"));
     for (name, c) in FACES {
         let data: Vec<f32> = (0..32 * 32).flat_map(|_| c).collect();
         image::DynamicImage::ImageRgb32F(image::Rgb32FImage::from_raw(32, 32, data).unwrap())
@@ -180,7 +179,6 @@ fn six_face_files_are_seen_at_their_axes() {
             "{name} at {axis}: {got} vs closed form {want}"
         );
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The same face files through the GPU: the compute filter's irradiance cube (odd face size,
@@ -192,7 +190,7 @@ fn six_face_files_are_seen_at_their_axes_on_the_gpu() {
     use ambit::render::probe::AmbientProbe;
     let dir = face_dir("gpu");
     let env = Environment::from_cubemap(&io::load_face_folder(&dir).unwrap());
-    std::fs::remove_dir_all(&dir).unwrap();
+    drop(dir);
     let (width, height) = (130u32, 65u32);
     let (cube, probe) = common::with_gpu(|gpu| {
         let filter = IrradianceFilter::new(gpu).unwrap();

@@ -100,10 +100,9 @@ fn sample_4_profile_reports_every_pass() {
 #[test]
 fn sample_5_scene_in_code_writes_png_and_exr() {
     require_validation();
-    let dir = std::env::temp_dir().join(format!("ambit-samples-{}", std::process::id()));
+    let dir = ambit::testdata::Scratch::new("samples");
     let (png, exr) = scene_in_code::run(&dir).unwrap();
     assert!(png.is_file() && exr.is_file());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// On a caller's device (whose extensions ambit does not know: no calibrated timestamps)

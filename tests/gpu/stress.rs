@@ -98,12 +98,11 @@ fn assert_finite(name: &str, what: &str, frame: &Frame) {
         "{name}: {what} has a non-finite pixel at {bad:?}"
     );
     let _ = frame.to_srgb8();
-    let dir = std::env::temp_dir().join(format!("ambit-stress-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let exr = dir.join(format!("{name}-{what}.exr"));
+    // A folder per call: the tests calling this run in parallel threads.
+    let dir = ambit::testdata::Scratch::new(&format!("stress-{name}-{what}"));
+    let exr = dir.join("frame.exr");
     frame.save_exr(&exr).unwrap();
     let back = Frame::load(&exr).unwrap();
-    std::fs::remove_file(&exr).unwrap();
     assert!(
         back.pixels.iter().all(|p| p.is_finite()),
         "{name}: {what} EXR"
@@ -878,8 +877,7 @@ fn degenerate_gltf_triangles_and_broken_normals() {
     {{"bufferView":2,"componentType":5123,"count":9,"type":"SCALAR"}}]}}"#,
         buf.len()
     );
-    let dir = std::env::temp_dir().join(format!("ambit-stress-gltf-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ambit::testdata::Scratch::new("stress-gltf");
     std::fs::write(dir.join("quad.gltf"), json).unwrap();
     let d = [0.3, 1.0, 0.2];
     let text = top_down("", &directional(d, 2.0)).replace(
@@ -889,7 +887,6 @@ fn degenerate_gltf_triangles_and_broken_normals() {
     let s = parse_scene(&text, &dir.join("s.toml"), &dir)
         .and_then(|d| d.resolve())
         .unwrap_or_else(|e| panic!("{e}"));
-    std::fs::remove_dir_all(&dir).unwrap();
     // glTF material: m_D = 0.8, m_S = 0.04, γ = clamp((2/α² − 2)/4, 1, 1e4) = 1 (α = 1).
     let v = directional_closed_form(2.0, DVec3::from_array(d), 0.8, 0.04, 1.0, 0.0);
     let expected: Expect = Box::new(move |_, _| Some(DVec3::splat(v)));
