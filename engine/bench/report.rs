@@ -338,6 +338,7 @@ mod tests {
             sub_pixel_precision_bits: 1,
             timestamp_period_ns: None,
             validation: true,
+            in_place_targets: Vec::new(),
         }
     }
 

@@ -122,6 +122,9 @@ pub struct Renderer {
     clock: u64,
     /// Whether bakes read their captures back ([`Renderer::keep_bake_captures`]).
     keep_captures: bool,
+    /// Whether frames are read back in place where the device allows it
+    /// ([`Renderer::set_read_in_place`]).
+    read_in_place: bool,
 }
 
 impl Renderer {
@@ -146,6 +149,7 @@ impl Renderer {
             last_times: PassTimes::default(),
             clock: 0,
             keep_captures: false,
+            read_in_place: true,
         })
     }
 
@@ -170,6 +174,23 @@ impl Renderer {
             retired: self.deletions.len(),
             frames: self.clock,
         }
+    }
+
+    /// Whether frames are read back in place where the device allows it (the default: a CPU
+    /// device's colour target is then a host-readable linear image, and no copy into a
+    /// buffer is made, [`crate::vk::InPlaceTarget`]), or always through that copy. The same
+    /// frames either way, bit for bit; takes effect from the next frame.
+    pub fn set_read_in_place(&mut self, on: bool) {
+        if on != self.read_in_place {
+            self.read_in_place = on;
+            self.targets = None;
+            self.read = false;
+        }
+    }
+
+    /// Whether the last frame's target is read in place (see [`Renderer::set_read_in_place`]).
+    pub fn reads_in_place(&self) -> bool {
+        self.targets.as_ref().is_some_and(Targets::reads_in_place)
     }
 
     /// How many meshes and cubes (and bytes of them) of scenes still alive stay on the GPU
@@ -482,7 +503,14 @@ impl Renderer {
         if !fits {
             self.targets = None;
             self.read = false;
-            self.targets = Some(Targets::new(&self.gpu, width, height, format, depth)?);
+            self.targets = Some(Targets::new(
+                &self.gpu,
+                width,
+                height,
+                format,
+                depth,
+                self.read_in_place,
+            )?);
         }
         Ok(())
     }

@@ -12,7 +12,9 @@ use super::readback::{half_srgb8_table, half_table, Readback};
 use crate::color::srgb8_to_linear;
 use crate::frame::{DisplayImage, Frame};
 use crate::vk::sync::ImageState;
-use crate::vk::{texel_size, Buffer, Gpu, Image, ImageDesc, Recorder, RowPitch, VkError};
+use crate::vk::{
+    texel_size, Buffer, Gpu, Image, ImageDesc, Recorder, RowPitch, VkError, IN_PLACE_USAGE,
+};
 
 /// Depth format (the reference stores depth as `f32` too).
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -28,38 +30,49 @@ impl TargetFormat {
     }
 }
 
-/// A colour (+ depth) target of one size and format with its host-visible readback buffer.
+/// How the host gets the colour target's texels.
+enum HostPath {
+    /// The colour image itself is host-readable (a CPU device, [`crate::vk::InPlaceTarget`]):
+    /// a barrier, then its own rows.
+    InPlace,
+    /// A copy into a host-visible buffer with a padded row pitch.
+    Copy(Readback),
+}
+
+/// A colour (+ depth) target of one size and format, read back in place or through a
+/// host-visible buffer.
 pub struct Targets {
     /// The colour image.
     pub color: Image,
     /// The depth image, when the frame tests depth.
     pub depth: Option<Image>,
     format: TargetFormat,
-    readback: Readback,
+    host: HostPath,
     /// The colour image's state after the last recorded command (submissions are
     /// synchronous, so it is also the state when the next recording starts).
     color_state: Cell<ImageState>,
 }
 
 impl Targets {
-    /// Creates targets of `width × height` (checked against the device's limits).
+    /// Creates targets of `width × height` (checked against the device's limits), read in
+    /// place when `in_place` and the device allows it ([`crate::vk::DeviceInfo::reads_in_place`]).
     pub fn new(
         gpu: &Gpu,
         width: u32,
         height: u32,
         format: TargetFormat,
         depth: bool,
+        in_place: bool,
     ) -> Result<Targets, VkError> {
-        let color = Image::new(
-            gpu,
-            &ImageDesc::new_2d(
-                format!("color {}", format.name()),
-                format.vk(),
-                width,
-                height,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-            ),
-        )?;
+        let in_place = in_place && gpu.info().reads_in_place(format.vk(), width, height);
+        let desc = ImageDesc::new_2d(
+            format!("color {}", format.name()),
+            format.vk(),
+            width,
+            height,
+            IN_PLACE_USAGE,
+        );
+        let color = Image::new(gpu, &if in_place { desc.read_in_place() } else { desc })?;
         let depth = if depth {
             Some(Image::new(
                 gpu,
@@ -74,12 +87,16 @@ impl Targets {
         } else {
             None
         };
-        let readback = Readback::new(gpu, "color readback", &color)?;
+        let host = if in_place {
+            HostPath::InPlace
+        } else {
+            HostPath::Copy(Readback::new(gpu, "color readback", &color)?)
+        };
         Ok(Targets {
             color,
             depth,
             format,
-            readback,
+            host,
             color_state: Cell::new(ImageState::Undefined),
         })
     }
@@ -97,6 +114,11 @@ impl Targets {
     /// The colour format.
     pub fn format(&self) -> TargetFormat {
         self.format
+    }
+
+    /// Whether the host reads the colour image in place (no copy).
+    pub fn reads_in_place(&self) -> bool {
+        matches!(self.host, HostPath::InPlace)
     }
 
     /// Whether these targets serve a frame of this size, format and depth need.
@@ -122,16 +144,40 @@ impl Targets {
         self.color_state.set(ImageState::ColorAttachment);
     }
 
-    /// Records the copy of the colour target (rendered by an earlier [`Targets::begin`], in
-    /// this submission or a previous one) into the readback buffer.
+    /// Records what makes the colour target (rendered by an earlier [`Targets::begin`], in
+    /// this submission or a previous one) readable by the host: a barrier when it is read in
+    /// place, else the copy into the readback buffer.
     ///
     /// # Panics
     /// If nothing was rendered into the target yet (a programming error).
     pub fn record_readback<'a>(&'a self, rec: &mut Recorder<'a>) {
         let from = self.color_state.get();
         assert_ne!(from, ImageState::Undefined, "read back before rendering");
-        self.readback.record(rec, &self.color, from);
-        self.color_state.set(ImageState::TransferSrc);
+        match &self.host {
+            HostPath::InPlace => {
+                if from != ImageState::HostRead {
+                    rec.barrier(&[(&self.color, from, ImageState::HostRead)], &[]);
+                }
+                self.color_state.set(ImageState::HostRead);
+            }
+            HostPath::Copy(readback) => {
+                readback.record(rec, &self.color, from);
+                self.color_state.set(ImageState::TransferSrc);
+            }
+        }
+    }
+
+    /// The rows of the last readback, `width × texel size` bytes each, top to bottom: the
+    /// colour image's own memory or the readback buffer's (no copy either way).
+    fn rows(&self) -> Box<dyn ExactSizeIterator<Item = &[u8]> + '_> {
+        match &self.host {
+            HostPath::InPlace => Box::new(
+                self.color
+                    .host_rows()
+                    .expect("an in-place target is host-readable"),
+            ),
+            HostPath::Copy(readback) => Box::new(readback.rows()),
+        }
     }
 
     /// Records the copy of the colour image (rendered before, as for
@@ -158,11 +204,16 @@ impl Targets {
         let _t = crate::timings::phase("readback");
         let (width, height) = (self.width(), self.height());
         let pixels = match self.format {
-            TargetFormat::Rgba32F => self.readback.texels(),
+            TargetFormat::Rgba32F => self
+                .rows()
+                .flat_map(|row| {
+                    row.chunks_exact(16)
+                        .map(|t| Vec4::from_array(bytemuck::pod_read_unaligned::<[f32; 4]>(t)))
+                })
+                .collect(),
             TargetFormat::Rgba16F => {
                 let table = half_table();
-                self.readback
-                    .rows()
+                self.rows()
                     .flat_map(|row| {
                         row.chunks_exact(8).map(|t| {
                             let h: [u16; 4] = bytemuck::pod_read_unaligned(t);
@@ -172,7 +223,6 @@ impl Targets {
                     .collect()
             }
             TargetFormat::Rgba8Srgb => self
-                .readback
                 .rows()
                 .flat_map(|row| {
                     row.chunks_exact(4).map(|t| {
@@ -202,7 +252,7 @@ impl Targets {
         match self.format {
             TargetFormat::Rgba8Srgb => {
                 let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
-                for row in self.readback.rows() {
+                for row in self.rows() {
                     for t in row.chunks_exact(4) {
                         rgb.extend_from_slice(&t[..3]);
                     }
@@ -210,7 +260,7 @@ impl Targets {
                 DisplayImage { width, height, rgb }
             }
             TargetFormat::Rgba16F => {
-                let rows: Vec<&[u8]> = self.readback.rows().collect();
+                let rows: Vec<&[u8]> = self.rows().collect();
                 let mut rgb = vec![0u8; width as usize * height as usize * 3];
                 encode_half_rows(&rows, &mut rgb);
                 DisplayImage { width, height, rgb }

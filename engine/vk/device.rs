@@ -66,9 +66,46 @@ pub struct DeviceInfo {
     pub timestamp_period_ns: Option<f32>,
     /// Whether the validation layer is on.
     pub validation: bool,
+    /// The colour formats frames can be read from in place (see [`InPlaceTarget`]).
+    pub in_place_targets: Vec<InPlaceTarget>,
 }
 
+/// A colour format a CPU device renders into a host-visible, linearly tiled image, read by
+/// the host in place instead of copied into a buffer first. Only on CPU devices (lavapipe):
+/// their device memory is host memory and linear their native layout, so the frame costs the
+/// same and the copy (a first touch of every page of a fresh buffer) goes. GPUs keep
+/// optimally tiled images and the copy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InPlaceTarget {
+    /// The format.
+    pub format: vk::Format,
+    /// The largest image a linear colour attachment of this format may be.
+    pub max_width: u32,
+    /// As `max_width`, in height.
+    pub max_height: u32,
+}
+
+/// The usage of an image read in place: rendered to, and copied from (a probe capture's
+/// cube, a regress run's second output).
+pub const IN_PLACE_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
+    vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw() | vk::ImageUsageFlags::TRANSFER_SRC.as_raw(),
+);
+
+/// The colour target formats the renderer may read in place.
+const IN_PLACE_CANDIDATES: [vk::Format; 3] = [
+    vk::Format::R8G8B8A8_SRGB,
+    vk::Format::R16G16B16A16_SFLOAT,
+    vk::Format::R32G32B32A32_SFLOAT,
+];
+
 impl DeviceInfo {
+    /// Whether a `width × height` colour target of `format` can be read in place.
+    pub fn reads_in_place(&self, format: vk::Format, width: u32, height: u32) -> bool {
+        self.in_place_targets
+            .iter()
+            .any(|t| t.format == format && width <= t.max_width && height <= t.max_height)
+    }
+
     /// Why a `width × height` frame cannot be rendered on this device (a side over
     /// `maxImageDimension2D`), or `None` when it can.
     pub fn frame_too_large(&self, width: u32, height: u32) -> Option<String> {
@@ -524,6 +561,32 @@ fn device_info(
             rgba32f,
         )
     };
+    let in_place_targets = if props.device_type == vk::PhysicalDeviceType::CPU {
+        IN_PLACE_CANDIDATES
+            .iter()
+            .filter_map(|&format| {
+                // SAFETY: as above; a plain query.
+                let p = unsafe {
+                    instance.get_physical_device_image_format_properties(
+                        physical,
+                        format,
+                        vk::ImageType::TYPE_2D,
+                        vk::ImageTiling::LINEAR,
+                        IN_PLACE_USAGE,
+                        vk::ImageCreateFlags::empty(),
+                    )
+                }
+                .ok()?;
+                Some(InPlaceTarget {
+                    format,
+                    max_width: p.max_extent.width,
+                    max_height: p.max_extent.height,
+                })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let limits = &props.limits;
     DeviceInfo {
         name: props
@@ -549,6 +612,7 @@ fn device_info(
             .is_some_and(|f| f.timestamp_valid_bits > 0)
             .then_some(limits.timestamp_period),
         validation,
+        in_place_targets,
     }
 }
 

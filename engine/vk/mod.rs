@@ -41,8 +41,9 @@ pub use ash::vk as raw;
 pub use command::{Attachment, Recorder, RowPitch};
 pub use descriptor::{DescriptorSet, DescriptorWrite};
 pub use device::{
-    frame_too_large, DeviceInfo, DeviceType, EnabledFeatures, Gpu, GpuOptions, LiveObjects,
-    MemoryUsage, ObjectCounts, RawGpu, REQUIRED_API_VERSION, REQUIRED_FEATURES,
+    frame_too_large, DeviceInfo, DeviceType, EnabledFeatures, Gpu, GpuOptions, InPlaceTarget,
+    LiveObjects, MemoryUsage, ObjectCounts, RawGpu, IN_PLACE_USAGE, REQUIRED_API_VERSION,
+    REQUIRED_FEATURES,
 };
 pub use error::VkError;
 pub use external::{ExternalCommandBuffer, ExternalImage, ExternalState};

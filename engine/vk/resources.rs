@@ -230,6 +230,9 @@ pub struct ImageDesc {
     pub height: u32,
     /// Vulkan usage.
     pub usage: vk::ImageUsageFlags,
+    /// Linearly tiled in host-visible memory, so the host reads it in place
+    /// ([`Image::host_rows`]; 2D only, and only where [`super::DeviceInfo::reads_in_place`]).
+    pub host_readable: bool,
 }
 
 impl ImageDesc {
@@ -248,6 +251,7 @@ impl ImageDesc {
             width,
             height,
             usage,
+            host_readable: false,
         }
     }
 
@@ -265,6 +269,7 @@ impl ImageDesc {
             width: size,
             height: size,
             usage,
+            host_readable: false,
         }
     }
 
@@ -282,7 +287,14 @@ impl ImageDesc {
             width,
             height,
             usage,
+            host_readable: false,
         }
+    }
+
+    /// The same image, linearly tiled in host-visible memory ([`ImageDesc::host_readable`]).
+    pub fn read_in_place(mut self) -> ImageDesc {
+        self.host_readable = true;
+        self
     }
 
     /// Array layers.
@@ -338,12 +350,17 @@ pub struct Image {
     pub(crate) array_view: Option<vk::ImageView>,
     allocation: Option<Allocation>,
     desc: ImageDesc,
+    /// Where its texels lie in the mapped memory (host-readable images only).
+    host_layout: Option<vk::SubresourceLayout>,
     /// The state the last completed recording left it in (see [`Image::state`]).
     state: AtomicU8,
 }
 
 impl Image {
     /// Creates an image, its memory and views. Checks the size against device limits.
+    ///
+    /// # Panics
+    /// If a host-readable image is not 2D (a programming error).
     pub fn new(gpu: &Gpu, desc: &ImageDesc) -> Result<Image, VkError> {
         let info_limits = gpu.info();
         let limit = match desc.kind {
@@ -367,6 +384,11 @@ impl Image {
                 });
             }
         }
+        assert!(
+            !desc.host_readable || desc.kind == ImageKind::D2,
+            "{}: host-readable images are 2D",
+            desc.name
+        );
         let shared = gpu.shared.clone();
         let (flags, image_type) = match desc.kind {
             ImageKind::D2 => (vk::ImageCreateFlags::empty(), vk::ImageType::TYPE_2D),
@@ -388,12 +410,17 @@ impl Image {
             .mip_levels(1)
             .array_layers(desc.layers())
             .samples(vk::SampleCountFlags::TYPE_1)
-            .tiling(vk::ImageTiling::OPTIMAL)
+            .tiling(if desc.host_readable {
+                vk::ImageTiling::LINEAR
+            } else {
+                vk::ImageTiling::OPTIMAL
+            })
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid device; extent checked against limits above (a 3D image has one
-        // layer and no cube flag, as VUID-VkImageCreateInfo-imageType-00961 asks).
+        // layer and no cube flag, as VUID-VkImageCreateInfo-imageType-00961 asks; a linear
+        // one is 2D, its format and size checked by the caller through `reads_in_place`).
         let raw = unsafe { shared.device.create_image(&info, None) }.check("vkCreateImage")?;
         Counters::bump(&shared.counters.images);
         let mut image = Image {
@@ -403,18 +430,18 @@ impl Image {
             array_view: None,
             allocation: None,
             desc: desc.clone(),
+            host_layout: None,
             state: AtomicU8::new(state_to_u8(ImageState::Undefined)),
         };
         Counters::bump(&image.shared.counters.live_images);
         // SAFETY: `raw` is a live image of this device.
         let requirements = unsafe { image.shared.device.get_image_memory_requirements(raw) };
-        let allocation = allocate(
-            &image.shared,
-            &desc.name,
-            requirements,
-            MemoryLocation::GpuOnly,
-            false,
-        )?;
+        let (location, linear) = if desc.host_readable {
+            (MemoryLocation::GpuToCpu, true)
+        } else {
+            (MemoryLocation::GpuOnly, false)
+        };
+        let allocation = allocate(&image.shared, &desc.name, requirements, location, linear)?;
         // SAFETY: the allocation satisfies `requirements`; bound once.
         let bound = unsafe {
             image
@@ -424,6 +451,17 @@ impl Image {
         };
         image.allocation = Some(allocation);
         bound.check("vkBindImageMemory")?;
+        if desc.host_readable {
+            let subresource = vk::ImageSubresource::default().aspect_mask(desc.aspect());
+            // SAFETY: `raw` is a live, linearly tiled 2D image (VUID-vkGetImageSubresourceLayout-image-07790).
+            let layout = unsafe {
+                image
+                    .shared
+                    .device
+                    .get_image_subresource_layout(raw, subresource)
+            };
+            image.host_layout = Some(layout);
+        }
         let view_type = match desc.kind {
             ImageKind::D2 => vk::ImageViewType::TYPE_2D,
             ImageKind::Cube => vk::ImageViewType::CUBE,
@@ -497,6 +535,20 @@ impl Image {
     /// Depth in texels (1 but for a 3D image).
     pub fn depth(&self) -> u32 {
         self.desc.depth()
+    }
+
+    /// The rows of a host-readable image straight from its mapped memory, `width × texel
+    /// size` bytes each, top to bottom; `None` for other images. The texels are those of the
+    /// last completed submission that left the image in [`ImageState::HostRead`].
+    pub fn host_rows(&self) -> Option<impl ExactSizeIterator<Item = &[u8]> + '_> {
+        let layout = self.host_layout?;
+        let bytes = self.allocation.as_ref()?.mapped_slice()?;
+        let (offset, pitch) = (layout.offset as usize, layout.row_pitch as usize);
+        let tight = (self.desc.width * texel_size(self.desc.format)) as usize;
+        Some((0..self.desc.height as usize).map(move |r| {
+            let start = offset + r * pitch;
+            &bytes[start..start + tight]
+        }))
     }
 }
 

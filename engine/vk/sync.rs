@@ -20,6 +20,9 @@ pub enum ImageState {
     ShaderRead,
     /// Written (and read) as a storage image by compute shaders.
     ComputeWrite,
+    /// Read by the host after the submission, in place (a linearly tiled, host-visible image:
+    /// `GENERAL`, the layout host access needs).
+    HostRead,
 }
 
 /// What a buffer is used for between two barriers.
@@ -72,6 +75,7 @@ pub fn image_access(
             A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE,
             L::GENERAL,
         ),
+        ImageState::HostRead => (S::HOST, A::HOST_READ, L::GENERAL),
     }
 }
 
@@ -197,7 +201,7 @@ pub(crate) fn state_from_u8(v: u8) -> ImageState {
 }
 
 /// Every image state, in a fixed order.
-pub const ALL_IMAGE_STATES: [ImageState; 7] = [
+pub const ALL_IMAGE_STATES: [ImageState; 8] = [
     ImageState::Undefined,
     ImageState::TransferDst,
     ImageState::TransferSrc,
@@ -205,6 +209,7 @@ pub const ALL_IMAGE_STATES: [ImageState; 7] = [
     ImageState::DepthAttachment,
     ImageState::ShaderRead,
     ImageState::ComputeWrite,
+    ImageState::HostRead,
 ];
 
 /// The stages and accesses Vulkan associates with a layout a caller declares for its own
@@ -322,15 +327,17 @@ mod tests {
 
     #[test]
     fn no_state_uses_all_commands() {
-        for s in [
-            ImageState::Undefined,
-            ImageState::TransferDst,
-            ImageState::TransferSrc,
-            ImageState::ColorAttachment,
-            ImageState::DepthAttachment,
-            ImageState::ShaderRead,
-            ImageState::ComputeWrite,
-        ] {
+        // The host reads a linear image in GENERAL, the one layout host access allows besides
+        // PREINITIALIZED (Vulkan spec, "Image Layouts").
+        assert_eq!(
+            image_access(ImageState::HostRead),
+            (
+                vk::PipelineStageFlags2::HOST,
+                vk::AccessFlags2::HOST_READ,
+                vk::ImageLayout::GENERAL
+            )
+        );
+        for s in ALL_IMAGE_STATES {
             assert!(!image_access(s)
                 .0
                 .contains(vk::PipelineStageFlags2::ALL_COMMANDS));

@@ -174,6 +174,68 @@ fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
     });
 }
 
+/// A frame read in place (on a CPU device the colour target is a host-readable linear image,
+/// read without a copy) equals the frame read through a copy into a buffer, bit for bit, as
+/// float frames and display images, in every target format, at sizes whose rows are padded
+/// in both (odd widths) and at the size of the one before (targets kept).
+#[test]
+fn frames_read_in_place_equal_frames_read_through_a_copy() {
+    common::with_gpu(|gpu| {
+        let cpu_device = gpu.info().device_type == ambit::vk::DeviceType::Cpu;
+        let mut in_place = Renderer::new(gpu).unwrap();
+        let mut copied = Renderer::new(gpu).unwrap();
+        copied.set_read_in_place(false);
+        let scenes = sample_scenes();
+        let mut compared = 0;
+        for (name, base) in scenes.iter().filter(|(n, _)| {
+            ["sphere_grid", "environment_sh9", "orthographic_cubes"].contains(&n.as_str())
+        }) {
+            for (width, height) in [(67, 41), (67, 41), (160, 90)] {
+                let mut scene = base.clone();
+                (scene.width, scene.height) = (width, height);
+                for format in TargetFormat::ALL {
+                    let a = render(&mut in_place, &scene, ShaderSelection::Specialized, format);
+                    // Where the device reads in place, this renderer did (else the test would
+                    // compare a copy with a copy).
+                    let expected =
+                        cpu_device && gpu.info().reads_in_place(format.vk(), width, height);
+                    assert_eq!(in_place.reads_in_place(), expected, "{name} {format:?}");
+                    let b = render(&mut copied, &scene, ShaderSelection::Specialized, format);
+                    assert!(
+                        !copied.reads_in_place(),
+                        "{name}: the copy was read in place"
+                    );
+                    assert_eq!(a.pixels.len(), (width * height) as usize);
+                    assert!(
+                        a.pixels
+                            .iter()
+                            .zip(&b.pixels)
+                            .all(|(p, q)| p.to_array().map(f32::to_bits)
+                                == q.to_array().map(f32::to_bits)),
+                        "{name} {format:?} {width}x{height}: float frames differ"
+                    );
+                    assert_eq!(
+                        in_place.display_image().unwrap(),
+                        copied.display_image().unwrap(),
+                        "{name} {format:?} {width}x{height}: display images differ"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        assert_eq!(compared, 3 * 3 * 3);
+        // lavapipe reads every target format in place.
+        if gpu.info().name.contains("llvmpipe") {
+            for format in TargetFormat::ALL {
+                assert!(
+                    gpu.info().reads_in_place(format.vk(), 1920, 1080),
+                    "{format:?}"
+                );
+            }
+        }
+    });
+}
+
 #[test]
 fn the_floor_variant_writes_the_diffuse_colour_where_covered() {
     common::with_gpu(|gpu| {
