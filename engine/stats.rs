@@ -153,6 +153,19 @@ mod tests {
     }
 
     #[test]
+    fn the_bootstrap_interval_of_two_or_three_values_spans_them() {
+        // A resample of two values a < b has median a, (a+b)/2 or b with probabilities 1/4,
+        // 1/2, 1/4; of three, the smallest is the median when it is drawn at least twice:
+        // 7/27. Either way the 2.5th and 97.5th percentiles of 2000 resampled medians are the
+        // extremes themselves (each ~500 times among them, far over the 50 that 2.5 % is).
+        assert_eq!(bootstrap_median_ci(&[1.0, 3.0], 2000), (1.0, 3.0));
+        assert_eq!(bootstrap_median_ci(&[3.0, 1.0], 2000), (1.0, 3.0));
+        assert_eq!(bootstrap_median_ci(&[2.0, 1.0, 3.0], 2000), (1.0, 3.0));
+        // One value (or none) has nothing to resample.
+        assert_eq!(bootstrap_median_ci(&[5.0], 2000), (5.0, 5.0));
+    }
+
+    #[test]
     fn overlapping_intervals_are_not_told_apart() {
         let a = Summary::of(&[10.0, 10.5, 11.0, 10.2, 10.8]);
         let b = Summary::of(&[10.4, 10.9, 11.2, 10.6, 10.7]);
