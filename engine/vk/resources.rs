@@ -453,7 +453,8 @@ impl Image {
         bound.check("vkBindImageMemory")?;
         if desc.host_readable {
             let subresource = vk::ImageSubresource::default().aspect_mask(desc.aspect());
-            // SAFETY: `raw` is a live, linearly tiled 2D image (VUID-vkGetImageSubresourceLayout-image-07790).
+            // SAFETY: `raw` is a live, linearly tiled 2D image of this device (the tiling the
+            // query is defined for); the subresource is its one mip level and layer.
             let layout = unsafe {
                 image
                     .shared
