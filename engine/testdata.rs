@@ -81,6 +81,17 @@ impl AsRef<OsStr> for Scratch {
     }
 }
 
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept for a look: {}", self.0.display());
+        } else {
+            // Best effort: a test may have left a read-only folder inside (its faults).
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
 /// A path that keeps its [`Scratch`] folder alive ([`Scratch::holding`]).
 #[derive(Debug)]
 pub struct ScratchPath {
@@ -104,17 +115,6 @@ impl AsRef<Path> for ScratchPath {
 impl AsRef<OsStr> for ScratchPath {
     fn as_ref(&self) -> &OsStr {
         self.path.as_os_str()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            eprintln!("kept for a look: {}", self.0.display());
-        } else {
-            // Best effort: a test may have left a read-only folder inside (its faults).
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
     }
 }
 

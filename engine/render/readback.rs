@@ -79,7 +79,7 @@ impl Readback {
     /// If the image was not RGBA32F.
     pub fn texels(&self) -> Vec<Vec4> {
         assert_eq!(self.texel, 16, "texels() reads RGBA32F images");
-        unpack_rgba32f(self.buffer.read(), self.width, self.rows, self.pitch.bytes)
+        rgba32f_texels(self.rows())
     }
 
     /// The rows read by the last submission, each `width × texel size` bytes straight from
@@ -94,18 +94,14 @@ impl Readback {
     }
 }
 
-/// Unpacks `rows` rows of `width` RGBA32F texels stored `pitch` bytes apart (pure).
-pub fn unpack_rgba32f(bytes: &[u8], width: u32, rows: u32, pitch: u32) -> Vec<Vec4> {
-    let mut out = Vec::with_capacity(width as usize * rows as usize);
-    for row in 0..rows as usize {
-        let start = row * pitch as usize;
-        let line = &bytes[start..start + width as usize * 16];
-        out.extend(
-            line.chunks_exact(16)
-                .map(|t| Vec4::from_array(bytemuck::pod_read_unaligned::<[f32; 4]>(t))),
-        );
-    }
-    out
+/// The RGBA32F texels of `rows` (each its texels only, no padding), row after row (pure).
+pub fn rgba32f_texels<'a>(rows: impl IntoIterator<Item = &'a [u8]>) -> Vec<Vec4> {
+    rows.into_iter()
+        .flat_map(|row| {
+            row.chunks_exact(16)
+                .map(|t| Vec4::from_array(bytemuck::pod_read_unaligned::<[f32; 4]>(t)))
+        })
+        .collect()
 }
 
 /// The value of an IEEE 754 binary16 bit pattern (exact: every half is an `f32`).
@@ -188,7 +184,7 @@ mod tests {
     }
 
     #[test]
-    fn unpacking_skips_the_row_padding() {
+    fn rgba32f_rows_decode_to_their_texels_in_order() {
         // 2 texels per row, rows 48 bytes apart (16 bytes of padding filled with 9s).
         let mut bytes = Vec::new();
         for row in 0..3 {
@@ -199,7 +195,8 @@ mod tests {
             }
             bytes.extend_from_slice(&[9u8; 16]);
         }
-        let texels = unpack_rgba32f(&bytes, 2, 3, 48);
+        // The rows as `Readback::rows` cuts them: 32 bytes of texels every 48.
+        let texels = rgba32f_texels(bytes.chunks_exact(48).map(|r| &r[..32]));
         assert_eq!(texels.len(), 6);
         assert_eq!(texels[3], Vec4::new(110.0, 111.0, 112.0, 113.0));
         assert_eq!(texels[4], Vec4::new(200.0, 201.0, 202.0, 203.0));

@@ -8,7 +8,7 @@ use ash::vk;
 use glam::Vec4;
 
 use super::features::TargetFormat;
-use super::readback::{half_srgb8_table, half_table, Readback};
+use super::readback::{half_srgb8_table, half_table, rgba32f_texels, Readback};
 use crate::color::srgb8_to_linear;
 use crate::frame::{DisplayImage, Frame};
 use crate::vk::sync::ImageState;
@@ -204,13 +204,7 @@ impl Targets {
         let _t = crate::timings::phase("readback");
         let (width, height) = (self.width(), self.height());
         let pixels = match self.format {
-            TargetFormat::Rgba32F => self
-                .rows()
-                .flat_map(|row| {
-                    row.chunks_exact(16)
-                        .map(|t| Vec4::from_array(bytemuck::pod_read_unaligned::<[f32; 4]>(t)))
-                })
-                .collect(),
+            TargetFormat::Rgba32F => rgba32f_texels(self.rows()),
             TargetFormat::Rgba16F => {
                 let table = half_table();
                 self.rows()

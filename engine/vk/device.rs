@@ -85,8 +85,8 @@ pub struct InPlaceTarget {
     pub max_height: u32,
 }
 
-/// The usage of an image read in place: rendered to, and copied from (a probe capture's
-/// cube, a regress run's second output).
+/// The usage of the renderer's colour targets, read in place or not: rendered to, and copied
+/// from (a bake's probe captures are copied into the reduction's buffer).
 pub const IN_PLACE_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
     vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw() | vk::ImageUsageFlags::TRANSFER_SRC.as_raw(),
 );

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use ambit::testdata::Scratch;
+use crate::support::{temp_dir, Scratch};
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_ambit")
@@ -21,11 +21,6 @@ fn bin() -> &'static str {
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A fresh folder for one test, removed when it ends.
-fn scratch(name: &str) -> Scratch {
-    Scratch::new(&format!("faults-{name}"))
 }
 
 /// Every file under `dir`, by its path relative to `dir`.
@@ -213,7 +208,7 @@ fn disk_path(scratch: &Scratch, rel: &str) -> PathBuf {
 fn frames_on_a_full_or_read_only_disk_keep_the_previous_files() {
     for fault in [Fault::Full, Fault::ReadOnly] {
         for (flag, name) in [("--out", "frame.png"), ("--exr", "frame.exr")] {
-            let s = scratch(&format!("frame-{fault:?}-{name}"));
+            let s = temp_dir(&format!("frame-{fault:?}-{name}"));
             let before = earlier(&s, &[(name, b"the previous frame")]);
             let out = disk_path(&s, name);
             // The PNG goes to a working disk when the EXR is the one under test.
@@ -232,7 +227,7 @@ fn frames_on_a_full_or_read_only_disk_keep_the_previous_files() {
 #[test]
 fn goldens_and_reports_on_a_full_disk_keep_the_previous_files() {
     // The suite lives on the full disk: `--update` cannot replace its stale golden.
-    let s = scratch("goldens");
+    let s = temp_dir("goldens");
     let scene = small_scene(16, 12, 0.8);
     let stale = s.join("stale.png");
     ambit::frame::Frame::filled(16, 12, glam::Vec4::ONE)
@@ -275,7 +270,7 @@ fn goldens_and_reports_on_a_full_disk_keep_the_previous_files() {
         ("--junit", "junit.xml"),
         ("--json", "metrics.json"),
     ] {
-        let s2 = scratch(&format!("report{flag}"));
+        let s2 = temp_dir(&format!("report{flag}"));
         let before = earlier(&s2, &[(rel, b"the previous report")]);
         let target = if flag == "--report" {
             disk_path(&s2, "report")
@@ -302,7 +297,7 @@ fn bake_outputs_on_a_full_disk_keep_the_previous_files() {
     let scene = repo().join("samples/scenes/cornell_box.toml");
     // (A `.ktx2` name is Bevy's layout, which the Cornell box's SH9 model cannot take.)
     for name in ["room.probes", "sub/room.probes"] {
-        let s = scratch(&format!("bake-{name}"));
+        let s = temp_dir(&format!("bake-{name}"));
         let before = earlier(&s, &[(name, b"the previous bake")]);
         let out = disk_path(&s, name);
         let f = on_faulty_disk(
@@ -337,7 +332,7 @@ impl SplitMix {
 fn update_killed_at_random_points_leaves_every_golden_old_or_new() {
     const RUNS: usize = 50;
     const SCENES: usize = 12;
-    let s = scratch("sigkill");
+    let s = temp_dir("sigkill");
     let suite = s.join("suite");
     std::fs::create_dir_all(&suite).unwrap();
     for k in 0..SCENES {
@@ -442,7 +437,7 @@ enum Midway {
 #[test]
 fn the_goldens_folder_made_read_only_or_removed_during_a_run() {
     const SCENES: usize = 30;
-    let s = scratch("midway");
+    let s = temp_dir("midway");
     // The scenes stay on the working disk; suite.toml and the goldens beside it go on the
     // faulty one.
     let scenes = s.join("scenes");

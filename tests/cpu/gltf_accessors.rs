@@ -33,9 +33,7 @@ fn load(name: &str, json: &str) -> GltfScene {
     let dir = ambit::testdata::Scratch::new(&format!("gltf-acc-{name}"));
     let path = dir.join(format!("{name}.gltf"));
     std::fs::write(&path, json).unwrap();
-    let scene = load_gltf(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
-    std::fs::remove_file(&path).unwrap();
-    scene
+    load_gltf(&path).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 fn f32s(v: &[f32]) -> Vec<u8> {
