@@ -2,7 +2,7 @@
 // Irradiance cubemap filter through the environment's pyramid: for the centre direction n of
 // each output texel, l_A(n) = E(n)/π walked over the pyramid flattened in pre-order
 // (engine/lighting/pyramid/flat.rs, which has the same walk in f64: WalkTree::irradiance).
-// At node i (cone axis a, sine sin r, first moments M/π per channel, sign s in w):
+// At node i (cone axis a, sine sin r, first moments M/π and sign s per channel):
 //   n·a >=  sin r: wholly above the horizon, adds n·M, goes past its subtree (skip);
 //   n·a <= -sin r: wholly below, goes past its subtree;
 //   otherwise a leaf (skip == i + 1) adds s·max(0, s·n·M), an inner node goes to its first
@@ -21,8 +21,13 @@
 // One dispatch walks at most params.steps nodes per block, then leaves where it stopped in
 // `progress` and the running sum in the image, and raises `pending` when it has not reached
 // the end: the host dispatches again until no texel is pending (llvmpipe ends every loop
-// after 65535 iterations without a word). Mirrors WalkPush and GpuWalkNode in
+// after 65535 iterations without a word). Mirrors WalkPush, GpuWalkNode and tree_texel in
 // engine/render/irradiance.rs. The cube is written through a 2D-array view.
+//
+// The tree is an RGBA32F storage image, node i in texels 4·(i mod 1024) + 0..3 of row
+// i / 1024: (a, sin r), then per channel (M/π, ±skip), the magnitude of w the index past the
+// node's subtree and its sign the radiance's. On llvmpipe a storage-buffer load inside a loop
+// fetches each component of each lane apart; an image load fetches a whole texel.
 #include "cube.glsl"
 // @variant wide WIDE=1u
 // @variant wider WIDE=1u WIDER=1u
@@ -40,17 +45,7 @@
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-struct WalkNode {
-    vec4 cone;
-    vec4 r;
-    vec4 g;
-    vec4 b;
-    uvec4 link;
-};
-
-layout(std430, set = 0, binding = 0) readonly buffer Tree {
-    WalkNode nodes[];
-} tree;
+layout(rgba32f, set = 0, binding = 0) uniform image2D tree;
 
 layout(std430, set = 0, binding = 1) buffer Progress {
     uint next[];
@@ -69,10 +64,10 @@ layout(push_constant) uniform WalkPush {
     uint flags;
 } params;
 
-// One texel's step at node i (loaded into cone, r, g, b, skip): when the texel needs node i
-// (until == i), adds what the walk adds there and moves `until` on.
+// One texel's step at node i (loaded into cone, r, g, b, s, skip): when the texel needs node
+// i (until == i), adds what the walk adds there and moves `until` on.
 void visit(vec3 n, inout vec3 sum, inout uint until, uint i, vec4 cone, vec4 r, vec4 g,
-           vec4 b, uint skip) {
+           vec4 b, vec3 s, uint skip) {
     if (until != i) {
         return;
     }
@@ -81,7 +76,6 @@ void visit(vec3 n, inout vec3 sum, inout uint until, uint i, vec4 cone, vec4 r, 
     bool cut = !above && d > -cone.w;
     bool leaf = skip == i + 1u;
     vec3 x = vec3(dot(n, r.xyz), dot(n, g.xyz), dot(n, b.xyz));
-    vec3 s = vec3(r.w, g.w, b.w);
     if (above) {
         sum += x;
     } else if (cut && leaf) {
@@ -337,53 +331,58 @@ void main() {
         if (i >= count) {
             break;
         }
-        WalkNode node = tree.nodes[i];
-        uint skip = node.link.x;
-        visit(n0, s0, u0, i, node.cone, node.r, node.g, node.b, skip);
+        ivec2 at = ivec2(int(4u * (i & 1023u)), int(i >> 10u));
+        vec4 cone = imageLoad(tree, at);
+        vec4 r = imageLoad(tree, at + ivec2(1, 0));
+        vec4 g = imageLoad(tree, at + ivec2(2, 0));
+        vec4 b = imageLoad(tree, at + ivec2(3, 0));
+        uint skip = uint(abs(r.w));
+        vec3 s = vec3(r.w < 0.0 ? -1.0 : 1.0, g.w < 0.0 ? -1.0 : 1.0, b.w < 0.0 ? -1.0 : 1.0);
+        visit(n0, s0, u0, i, cone, r, g, b, s, skip);
 #ifdef WIDE
-        visit(n1, s1, u1, i, node.cone, node.r, node.g, node.b, skip);
-#endif
-#ifdef WIDE
-        visit(n2, s2, u2, i, node.cone, node.r, node.g, node.b, skip);
-#endif
-#ifdef WIDE
-        visit(n3, s3, u3, i, node.cone, node.r, node.g, node.b, skip);
-#endif
-#ifdef WIDE
-        visit(n4, s4, u4, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n1, s1, u1, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDE
-        visit(n5, s5, u5, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n2, s2, u2, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDE
-        visit(n6, s6, u6, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n3, s3, u3, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDE
-        visit(n7, s7, u7, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n4, s4, u4, i, cone, r, g, b, s, skip);
+#endif
+#ifdef WIDE
+        visit(n5, s5, u5, i, cone, r, g, b, s, skip);
+#endif
+#ifdef WIDE
+        visit(n6, s6, u6, i, cone, r, g, b, s, skip);
+#endif
+#ifdef WIDE
+        visit(n7, s7, u7, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n8, s8, u8, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n8, s8, u8, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n9, s9, u9, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n9, s9, u9, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n10, s10, u10, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n10, s10, u10, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n11, s11, u11, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n11, s11, u11, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n12, s12, u12, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n12, s12, u12, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n13, s13, u13, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n13, s13, u13, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n14, s14, u14, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n14, s14, u14, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
-        visit(n15, s15, u15, i, node.cone, node.r, node.g, node.b, skip);
+        visit(n15, s15, u15, i, cone, r, g, b, s, skip);
 #endif
 #ifdef WIDER
         i = min(min(min(min(u0, u1), min(u2, u3)), min(min(u4, u5), min(u6, u7))),

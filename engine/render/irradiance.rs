@@ -6,9 +6,12 @@
 //! (`shaders/irradiance_walk.comp`): the tree of the pyramid cut the CPU uses
 //! ([`crate::lighting::pyramid::WalkTree`], same start level, threshold and error bound,
 //! ≤ [`crate::lighting::pyramid::CUT_TOLERANCE`] of the mean radiance), flattened in pre-order;
-//! a texel visits the cells along its horizon, not every sample. Each dispatch walks at most
+//! a texel visits the cells along its horizon, not every sample. The tree is read from an
+//! RGBA32F storage image, four texels per node ([`GpuWalkNode`]): on llvmpipe a storage-buffer
+//! load inside a loop fetches every component of every lane on its own, an image load a whole
+//! texel, and the walk ran 1.6–4× faster from the image (README). Each dispatch walks at most
 //! [`WALK_STEPS`] nodes per texel and the host dispatches again while a texel is pending; trees
-//! larger than [`WALK_NODES_PER_BUFFER`] are split into whole subtrees, one storage buffer each.
+//! larger than [`WALK_NODES_PER_BUFFER`] are split into whole subtrees, one image each.
 //!
 //! The brute force (`shaders/irradiance_filter.comp`, the walk's test oracle) sums nodes (per
 //! channel the first moment `Σ L ΔΩ ω` and a sign) at every texel: either every sample
@@ -30,7 +33,7 @@ use crate::lighting::{Environment, Sample};
 use crate::vk::sync::{BufferState, ImageState};
 use crate::vk::{
     Buffer, BufferDesc, DescriptorSet, DescriptorWrite, ExternalImage, ExternalState, Gpu, Image,
-    ImageDesc, MemoryLocation, Program, Recorder, VkError,
+    ImageDesc, MemoryLocation, Program, Recorder, RowPitch, VkError,
 };
 
 /// Push constants of the filter (mirrors `FilterPush` in irradiance_filter.comp).
@@ -119,21 +122,31 @@ pub const WALK_FIRST: u32 = 1;
 /// [`WalkPush::flags`]: add to the sum in the image (an earlier dispatch's).
 pub const WALK_ADD: u32 = 2;
 
-/// One node of the flattened walk tree (mirrors `WalkNode` in irradiance_walk.comp, std430,
-/// 80 bytes; [`crate::lighting::pyramid::WalkNode`] in f32).
+/// One node of the flattened walk tree ([`crate::lighting::pyramid::WalkNode`] in f32): the
+/// four RGBA32F texels `irradiance_walk.comp` loads, node `i` of a tree image at texels
+/// `4·(i mod TREE_ROW_NODES) + 0..4` of row `i / TREE_ROW_NODES` ([`tree_texel`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuWalkNode {
     /// Cone axis in xyz, the sine of its half-angle (rounded up by [`CONE_MARGIN`]) in w.
     pub cone: [f32; 4],
-    /// Red: first moment `Σ L ΔΩ ω / π` in xyz, sign of the radiance in w (leaves).
+    /// Red: first moment `Σ L ΔΩ ω / π` in xyz; in w `±skip`: its magnitude is the index
+    /// (within its image) of the first node after this node's subtree, its sign the sign of
+    /// the node's red radiance (`+` where it has both signs: only a leaf's sign is read).
     pub r: [f32; 4],
-    /// Green, likewise.
+    /// Green, likewise (the same `skip`, green's sign).
     pub g: [f32; 4],
     /// Blue, likewise.
     pub b: [f32; 4],
-    /// x: index (within its buffer) of the first node after this node's subtree; yzw zero.
-    pub link: [u32; 4],
+}
+
+/// Nodes per row of a tree image: 4 texels each, so rows are 4096 texels wide (the
+/// `maxImageDimension2D` every Vulkan device has).
+pub const TREE_ROW_NODES: u32 = 1024;
+
+/// Texel `(x, y)` of a tree image holding texel `k` (0..4) of node `i` (mirrors the shader).
+pub fn tree_texel(i: u32, k: u32) -> (u32, u32) {
+    (4 * (i % TREE_ROW_NODES) + k, i / TREE_ROW_NODES)
 }
 
 const _: () = {
@@ -142,11 +155,15 @@ const _: () = {
     assert!(offset_of!(WalkPush, count) == 4);
     assert!(offset_of!(WalkPush, steps) == 8);
     assert!(offset_of!(WalkPush, flags) == 12);
-    assert!(size_of::<GpuWalkNode>() == 80);
+    // Four texels in a row, in the order the shader loads them.
+    assert!(size_of::<GpuWalkNode>() == 64);
     assert!(offset_of!(GpuWalkNode, r) == 16);
     assert!(offset_of!(GpuWalkNode, g) == 32);
     assert!(offset_of!(GpuWalkNode, b) == 48);
-    assert!(offset_of!(GpuWalkNode, link) == 64);
+    // A row of nodes is one row of the image, and every skip is exact in f32.
+    assert!(TREE_ROW_NODES * 4 <= 4096);
+    assert!(WALK_NODES_PER_BUFFER <= 1 << 24);
+    assert!(WALK_NODES_PER_BUFFER / TREE_ROW_NODES as usize <= 4096);
     assert!(size_of::<FilterPush>() == 16);
     assert!(size_of::<EnvNode>() == 48);
 };
@@ -159,17 +176,22 @@ pub const CONE_MARGIN: f64 = 1e-6;
 /// Nodes one texel walks per dispatch: far below llvmpipe's 65535 loop iterations.
 pub const WALK_STEPS: u32 = 16384;
 
-/// Walk-tree nodes per storage buffer: 2²⁰ × 80 bytes = 80 MiB, under the guaranteed 128 MiB
-/// `maxStorageBufferRange`.
+/// Walk-tree nodes per tree image: 2²⁰ nodes are 1024 rows of 4096 texels (64 MiB), within
+/// every device's image size, and every `skip` up to 2²⁰ is exact in f32.
 pub const WALK_NODES_PER_BUFFER: usize = 1 << 20;
 
 impl GpuWalkNode {
-    /// Node `node` of a walk tree, its subtree ending at `skip` (within its buffer).
+    /// Node `node` of a walk tree, its subtree ending at `skip` (within its image).
     pub fn of(node: &crate::lighting::pyramid::WalkNode, skip: u32) -> GpuWalkNode {
         let signs = node.moments.signs();
         let ch = |c: usize| {
             let m = node.moments.first[c] / std::f64::consts::PI;
-            [m.x as f32, m.y as f32, m.z as f32, signs[c] as f32]
+            let w = if signs[c] < 0.0 {
+                -(skip as f32)
+            } else {
+                skip as f32
+            };
+            [m.x as f32, m.y as f32, m.z as f32, w]
         };
         GpuWalkNode {
             cone: [
@@ -181,13 +203,23 @@ impl GpuWalkNode {
             r: ch(0),
             g: ch(1),
             b: ch(2),
-            link: [skip, 0, 0, 0],
         }
+    }
+
+    /// Index (within its image) of the first node after this node's subtree.
+    pub fn skip(&self) -> usize {
+        self.r[3].abs() as usize
+    }
+
+    /// Per channel the sign of the radiance, `±1` (`+1` where it has both signs).
+    pub fn signs(&self) -> [f32; 3] {
+        [self.r[3], self.g[3], self.b[3]].map(|w| if w < 0.0 { -1.0 } else { 1.0 })
     }
 }
 
-/// The walk tree for the GPU, in buffers of at most `max` nodes: each buffer holds whole
-/// subtrees, its links relative to its start. A subtree larger than `max` is left out and its
+/// The walk tree for the GPU, in parts of at most `max` nodes (one tree image each): each
+/// part holds whole subtrees, its links relative to its start. A subtree larger than `max` is
+/// left out and its
 /// children's subtrees placed instead (walking the children sums what walking it sums), down
 /// to single leaves.
 pub fn walk_buffers(tree: &WalkTree, max: usize) -> Vec<Vec<GpuWalkNode>> {
@@ -465,18 +497,7 @@ impl IrradianceFilter {
                 what: "environment node count",
             });
         }
-        let buffers = parts
-            .iter()
-            .enumerate()
-            .map(|(k, part)| {
-                Buffer::with_data(
-                    gpu,
-                    &format!("walk tree {k}"),
-                    vk::BufferUsageFlags::STORAGE_BUFFER,
-                    bytemuck::cast_slice(part),
-                )
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let trees = tree_images(gpu, &parts)?;
         let texels = 6 * resolution as u64 * resolution as u64;
         let progress = Buffer::new(
             gpu,
@@ -500,9 +521,9 @@ impl IrradianceFilter {
             WalkTarget::Own(cube) => DescriptorWrite::StorageImage(cube),
             WalkTarget::External { image, .. } => DescriptorWrite::ExternalStorageImage(image),
         };
-        let sets = buffers
+        let sets = trees
             .iter()
-            .map(|buffer| {
+            .map(|tree| {
                 let image = match &image {
                     DescriptorWrite::StorageImage(i) => DescriptorWrite::StorageImage(i),
                     DescriptorWrite::ExternalStorageImage(e) => {
@@ -514,7 +535,7 @@ impl IrradianceFilter {
                     gpu,
                     program,
                     &[
-                        (0, DescriptorWrite::StorageBuffer(buffer)),
+                        (0, DescriptorWrite::StorageImage(tree)),
                         (1, DescriptorWrite::StorageBuffer(&progress)),
                         (2, DescriptorWrite::StorageBuffer(&pending)),
                         (3, image),
@@ -803,6 +824,56 @@ impl IrradianceFilter {
     }
 }
 
+/// The walk tree's parts as tree images ([`GpuWalkNode`], [`TREE_ROW_NODES`] nodes a row, the
+/// last row padded), uploaded in one submission and left in `ComputeWrite` for the walk.
+fn tree_images(gpu: &Gpu, parts: &[Vec<GpuWalkNode>]) -> Result<Vec<Image>, VkError> {
+    let row = TREE_ROW_NODES as usize;
+    let mut images = Vec::with_capacity(parts.len());
+    let mut staging = Vec::with_capacity(parts.len());
+    for (k, part) in parts.iter().enumerate() {
+        let rows = part.len().div_ceil(row);
+        let mut texels = part.clone();
+        texels.resize(rows * row, GpuWalkNode::zeroed());
+        images.push(Image::new(
+            gpu,
+            &ImageDesc::new_2d(
+                format!("walk tree {k}"),
+                vk::Format::R32G32B32A32_SFLOAT,
+                4 * TREE_ROW_NODES,
+                rows as u32,
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
+            ),
+        )?);
+        staging.push(Buffer::with_data(
+            gpu,
+            &format!("walk tree {k} staging"),
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            bytemuck::cast_slice(&texels),
+        )?);
+    }
+    gpu.submit("upload walk tree", |rec| {
+        for (image, staging) in images.iter().zip(&staging) {
+            rec.barrier(
+                &[(image, ImageState::Undefined, ImageState::TransferDst)],
+                &[],
+            );
+            rec.copy_buffer_to_image(
+                staging,
+                image,
+                RowPitch {
+                    bytes: 64 * TREE_ROW_NODES,
+                },
+            );
+            rec.barrier(
+                &[(image, ImageState::TransferDst, ImageState::ComputeWrite)],
+                &[],
+            );
+        }
+        Ok(())
+    })?;
+    Ok(images)
+}
+
 /// Reads a cube image (in `ShaderRead`, RGBA32F) back into a CPU cubemap; it is left in
 /// `ShaderRead`.
 pub fn read_cube(gpu: &Gpu, cube: &Image) -> Result<Cubemap, VkError> {
@@ -909,6 +980,42 @@ mod tests {
     use glam::DVec3;
 
     #[test]
+    fn a_node_carries_its_skip_and_signs_in_w_and_sits_in_its_own_four_texels() {
+        use crate::lighting::pyramid::{Moments, WalkNode};
+        // Red positive, green negative, blue of both signs (read as +: inner nodes only).
+        let moments = Moments {
+            first: [DVec3::X, -DVec3::Y, DVec3::Z],
+            positive: DVec3::new(1.0, 0.0, 2.0),
+            negative: DVec3::new(0.0, 1.0, 1.0),
+        };
+        let node = WalkNode {
+            moments,
+            axis: DVec3::Z,
+            sin_r: 0.25,
+            skip: 0,
+            error: DVec3::ZERO,
+        };
+        for skip in [1u32, 2, 1023, 1024, 1 << 20] {
+            let gpu = GpuWalkNode::of(&node, skip);
+            assert_eq!(gpu.skip(), skip as usize);
+            assert_eq!(gpu.signs(), [1.0, -1.0, 1.0]);
+            assert_eq!(gpu.r[..3], [(1.0 / std::f64::consts::PI) as f32, 0.0, 0.0]);
+            assert_eq!(gpu.cone, [0.0, 0.0, 1.0, (0.25 + CONE_MARGIN) as f32]);
+        }
+        // Four texels a node, 1024 nodes a row of 4096 texels.
+        assert_eq!(tree_texel(0, 0), (0, 0));
+        assert_eq!(tree_texel(1, 3), (7, 0));
+        assert_eq!(tree_texel(1023, 3), (4095, 0));
+        assert_eq!(tree_texel(1024, 0), (0, 1));
+        assert_eq!(tree_texel(5000, 2), (4 * (5000 - 4096) + 2, 4));
+        // The texels of node i are bytes 64·i.. of the rows laid end to end.
+        for i in [0u32, 1, 1023, 1024, 70_000] {
+            let (x, y) = tree_texel(i, 0);
+            assert_eq!((y * 4 * TREE_ROW_NODES + x) * 16, 64 * i);
+        }
+    }
+
+    #[test]
     fn every_chunk_after_the_first_waits_for_the_previous_one() {
         let order = |n: usize| (0..n).map(|k| chunk_order(k, n - 1)).collect::<Vec<_>>();
         assert_eq!(order(1), [(false, 2)]);
@@ -924,12 +1031,12 @@ mod tests {
         let mut i = 0usize;
         while i < part.len() {
             let node = &part[i];
-            let skip = node.link[0] as usize;
+            let skip = node.skip();
             assert!(skip > i && skip <= part.len(), "link {skip} of node {i}");
             let d = n.dot(v(node.cone));
             let w = node.cone[3] as f64;
             let x = DVec3::new(n.dot(v(node.r)), n.dot(v(node.g)), n.dot(v(node.b)));
-            let s = DVec3::new(node.r[3] as f64, node.g[3] as f64, node.b[3] as f64);
+            let s = DVec3::from_array(node.signs().map(f64::from));
             let leaf = skip == i + 1;
             if d >= w {
                 sum += x;
@@ -964,11 +1071,7 @@ mod tests {
             let parts = walk_buffers(&tree, max);
             assert!(parts.len() > 1, "max {max}");
             // Every leaf is in exactly one part; only inner nodes are left out.
-            let leaves = |p: &[GpuWalkNode]| {
-                (0..p.len())
-                    .filter(|&i| p[i].link[0] as usize == i + 1)
-                    .count()
-            };
+            let leaves = |p: &[GpuWalkNode]| (0..p.len()).filter(|&i| p[i].skip() == i + 1).count();
             assert_eq!(parts.iter().map(|p| leaves(p)).sum::<usize>(), tree.leaves);
             for p in &parts {
                 assert!(!p.is_empty() && p.len() <= max, "max {max}: {}", p.len());

@@ -1,11 +1,12 @@
-//! The irradiance walk's GPU layouts (`WalkPush`, `GpuWalkNode` in
-//! engine/render/irradiance.rs) equal those naga reflected from `irradiance_walk.comp`, in
+//! The irradiance walk's GPU layouts (`WalkPush` in engine/render/irradiance.rs, the tree
+//! image and the storage buffers) equal those naga reflected from `irradiance_walk.comp`, in
 //! every variant, member by member; likewise the probe reduction's (`probe_reduce.comp`).
 
 use std::mem::{offset_of, size_of};
 
-use ambit::render::irradiance::{GpuWalkNode, WalkPush};
+use ambit::render::irradiance::WalkPush;
 use ambit::render::shaders::generated;
+use ambit::vk::shader::BindingKind;
 
 #[test]
 fn the_walk_layouts_match_the_shader() {
@@ -30,33 +31,22 @@ fn the_walk_layouts_match_the_shader() {
                 .unwrap_or_else(|| panic!("{who}: no {path}"));
             assert_eq!(m.offset as usize, offset, "{who}: {path}");
         }
-        let (set, binding, tree) = module
-            .storage_blocks
+        // The tree is a storage image (`GpuWalkNode`, four texels a node: its addressing is
+        // `tree_texel`, checked on the GPU against the brute force in tests/gpu); progress and
+        // pending are storage buffers.
+        let tree = module
+            .bindings
             .iter()
-            .find(|(_, _, b)| b.type_name == "Tree")
-            .unwrap_or_else(|| panic!("{who}: no Tree block"));
-        assert_eq!((*set, *binding), (0, 0), "{who}");
-        let nodes = tree.member("nodes[]").expect("nodes array");
-        assert_eq!(nodes.stride as usize, size_of::<GpuWalkNode>(), "{who}");
-        for (path, offset) in [
-            ("nodes[].cone", offset_of!(GpuWalkNode, cone)),
-            ("nodes[].r", offset_of!(GpuWalkNode, r)),
-            ("nodes[].g", offset_of!(GpuWalkNode, g)),
-            ("nodes[].b", offset_of!(GpuWalkNode, b)),
-            ("nodes[].link", offset_of!(GpuWalkNode, link)),
-        ] {
-            let m = tree
-                .member(path)
-                .unwrap_or_else(|| panic!("{who}: no {path}"));
-            assert_eq!(m.offset as usize, offset, "{who}: {path}");
-        }
+            .find(|b| (b.set, b.binding) == (0, 0))
+            .unwrap_or_else(|| panic!("{who}: no binding 0"));
+        assert_eq!(tree.kind, BindingKind::StorageImage, "{who}: {}", tree.name);
         let bindings: Vec<(u32, u32)> = module
             .storage_blocks
             .iter()
             .map(|(s, b, _)| (*s, *b))
             .collect();
-        assert_eq!(bindings.len(), 3, "{who}: tree, progress, pending");
-        for expected in [(0, 0), (0, 1), (0, 2)] {
+        assert_eq!(bindings.len(), 2, "{who}: progress, pending");
+        for expected in [(0, 1), (0, 2)] {
             assert!(bindings.contains(&expected), "{who}: {expected:?}");
         }
     }
