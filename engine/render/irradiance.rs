@@ -345,9 +345,48 @@ pub enum FilterMode {
 /// The compiled filter, reusable for any environment and resolution.
 pub struct IrradianceFilter {
     program: Program,
-    walk: Program,
-    walk_wide: Program,
-    walk_wider: Program,
+    /// The walk's variants by [`WalkVariant::index`], each built on its first use.
+    walks: [std::sync::OnceLock<Program>; 6],
+}
+
+/// Which compiled walk runs: the block, and whether every leaf's radiance is non-negative
+/// ([`all_positive`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WalkVariant {
+    /// Texels per invocation.
+    pub block: WalkBlock,
+    /// The `positive` variants: a leaf adds `max(0, n·M)`, without the sign products (an
+    /// environment of any sign takes the others, whose leaf adds `s·max(0, s·n·M)`).
+    pub positive: bool,
+}
+
+impl WalkVariant {
+    /// The variant's name in `irradiance_walk.comp`.
+    pub fn name(self) -> &'static str {
+        match (self.block, self.positive) {
+            (WalkBlock::Texel, false) => "default",
+            (WalkBlock::Wide, false) => "wide",
+            (WalkBlock::Wider, false) => "wider",
+            (WalkBlock::Texel, true) => "positive",
+            (WalkBlock::Wide, true) => "wide_positive",
+            (WalkBlock::Wider, true) => "wider_positive",
+        }
+    }
+
+    fn index(self) -> usize {
+        let block = match self.block {
+            WalkBlock::Texel => 0,
+            WalkBlock::Wide => 1,
+            WalkBlock::Wider => 2,
+        };
+        block + 3 * usize::from(self.positive)
+    }
+}
+
+/// Whether no leaf of the tree's parts has negative radiance in any channel (an inner node
+/// of both signs is stored as `+` and never read for its sign).
+pub fn all_positive(parts: &[Vec<GpuWalkNode>]) -> bool {
+    parts.iter().flatten().all(|n| n.signs() == [1.0; 3])
 }
 
 /// Where the walk writes: a cube of ambit's, or a caller's with its states.
@@ -375,22 +414,24 @@ impl IrradianceFilter {
                 "irradiance filter",
                 shaders::module("irradiance_filter.comp", variant),
             )?,
-            walk: Program::compute(
-                gpu,
-                "irradiance walk",
-                shaders::module("irradiance_walk.comp", "default"),
-            )?,
-            walk_wide: Program::compute(
-                gpu,
-                "irradiance walk (4 × 2 texels)",
-                shaders::module("irradiance_walk.comp", "wide"),
-            )?,
-            walk_wider: Program::compute(
-                gpu,
-                "irradiance walk (4 × 4 texels)",
-                shaders::module("irradiance_walk.comp", "wider"),
-            )?,
+            walks: Default::default(),
         })
+    }
+
+    /// The walk's program for `variant`, built on first use.
+    fn walk_program(&self, gpu: &Gpu, variant: WalkVariant) -> Result<&Program, VkError> {
+        let cell = &self.walks[variant.index()];
+        if let Some(program) = cell.get() {
+            return Ok(program);
+        }
+        let name = variant.name();
+        let program = Program::compute(
+            gpu,
+            &format!("irradiance walk ({name})"),
+            shaders::module("irradiance_walk.comp", name),
+        )?;
+        // A program another thread set meanwhile wins; this one is dropped (destroyed).
+        Ok(cell.get_or_init(|| program))
     }
 
     /// Filters `env` into a `resolution`² irradiance cube (`E/π`), left in `ShaderRead`:
@@ -481,11 +522,6 @@ impl IrradianceFilter {
             block,
             nodes_per_buffer,
         } = options;
-        let program = match block {
-            WalkBlock::Texel => &self.walk,
-            WalkBlock::Wide => &self.walk_wide,
-            WalkBlock::Wider => &self.walk_wider,
-        };
         if resolution == 0 {
             return Err(VkError::Zero {
                 what: "cube resolution",
@@ -497,6 +533,8 @@ impl IrradianceFilter {
                 what: "environment node count",
             });
         }
+        let positive = all_positive(&parts);
+        let program = self.walk_program(gpu, WalkVariant { block, positive })?;
         let trees = tree_images(gpu, &parts)?;
         let texels = 6 * resolution as u64 * resolution as u64;
         let progress = Buffer::new(
@@ -1013,6 +1051,35 @@ mod tests {
             let (x, y) = tree_texel(i, 0);
             assert_eq!((y * 4 * TREE_ROW_NODES + x) * 16, 64 * i);
         }
+    }
+
+    #[test]
+    fn only_trees_without_a_negative_leaf_take_the_positive_walk() {
+        let sky = |sky: glam::Vec3| {
+            Procedural::SkyGround {
+                sky,
+                ground: glam::Vec3::new(0.5, 0.25, 0.0),
+                up: glam::Vec3::Y,
+            }
+            .environment(8)
+        };
+        let parts = |env: &Environment| walk_buffers(&Pyramid::new(env).walk_tree(8), 64);
+        assert!(all_positive(&parts(&sky(glam::Vec3::new(1.0, 2.0, 3.0)))));
+        // One channel of the sky negative: its leaves carry a − sign, wherever they lie.
+        assert!(!all_positive(&parts(&sky(glam::Vec3::new(1.0, -2.0, 3.0)))));
+        // Each (block, sign) pair has its own compiled variant.
+        let mut seen = std::collections::BTreeSet::new();
+        for block in [WalkBlock::Texel, WalkBlock::Wide, WalkBlock::Wider] {
+            for positive in [false, true] {
+                let v = WalkVariant { block, positive };
+                assert!(seen.insert(v.index()));
+                let module = shaders::module("irradiance_walk.comp", v.name());
+                assert_eq!(module.define("POSITIVE").is_some(), positive, "{v:?}");
+                assert_eq!(module.define("WIDE").is_some(), block != WalkBlock::Texel);
+                assert_eq!(module.define("WIDER").is_some(), block == WalkBlock::Wider);
+            }
+        }
+        assert_eq!(seen.len(), 6);
     }
 
     #[test]

@@ -50,8 +50,9 @@ fn the_walk_layouts_match_the_shader() {
             assert!(bindings.contains(&expected), "{who}: {expected:?}");
         }
     }
-    // The one-texel default, the 4 × 2 `wide` and the 4 × 4 `wider` variants.
-    assert_eq!(seen, 3);
+    // The one-texel default, the 4 × 2 `wide` and the 4 × 4 `wider` variants, each also for
+    // environments without negative radiance (`positive`).
+    assert_eq!(seen, 6);
 }
 
 /// The probe reduction's layouts (`ReducePush`, `GpuWeights` in

@@ -11,8 +11,8 @@ use ambit::lighting::irradiance::{brute_force_many, cube_texel_dirs};
 use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE};
 use ambit::lighting::{Environment, Procedural};
 use ambit::render::irradiance::{
-    read_cube, FilterMode, IrradianceFilter, WalkBlock, WalkOptions, WALK_NODES_PER_BUFFER,
-    WALK_STEPS,
+    all_positive, read_cube, walk_buffers, FilterMode, IrradianceFilter, WalkBlock, WalkOptions,
+    WALK_NODES_PER_BUFFER, WALK_STEPS,
 };
 use glam::{DVec3, Vec3};
 
@@ -59,6 +59,10 @@ fn the_walk_is_the_cpu_cut_and_within_its_bound_of_the_brute_force() {
             let mut largest_bound = 0.0f64;
             for resolution in [3u32, 8, 18] {
                 let tree = pyramid.walk_tree(resolution);
+                // The tiny sun takes the `positive` variants, the signed environment the
+                // others: both are checked below.
+                let positive = all_positive(&walk_buffers(&tree, WALK_NODES_PER_BUFFER));
+                assert_eq!(positive, name == "tiny sun", "{name}");
                 let dirs = cube_texel_dirs(resolution);
                 let exact = brute_force_many(&env, &dirs);
                 // The GPU brute force, the oracle, where it is cheap.
