@@ -18,15 +18,26 @@
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
+// The nodes: an RGBA32F storage image, node i in texels 3·(i mod 1024) + 0..2 of row i / 1024
+// (r, g, b; EnvNode and node_images in engine/render/irradiance.rs). On llvmpipe an image
+// load fetches a whole texel, a storage-buffer load in a loop every component of every lane
+// apart.
+layout(rgba32f, set = 0, binding = 0) uniform image2D env;
+
 struct EnvNode {
     vec4 r;
     vec4 g;
     vec4 b;
 };
 
-layout(std430, set = 0, binding = 0) readonly buffer Environment {
-    EnvNode nodes[];
-} env;
+EnvNode load_node(uint i) {
+    ivec2 at = ivec2(int(3u * (i & 1023u)), int(i >> 10u));
+    EnvNode node;
+    node.r = imageLoad(env, at);
+    node.g = imageLoad(env, at + ivec2(1, 0));
+    node.b = imageLoad(env, at + ivec2(2, 0));
+    return node;
+}
 
 layout(rgba32f, set = 0, binding = 1) uniform image2DArray irradiance;
 
@@ -55,7 +66,7 @@ void main() {
 #ifdef FLAT
     // Measurement variant: one plain loop (the default variant blocks it in nested loops).
     for (uint k = 0u; k < params.count; k++) {
-        EnvNode node = env.nodes[params.first + k];
+        EnvNode node = load_node(params.first + k);
         sum += vec3(term(node.r, n), term(node.g, n), term(node.b, n));
     }
 #else
@@ -66,7 +77,7 @@ void main() {
         uint end = min(block + 128u, params.count);
         vec3 block_sum = vec3(0.0);
         for (uint k = block; k < end; k++) {
-            EnvNode node = env.nodes[params.first + k];
+            EnvNode node = load_node(params.first + k);
             block_sum += vec3(term(node.r, n), term(node.g, n), term(node.b, n));
         }
         chunk_sum += block_sum;

@@ -17,8 +17,9 @@
 //! channel the first moment `Σ L ΔΩ ω` and a sign) at every texel: either every sample
 //! ([`FilterMode::Exact`]) or every node of the cut ([`FilterMode::Pyramid`]). The sum is
 //! split into dispatches of at most [`CHUNK`] nodes that accumulate in the output image, and
-//! the nodes into storage buffers of at most [`NODES_PER_BUFFER`], so any environment size is
-//! summed completely on any driver.
+//! the nodes into images of at most [`NODES_PER_BUFFER`], so any environment size is summed
+//! completely on any driver. Both read their nodes from RGBA32F storage images
+//! ([`node_images`]).
 #![forbid(unsafe_code)]
 
 use ash::vk;
@@ -50,8 +51,9 @@ pub struct FilterPush {
     pub flags: u32,
 }
 
-/// One environment node in the storage buffer (mirrors `EnvNode`, std430): per channel, the
-/// first moment `Σ L ΔΩ ω` in xyz and the sign of the radiance in w.
+/// One environment node of the brute force: the three RGBA32F texels `irradiance_filter.comp`
+/// loads ([`node_images`]), per channel the first moment `Σ L ΔΩ ω` in xyz and the sign of the
+/// radiance in w.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct EnvNode {
@@ -99,8 +101,8 @@ impl EnvNode {
 /// below both, whatever the driver counts.
 pub const CHUNK: u32 = 16384;
 
-/// Nodes per storage buffer: 2²¹ × 48 bytes = 96 MiB, under lavapipe's 128 MiB
-/// `maxStorageBufferRange` (and every driver's guaranteed 128 MiB).
+/// Nodes per node image of the brute force: 2²¹ nodes are 2048 rows of 3072 texels (96 MiB),
+/// within every device's image size.
 pub const NODES_PER_BUFFER: usize = 1 << 21;
 
 /// Push constants of the walk (mirrors `WalkPush` in irradiance_walk.comp).
@@ -124,7 +126,7 @@ pub const WALK_ADD: u32 = 2;
 
 /// One node of the flattened walk tree ([`crate::lighting::pyramid::WalkNode`] in f32): the
 /// four RGBA32F texels `irradiance_walk.comp` loads, node `i` of a tree image at texels
-/// `4·(i mod TREE_ROW_NODES) + 0..4` of row `i / TREE_ROW_NODES` ([`tree_texel`]).
+/// `4·(i mod NODES_PER_ROW) + 0..4` of row `i / NODES_PER_ROW` ([`tree_texel`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuWalkNode {
@@ -140,13 +142,9 @@ pub struct GpuWalkNode {
     pub b: [f32; 4],
 }
 
-/// Nodes per row of a tree image: 4 texels each, so rows are 4096 texels wide (the
-/// `maxImageDimension2D` every Vulkan device has).
-pub const TREE_ROW_NODES: u32 = 1024;
-
 /// Texel `(x, y)` of a tree image holding texel `k` (0..4) of node `i` (mirrors the shader).
 pub fn tree_texel(i: u32, k: u32) -> (u32, u32) {
-    (4 * (i % TREE_ROW_NODES) + k, i / TREE_ROW_NODES)
+    (4 * (i % NODES_PER_ROW) + k, i / NODES_PER_ROW)
 }
 
 const _: () = {
@@ -161,9 +159,12 @@ const _: () = {
     assert!(offset_of!(GpuWalkNode, g) == 32);
     assert!(offset_of!(GpuWalkNode, b) == 48);
     // A row of nodes is one row of the image, and every skip is exact in f32.
-    assert!(TREE_ROW_NODES * 4 <= 4096);
+    // (4096: the `maxImageDimension2D` every Vulkan device has.)
+    assert!(NODES_PER_ROW * 4 <= 4096);
+    assert!(size_of::<EnvNode>() == 48);
+    assert!(NODES_PER_BUFFER / NODES_PER_ROW as usize <= 4096);
     assert!(WALK_NODES_PER_BUFFER <= 1 << 24);
-    assert!(WALK_NODES_PER_BUFFER / TREE_ROW_NODES as usize <= 4096);
+    assert!(WALK_NODES_PER_BUFFER / NODES_PER_ROW as usize <= 4096);
     assert!(size_of::<FilterPush>() == 16);
     assert!(size_of::<EnvNode>() == 48);
 };
@@ -535,7 +536,8 @@ impl IrradianceFilter {
         }
         let positive = all_positive(&parts);
         let program = self.walk_program(gpu, WalkVariant { block, positive })?;
-        let trees = tree_images(gpu, &parts)?;
+        let parts_ref: Vec<&[GpuWalkNode]> = parts.iter().map(Vec::as_slice).collect();
+        let trees = node_images(gpu, "walk tree", &parts_ref)?;
         let texels = 6 * resolution as u64 * resolution as u64;
         let progress = Buffer::new(
             gpu,
@@ -741,29 +743,24 @@ impl IrradianceFilter {
         )
     }
 
-    /// Storage buffers of at most [`NODES_PER_BUFFER`] nodes, and every `(buffer, first,
-    /// count)` chunk of at most `chunk` nodes in order.
+    /// Node images ([`node_images`]) of at most [`NODES_PER_BUFFER`] nodes, and every
+    /// `(image, first, count)` chunk of at most `chunk` nodes in order.
     #[allow(clippy::type_complexity)]
     fn node_buffers(
         gpu: &Gpu,
         nodes: &[EnvNode],
         chunk: u32,
-    ) -> Result<(Vec<Buffer>, Vec<(usize, u32, u32)>), VkError> {
+    ) -> Result<(Vec<Image>, Vec<(usize, u32, u32)>), VkError> {
         if nodes.is_empty() {
             return Err(VkError::Zero {
                 what: "environment node count",
             });
         }
         let chunk = chunk.max(1);
-        let mut buffers = Vec::new();
+        let parts: Vec<&[EnvNode]> = nodes.chunks(NODES_PER_BUFFER).collect();
+        let buffers = node_images(gpu, "environment nodes", &parts)?;
         let mut dispatches = Vec::new();
-        for (k, part) in nodes.chunks(NODES_PER_BUFFER).enumerate() {
-            buffers.push(Buffer::with_data(
-                gpu,
-                &format!("environment nodes {k}"),
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                bytemuck::cast_slice(part),
-            )?);
+        for (k, part) in parts.iter().enumerate() {
             let len = part.len() as u32;
             let mut first = 0u32;
             while first < len {
@@ -778,12 +775,12 @@ impl IrradianceFilter {
     fn sets(
         &self,
         gpu: &Gpu,
-        buffers: &[Buffer],
+        nodes: &[Image],
         image: DescriptorWrite<'_>,
     ) -> Result<Vec<DescriptorSet>, VkError> {
-        buffers
+        nodes
             .iter()
-            .map(|buffer| {
+            .map(|node_image| {
                 let image = match &image {
                     DescriptorWrite::StorageImage(i) => DescriptorWrite::StorageImage(i),
                     DescriptorWrite::ExternalStorageImage(e) => {
@@ -794,7 +791,7 @@ impl IrradianceFilter {
                 DescriptorSet::new(
                     gpu,
                     &self.program,
-                    &[(0, DescriptorWrite::StorageBuffer(buffer)), (1, image)],
+                    &[(0, DescriptorWrite::StorageImage(node_image)), (1, image)],
                 )
             })
             .collect()
@@ -862,34 +859,46 @@ impl IrradianceFilter {
     }
 }
 
-/// The walk tree's parts as tree images ([`GpuWalkNode`], [`TREE_ROW_NODES`] nodes a row, the
-/// last row padded), uploaded in one submission and left in `ComputeWrite` for the walk.
-fn tree_images(gpu: &Gpu, parts: &[Vec<GpuWalkNode>]) -> Result<Vec<Image>, VkError> {
-    let row = TREE_ROW_NODES as usize;
+/// Nodes per row of a node image (the walk tree's and the brute force's): `4096 / texels`
+/// would fit, 1024 keeps the shaders' index arithmetic to a mask and a shift.
+pub const NODES_PER_ROW: u32 = 1024;
+
+/// `parts` of nodes of `T` (each a whole number of RGBA32F texels) as RGBA32F storage images,
+/// node `i` of a part at texels `(texels·(i mod NODES_PER_ROW) + 0..texels, i /
+/// NODES_PER_ROW)`, the last row padded with zeros; uploaded in one submission and left in
+/// `ComputeWrite` for the shaders to load.
+fn node_images<T: Pod>(gpu: &Gpu, what: &str, parts: &[&[T]]) -> Result<Vec<Image>, VkError> {
+    let texels = (std::mem::size_of::<T>() / 16) as u32;
+    assert_eq!(
+        std::mem::size_of::<T>(),
+        16 * texels as usize,
+        "whole texels"
+    );
+    let row = NODES_PER_ROW as usize;
     let mut images = Vec::with_capacity(parts.len());
     let mut staging = Vec::with_capacity(parts.len());
     for (k, part) in parts.iter().enumerate() {
         let rows = part.len().div_ceil(row);
-        let mut texels = part.clone();
-        texels.resize(rows * row, GpuWalkNode::zeroed());
+        let mut bytes = bytemuck::cast_slice::<T, u8>(part).to_vec();
+        bytes.resize(rows * row * std::mem::size_of::<T>(), 0);
         images.push(Image::new(
             gpu,
             &ImageDesc::new_2d(
-                format!("walk tree {k}"),
+                format!("{what} {k}"),
                 vk::Format::R32G32B32A32_SFLOAT,
-                4 * TREE_ROW_NODES,
+                texels * NODES_PER_ROW,
                 rows as u32,
                 vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
             ),
         )?);
         staging.push(Buffer::with_data(
             gpu,
-            &format!("walk tree {k} staging"),
+            &format!("{what} {k} staging"),
             vk::BufferUsageFlags::TRANSFER_SRC,
-            bytemuck::cast_slice(&texels),
+            &bytes,
         )?);
     }
-    gpu.submit("upload walk tree", |rec| {
+    gpu.submit(&format!("upload {what}"), |rec| {
         for (image, staging) in images.iter().zip(&staging) {
             rec.barrier(
                 &[(image, ImageState::Undefined, ImageState::TransferDst)],
@@ -899,7 +908,7 @@ fn tree_images(gpu: &Gpu, parts: &[Vec<GpuWalkNode>]) -> Result<Vec<Image>, VkEr
                 staging,
                 image,
                 RowPitch {
-                    bytes: 64 * TREE_ROW_NODES,
+                    bytes: 16 * texels * NODES_PER_ROW,
                 },
             );
             rec.barrier(
@@ -1049,7 +1058,7 @@ mod tests {
         // The texels of node i are bytes 64·i.. of the rows laid end to end.
         for i in [0u32, 1, 1023, 1024, 70_000] {
             let (x, y) = tree_texel(i, 0);
-            assert_eq!((y * 4 * TREE_ROW_NODES + x) * 16, 64 * i);
+            assert_eq!((y * 4 * NODES_PER_ROW + x) * 16, 64 * i);
         }
     }
 

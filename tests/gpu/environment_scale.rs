@@ -1,5 +1,5 @@
 //! Environments at real size: the GPU filter sums every sample past every limit the driver has
-//! (65,535 loop iterations per invocation on llvmpipe, 128 MiB per storage buffer), the
+//! (65,535 loop iterations per invocation on llvmpipe, 2²¹ nodes per node image), the
 //! pyramid's exact walk equals the brute-force sum, and the pyramid cut (the fast path) stays
 //! within its stated bound and within 1e-3 of the brute force. Sizes: sample counts around
 //! 65,536, a 2048×1024 equirect and a 512²-face KTX 2 cube, checked against the CPU filter and
@@ -63,7 +63,7 @@ fn fibonacci_env(n: usize) -> Environment {
 #[test]
 fn gpu_filter_sums_every_sample_around_the_loop_limit() {
     let dirs = cube_texel_dirs(3);
-    // Past the loop limit, past one chunk, and past one storage buffer (two buffers, one of
+    // Past the loop limit, past one chunk, and past one node image (two images, one of
     // them partial).
     let sizes = [
         65_535usize,
