@@ -11,15 +11,15 @@
 //! load inside a loop fetches every component of every lane on its own, an image load a whole
 //! texel, and the walk ran 1.6–4× faster from the image (README). Each dispatch walks at most
 //! [`WALK_STEPS`] nodes per texel and the host dispatches again while a texel is pending; trees
-//! larger than [`WALK_NODES_PER_BUFFER`] are split into whole subtrees, one image each.
+//! larger than [`WALK_NODES_PER_IMAGE`] are split into whole subtrees, one image each.
 //!
 //! The brute force (`shaders/irradiance_filter.comp`, the walk's test oracle) sums nodes (per
 //! channel the first moment `Σ L ΔΩ ω` and a sign) at every texel: either every sample
 //! ([`FilterMode::Exact`]) or every node of the cut ([`FilterMode::Pyramid`]). The sum is
 //! split into dispatches of at most [`CHUNK`] nodes that accumulate in the output image, and
-//! the nodes into images of at most [`NODES_PER_BUFFER`], so any environment size is summed
-//! completely on any driver. Both read their nodes from RGBA32F storage images
-//! ([`node_images`]).
+//! the nodes into images of at most [`NODES_PER_IMAGE`], so any environment size is summed
+//! completely on any driver. Both read their nodes from RGBA32F storage images,
+//! [`NODES_PER_ROW`] nodes a row.
 #![forbid(unsafe_code)]
 
 use ash::vk;
@@ -43,7 +43,7 @@ use crate::vk::{
 pub struct FilterPush {
     /// Cube face size in texels.
     pub resolution: u32,
-    /// First node of this dispatch's chunk (within the bound buffer).
+    /// First node of this dispatch's chunk (within the bound node image).
     pub first: u32,
     /// Nodes in this chunk, at most [`CHUNK`].
     pub count: u32,
@@ -52,8 +52,8 @@ pub struct FilterPush {
 }
 
 /// One environment node of the brute force: the three RGBA32F texels `irradiance_filter.comp`
-/// loads ([`node_images`]), per channel the first moment `Σ L ΔΩ ω` in xyz and the sign of the
-/// radiance in w.
+/// loads (node `i` at texels `3·(i mod NODES_PER_ROW) + 0..3` of row `i / NODES_PER_ROW`), per
+/// channel the first moment `Σ L ΔΩ ω` in xyz and the sign of the radiance in w.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct EnvNode {
@@ -103,7 +103,7 @@ pub const CHUNK: u32 = 16384;
 
 /// Nodes per node image of the brute force: 2²¹ nodes are 2048 rows of 3072 texels (96 MiB),
 /// within every device's image size.
-pub const NODES_PER_BUFFER: usize = 1 << 21;
+pub const NODES_PER_IMAGE: usize = 1 << 21;
 
 /// Push constants of the walk (mirrors `WalkPush` in irradiance_walk.comp).
 #[repr(C)]
@@ -111,7 +111,7 @@ pub const NODES_PER_BUFFER: usize = 1 << 21;
 pub struct WalkPush {
     /// Cube face size in texels.
     pub resolution: u32,
-    /// Nodes in the bound tree buffer.
+    /// Nodes in the bound tree image.
     pub count: u32,
     /// Most nodes one texel walks in this dispatch.
     pub steps: u32,
@@ -161,10 +161,9 @@ const _: () = {
     // A row of nodes is one row of the image, and every skip is exact in f32.
     // (4096: the `maxImageDimension2D` every Vulkan device has.)
     assert!(NODES_PER_ROW * 4 <= 4096);
-    assert!(size_of::<EnvNode>() == 48);
-    assert!(NODES_PER_BUFFER / NODES_PER_ROW as usize <= 4096);
-    assert!(WALK_NODES_PER_BUFFER <= 1 << 24);
-    assert!(WALK_NODES_PER_BUFFER / NODES_PER_ROW as usize <= 4096);
+    assert!(NODES_PER_IMAGE / NODES_PER_ROW as usize <= 4096);
+    assert!(WALK_NODES_PER_IMAGE <= 1 << 24);
+    assert!(WALK_NODES_PER_IMAGE / NODES_PER_ROW as usize <= 4096);
     assert!(size_of::<FilterPush>() == 16);
     assert!(size_of::<EnvNode>() == 48);
 };
@@ -179,7 +178,7 @@ pub const WALK_STEPS: u32 = 16384;
 
 /// Walk-tree nodes per tree image: 2²⁰ nodes are 1024 rows of 4096 texels (64 MiB), within
 /// every device's image size, and every `skip` up to 2²⁰ is exact in f32.
-pub const WALK_NODES_PER_BUFFER: usize = 1 << 20;
+pub const WALK_NODES_PER_IMAGE: usize = 1 << 20;
 
 impl GpuWalkNode {
     /// Node `node` of a walk tree, its subtree ending at `skip` (within its image).
@@ -220,10 +219,9 @@ impl GpuWalkNode {
 
 /// The walk tree for the GPU, in parts of at most `max` nodes (one tree image each): each
 /// part holds whole subtrees, its links relative to its start. A subtree larger than `max` is
-/// left out and its
-/// children's subtrees placed instead (walking the children sums what walking it sums), down
-/// to single leaves.
-pub fn walk_buffers(tree: &WalkTree, max: usize) -> Vec<Vec<GpuWalkNode>> {
+/// left out and its children's subtrees placed instead (walking the children sums what
+/// walking it sums), down to single leaves.
+pub fn walk_parts(tree: &WalkTree, max: usize) -> Vec<Vec<GpuWalkNode>> {
     fn place(tree: &WalkTree, root: usize, max: usize, out: &mut Vec<Vec<GpuWalkNode>>) {
         let end = tree.nodes[root].skip as usize;
         if end - root > max {
@@ -237,11 +235,11 @@ pub fn walk_buffers(tree: &WalkTree, max: usize) -> Vec<Vec<GpuWalkNode>> {
         if out.last().is_none_or(|b| b.len() + (end - root) > max) {
             out.push(Vec::new());
         }
-        let buffer = out.last_mut().expect("pushed above");
-        let base = buffer.len();
+        let part = out.last_mut().expect("pushed above");
+        let base = part.len();
         for (k, node) in tree.nodes[root..end].iter().enumerate() {
             let skip = node.skip as usize - (root + k) + base + k;
-            buffer.push(GpuWalkNode::of(node, skip as u32));
+            part.push(GpuWalkNode::of(node, skip as u32));
         }
     }
     let max = max.max(1);
@@ -290,8 +288,8 @@ pub struct WalkOptions {
     pub steps: u32,
     /// Texels per invocation.
     pub block: WalkBlock,
-    /// Most nodes per storage buffer ([`WALK_NODES_PER_BUFFER`]).
-    pub nodes_per_buffer: usize,
+    /// Most nodes per tree image ([`WALK_NODES_PER_IMAGE`]).
+    pub nodes_per_image: usize,
 }
 
 impl WalkOptions {
@@ -300,7 +298,7 @@ impl WalkOptions {
         WalkOptions {
             steps: WALK_STEPS,
             block: WalkBlock::for_resolution(resolution),
-            nodes_per_buffer: WALK_NODES_PER_BUFFER,
+            nodes_per_image: WALK_NODES_PER_IMAGE,
         }
     }
 }
@@ -494,7 +492,7 @@ impl IrradianceFilter {
     }
 
     /// Walks `tree` into a new `resolution`² cube (`options`: the renderer's are
-    /// [`WalkOptions::for_resolution`]; a small `steps` or `nodes_per_buffer` exercises the
+    /// [`WalkOptions::for_resolution`]; a small `steps` or `nodes_per_image` exercises the
     /// resumed dispatches and the split tree). Left in `ShaderRead`.
     pub fn run_walk(
         &self,
@@ -508,7 +506,7 @@ impl IrradianceFilter {
         Ok(cube)
     }
 
-    /// The walk's dispatches: per tree buffer, dispatches of at most `steps` nodes per texel
+    /// The walk's dispatches: per tree image, dispatches of at most `steps` nodes per texel
     /// until no texel is pending (one submission each, the `pending` word read back).
     fn walk_into(
         &self,
@@ -521,14 +519,14 @@ impl IrradianceFilter {
         let WalkOptions {
             steps,
             block,
-            nodes_per_buffer,
+            nodes_per_image,
         } = options;
         if resolution == 0 {
             return Err(VkError::Zero {
                 what: "cube resolution",
             });
         }
-        let parts = walk_buffers(tree, nodes_per_buffer.min(WALK_NODES_PER_BUFFER));
+        let parts = walk_parts(tree, nodes_per_image.min(WALK_NODES_PER_IMAGE));
         if parts.is_empty() {
             return Err(VkError::Zero {
                 what: "environment node count",
@@ -717,8 +715,8 @@ impl IrradianceFilter {
         let resolution = extent.width;
         if Self::resolve(env, resolution, FilterMode::Auto) == FilterMode::Exact {
             let nodes = Self::nodes(env, resolution, FilterMode::Exact)?;
-            let (buffers, dispatches) = Self::node_buffers(gpu, &nodes, CHUNK)?;
-            let sets = self.sets(gpu, &buffers, DescriptorWrite::ExternalStorageImage(target))?;
+            let (images, dispatches) = Self::node_parts(gpu, &nodes, CHUNK)?;
+            let sets = self.sets(gpu, &images, DescriptorWrite::ExternalStorageImage(target))?;
             let write = ExternalState::from(ImageState::ComputeWrite);
             return gpu.submit("irradiance filter into caller's cube", |rec| {
                 rec.external_barrier(target, from, write);
@@ -743,10 +741,10 @@ impl IrradianceFilter {
         )
     }
 
-    /// Node images ([`node_images`]) of at most [`NODES_PER_BUFFER`] nodes, and every
+    /// Node images ([`node_images`]) of at most [`NODES_PER_IMAGE`] nodes, and every
     /// `(image, first, count)` chunk of at most `chunk` nodes in order.
     #[allow(clippy::type_complexity)]
-    fn node_buffers(
+    fn node_parts(
         gpu: &Gpu,
         nodes: &[EnvNode],
         chunk: u32,
@@ -757,8 +755,8 @@ impl IrradianceFilter {
             });
         }
         let chunk = chunk.max(1);
-        let parts: Vec<&[EnvNode]> = nodes.chunks(NODES_PER_BUFFER).collect();
-        let buffers = node_images(gpu, "environment nodes", &parts)?;
+        let parts: Vec<&[EnvNode]> = nodes.chunks(NODES_PER_IMAGE).collect();
+        let images = node_images(gpu, "environment nodes", &parts)?;
         let mut dispatches = Vec::new();
         for (k, part) in parts.iter().enumerate() {
             let len = part.len() as u32;
@@ -769,7 +767,7 @@ impl IrradianceFilter {
                 first += count;
             }
         }
-        Ok((buffers, dispatches))
+        Ok((images, dispatches))
     }
 
     fn sets(
@@ -827,7 +825,7 @@ impl IrradianceFilter {
     }
 
     /// Sums `nodes` into a `resolution`² cube, `chunk` nodes per dispatch (at most
-    /// [`NODES_PER_BUFFER`] nodes per storage buffer). A `chunk` above the driver's loop limit
+    /// [`NODES_PER_IMAGE`] nodes per node image). A `chunk` above the driver's loop limit
     /// shows what the limit does; everything else uses [`CHUNK`].
     pub fn run_nodes(
         &self,
@@ -836,9 +834,9 @@ impl IrradianceFilter {
         resolution: u32,
         chunk: u32,
     ) -> Result<Image, VkError> {
-        let (buffers, dispatches) = Self::node_buffers(gpu, nodes, chunk)?;
+        let (images, dispatches) = Self::node_parts(gpu, nodes, chunk)?;
         let cube = output_cube(gpu, resolution)?;
-        let sets = self.sets(gpu, &buffers, DescriptorWrite::StorageImage(&cube))?;
+        let sets = self.sets(gpu, &images, DescriptorWrite::StorageImage(&cube))?;
         let timer = PassTimer::for_trace(gpu)?;
         let point = gpu.submit("irradiance filter", |rec| {
             timer.start(rec);
@@ -1072,7 +1070,7 @@ mod tests {
             }
             .environment(8)
         };
-        let parts = |env: &Environment| walk_buffers(&Pyramid::new(env).walk_tree(8), 64);
+        let parts = |env: &Environment| walk_parts(&Pyramid::new(env).walk_tree(8), 64);
         assert!(all_positive(&parts(&sky(glam::Vec3::new(1.0, 2.0, 3.0)))));
         // One channel of the sky negative: its leaves carry a − sign, wherever they lie.
         assert!(!all_positive(&parts(&sky(glam::Vec3::new(1.0, -2.0, 3.0)))));
@@ -1099,7 +1097,7 @@ mod tests {
         assert_eq!(order(4), [(false, 0), (true, 1), (true, 1), (true, 3)]);
     }
 
-    /// The walk of `irradiance_walk.comp` over one buffer, on the CPU in f64 from the f32
+    /// The walk of `irradiance_walk.comp` over one part, on the CPU in f64 from the f32
     /// nodes: `E/π` per channel.
     fn walk(part: &[GpuWalkNode], n: DVec3) -> DVec3 {
         let v = |a: [f32; 4]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
@@ -1129,7 +1127,7 @@ mod tests {
     }
 
     #[test]
-    fn a_tree_split_into_buffers_sums_what_the_whole_tree_sums() {
+    fn a_tree_split_into_parts_sums_what_the_whole_tree_sums() {
         let env = Procedural::Sun {
             sky: glam::Vec3::new(0.2, 0.3, 0.5),
             sun: glam::Vec3::splat(800.0),
@@ -1139,12 +1137,12 @@ mod tests {
         .environment(16);
         let pyramid = Pyramid::new(&env);
         let tree = pyramid.walk_tree(8);
-        let whole = walk_buffers(&tree, usize::MAX);
+        let whole = walk_parts(&tree, usize::MAX);
         assert_eq!(whole.len(), 1);
         assert_eq!(whole[0].len(), tree.nodes.len());
         let scale = pyramid.mean_abs_radiance().max_element();
         for max in [1usize, 2, 7, 50, tree.nodes.len() / 3] {
-            let parts = walk_buffers(&tree, max);
+            let parts = walk_parts(&tree, max);
             assert!(parts.len() > 1, "max {max}");
             // Every leaf is in exactly one part; only inner nodes are left out.
             let leaves = |p: &[GpuWalkNode]| (0..p.len()).filter(|&i| p[i].skip() == i + 1).count();

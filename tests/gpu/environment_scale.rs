@@ -17,7 +17,7 @@ use ambit::lighting::irradiance::{self, brute_force_many, cube_texel_dirs};
 use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE, WALK_RESOLUTION};
 use ambit::lighting::{Environment, Sample};
 use ambit::render::irradiance::{
-    read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK, NODES_PER_BUFFER,
+    read_cube, EnvNode, FilterMode, IrradianceFilter, CHUNK, NODES_PER_IMAGE,
 };
 use glam::{DVec3, Vec3};
 
@@ -71,7 +71,7 @@ fn gpu_filter_sums_every_sample_around_the_loop_limit() {
         65_537,
         131_072,
         3 * CHUNK as usize + 7,
-        NODES_PER_BUFFER + 4_099,
+        NODES_PER_IMAGE + 4_099,
     ];
     let envs: Vec<Environment> = sizes.iter().map(|&n| fibonacci_env(n)).collect();
     let cpu: Vec<Vec<DVec3>> = envs.iter().map(|e| brute_force_many(e, &dirs)).collect();

@@ -2,8 +2,8 @@
 //! against its oracles: the GPU brute force (every sample at every texel), the CPU walk of the
 //! same cut in f64 (`WalkTree::irradiance`, the cut's value and bound) and the brute-force
 //! quadrature in f64, on a tiny bright sun and on radiance of both signs, at odd and even face
-//! sizes, one texel and 4 × 2 texels per invocation, and split over many dispatches and
-//! buffers.
+//! sizes, one texel, 4 × 2 and 4 × 4 texels per invocation, and split over many dispatches and
+//! images. Every (block, sign) variant is checked.
 
 use crate::common;
 
@@ -11,8 +11,8 @@ use ambit::lighting::irradiance::{brute_force_many, cube_texel_dirs};
 use ambit::lighting::pyramid::{Pyramid, CUT_TOLERANCE};
 use ambit::lighting::{Environment, Procedural};
 use ambit::render::irradiance::{
-    all_positive, read_cube, walk_buffers, FilterMode, IrradianceFilter, WalkBlock, WalkOptions,
-    WALK_NODES_PER_BUFFER, WALK_STEPS,
+    all_positive, read_cube, walk_parts, FilterMode, IrradianceFilter, WalkBlock, WalkOptions,
+    WALK_NODES_PER_IMAGE, WALK_STEPS,
 };
 use glam::{DVec3, Vec3};
 
@@ -61,7 +61,7 @@ fn the_walk_is_the_cpu_cut_and_within_its_bound_of_the_brute_force() {
                 let tree = pyramid.walk_tree(resolution);
                 // The tiny sun takes the `positive` variants, the signed environment the
                 // others: both are checked below.
-                let positive = all_positive(&walk_buffers(&tree, WALK_NODES_PER_BUFFER));
+                let positive = all_positive(&walk_parts(&tree, WALK_NODES_PER_IMAGE));
                 assert_eq!(positive, name == "tiny sun", "{name}");
                 let dirs = cube_texel_dirs(resolution);
                 let exact = brute_force_many(&env, &dirs);
@@ -124,7 +124,7 @@ fn the_walk_is_the_cpu_cut_and_within_its_bound_of_the_brute_force() {
 }
 
 #[test]
-fn a_walk_resumed_over_dispatches_and_split_over_buffers_sums_the_same() {
+fn a_walk_resumed_over_dispatches_and_split_over_images_sums_the_same() {
     let env = tiny_sun();
     let pyramid = Pyramid::new(&env);
     let mean = pyramid.mean_abs_radiance();
@@ -133,26 +133,26 @@ fn a_walk_resumed_over_dispatches_and_split_over_buffers_sums_the_same() {
     common::with_gpu(|gpu| {
         let filter = IrradianceFilter::new(gpu).unwrap();
         for block in [WalkBlock::Texel, WalkBlock::Wide, WalkBlock::Wider] {
-            let run = |steps, nodes_per_buffer| {
+            let run = |steps, nodes_per_image| {
                 let options = WalkOptions {
                     steps,
                     block,
-                    nodes_per_buffer,
+                    nodes_per_image,
                 };
                 texels(
                     gpu,
                     &filter.run_walk(gpu, &tree, resolution, options).unwrap(),
                 )
             };
-            let whole = run(WALK_STEPS, WALK_NODES_PER_BUFFER);
-            // 5 nodes per dispatch: hundreds of dispatches; 300 nodes per buffer: many
-            // buffers, some subtrees left out for their children.
-            for (steps, per_buffer) in [(5, WALK_NODES_PER_BUFFER), (WALK_STEPS, 300), (5, 300)] {
-                let got = run(steps, per_buffer);
+            let whole = run(WALK_STEPS, WALK_NODES_PER_IMAGE);
+            // 5 nodes per dispatch: hundreds of dispatches; 300 nodes per image: many
+            // images, some subtrees left out for their children.
+            for (steps, per_image) in [(5, WALK_NODES_PER_IMAGE), (WALK_STEPS, 300), (5, 300)] {
+                let got = run(steps, per_image);
                 for (a, b) in got.iter().zip(&whole) {
                     assert!(
                         ((*a - *b).abs() / mean).max_element() < 1e-5,
-                        "{block:?}, steps {steps}, {per_buffer} per buffer: {a} vs {b}"
+                        "{block:?}, steps {steps}, {per_image} per image: {a} vs {b}"
                     );
                 }
             }
