@@ -24,22 +24,6 @@
 #ifdef AMBIENT_VOLUME
 #include "volume.glsl"
 #endif
-// The ambient slots as the vertex stage passed them on (forward.vert: flat varyings cost
-// llvmpipe less than uniform loads per pixel). A probe volume blends its own (volume.glsl).
-layout(location = 2) flat in vec3 v_ambient0;
-layout(location = 3) flat in vec3 v_ambient1;
-layout(location = 4) flat in vec3 v_ambient2;
-layout(location = 5) flat in vec3 v_ambient3;
-layout(location = 6) flat in vec3 v_ambient4;
-layout(location = 7) flat in vec3 v_ambient5;
-layout(location = 8) flat in vec3 v_ambient6;
-layout(location = 9) flat in vec3 v_ambient7;
-layout(location = 10) flat in vec3 v_ambient8;
-#ifndef AMBIENT_VOLUME
-#define AMBIENT_PARAMS vec4[9](vec4(v_ambient0, 0.0), vec4(v_ambient1, 0.0), \
-    vec4(v_ambient2, 0.0), vec4(v_ambient3, 0.0), vec4(v_ambient4, 0.0), vec4(v_ambient5, 0.0), \
-    vec4(v_ambient6, 0.0), vec4(v_ambient7, 0.0), vec4(v_ambient8, 0.0))
-#endif
 #include "ambient_bindings.glsl"
 #include "direct.glsl"
 
