@@ -534,8 +534,7 @@ impl IrradianceFilter {
         }
         let positive = all_positive(&parts);
         let program = self.walk_program(gpu, WalkVariant { block, positive })?;
-        let parts_ref: Vec<&[GpuWalkNode]> = parts.iter().map(Vec::as_slice).collect();
-        let trees = node_images(gpu, "walk tree", &parts_ref)?;
+        let trees = node_images(gpu, "walk tree", &parts)?;
         let texels = 6 * resolution as u64 * resolution as u64;
         let progress = Buffer::new(
             gpu,
@@ -865,7 +864,11 @@ pub const NODES_PER_ROW: u32 = 1024;
 /// node `i` of a part at texels `(texels·(i mod NODES_PER_ROW) + 0..texels, i /
 /// NODES_PER_ROW)`, the last row padded with zeros; uploaded in one submission and left in
 /// `ComputeWrite` for the shaders to load.
-fn node_images<T: Pod>(gpu: &Gpu, what: &str, parts: &[&[T]]) -> Result<Vec<Image>, VkError> {
+fn node_images<T: Pod>(
+    gpu: &Gpu,
+    what: &str,
+    parts: &[impl AsRef<[T]>],
+) -> Result<Vec<Image>, VkError> {
     let texels = (std::mem::size_of::<T>() / 16) as u32;
     assert_eq!(
         std::mem::size_of::<T>(),
@@ -876,9 +879,9 @@ fn node_images<T: Pod>(gpu: &Gpu, what: &str, parts: &[&[T]]) -> Result<Vec<Imag
     let mut images = Vec::with_capacity(parts.len());
     let mut staging = Vec::with_capacity(parts.len());
     for (k, part) in parts.iter().enumerate() {
-        let rows = part.len().div_ceil(row);
-        let mut bytes = bytemuck::cast_slice::<T, u8>(part).to_vec();
-        bytes.resize(rows * row * std::mem::size_of::<T>(), 0);
+        let part = bytemuck::cast_slice::<T, u8>(part.as_ref());
+        let rows = (part.len() / std::mem::size_of::<T>()).div_ceil(row);
+        let padded = rows * row * std::mem::size_of::<T>();
         images.push(Image::new(
             gpu,
             &ImageDesc::new_2d(
@@ -889,12 +892,19 @@ fn node_images<T: Pod>(gpu: &Gpu, what: &str, parts: &[&[T]]) -> Result<Vec<Imag
                 vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
             ),
         )?);
-        staging.push(Buffer::with_data(
+        // The nodes go straight into the staging memory, the last row's padding zeroed.
+        let mut up = Buffer::new(
             gpu,
-            &format!("{what} {k} staging"),
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            &bytes,
-        )?);
+            &BufferDesc::new(
+                format!("{what} {k} staging"),
+                padded as u64,
+                vk::BufferUsageFlags::TRANSFER_SRC,
+                MemoryLocation::CpuToGpu,
+            ),
+        )?;
+        up.write(0, part);
+        up.write(part.len() as u64, &vec![0; padded - part.len()]);
+        staging.push(up);
     }
     gpu.submit(&format!("upload {what}"), |rec| {
         for (image, staging) in images.iter().zip(&staging) {
