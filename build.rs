@@ -21,6 +21,9 @@ mod shader_compiler;
 #[path = "engine/vk/spirv_cost.rs"]
 #[allow(dead_code)]
 mod spirv_cost;
+#[path = "engine/vk/spirv_spec.rs"]
+#[allow(dead_code)]
+mod spirv_spec;
 
 use shader_compiler::{compile, expand, variants};
 
@@ -65,8 +68,12 @@ fn main() {
         let variants = variants(&unit.text);
         for ((variant, defines), result) in compile_all(&unit, stage, &variants) {
             let (variant, defines) = (variant.clone(), defines.clone());
+            let result = result.and_then(|(module, words)| {
+                let (words, spec_ids) = spirv_spec::specialize_placeholders(&words)?;
+                Ok((module, words, spec_ids))
+            });
             match result {
-                Ok((module, words)) => {
+                Ok((module, words, spec_ids)) => {
                     let ident = format!(
                         "{}__{}",
                         name.replace(['/', '.', '-'], "_").to_uppercase(),
@@ -95,6 +102,7 @@ fn main() {
                         stage,
                         &module,
                         &spv,
+                        &spec_ids,
                     );
                     entries.push(ident);
                 }
@@ -282,6 +290,7 @@ fn emit(
     stage: naga::ShaderStage,
     module: &naga::Module,
     spv: &Path,
+    spec_ids: &[u32],
 ) {
     let stage = match stage {
         naga::ShaderStage::Vertex => "Vertex",
@@ -358,6 +367,7 @@ fn emit(
          bindings: {bindings},\n    push_constants: {push},\n    \
          uniform_blocks: {blocks},\n    \
          storage_blocks: {storage},\n    \
+         spec_ids: &{spec_ids:?},\n    \
          spirv: &SpirvBytes(*include_bytes!({spv:?})),\n}};\n"
     )
     .unwrap();

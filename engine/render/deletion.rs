@@ -1,7 +1,7 @@
 //! Deferred deletion: GPU objects the renderer no longer needs (evicted from its caches or
 //! replaced), kept until the GPU is past the last submission or recording that used them
-//! ([`UsePoint`], [`Gpu::is_complete`]), then destroyed, descriptor sets before the buffers
-//! and images they point at.
+//! ([`UsePoint`], [`Gpu::is_complete`]), then destroyed, descriptor sets before the buffers,
+//! images and pipelines they point at or were laid out for.
 //!
 //! What is safe to free when: an object used only by ambit's own submissions is free once
 //! they have completed, which every [`Gpu::submit`] waits for before returning, so at the
@@ -12,13 +12,14 @@
 //! ([`crate::vk::ExternalCommandBuffer::new`]).
 #![forbid(unsafe_code)]
 
-use crate::vk::{Buffer, DescriptorSet, Gpu, Image, UsePoint};
+use crate::vk::{Buffer, DescriptorSet, Gpu, Image, Program, UsePoint};
 
 /// One retired object.
 pub(crate) enum Retired {
     Set(DescriptorSet),
     Buffer(Buffer),
     Image(Image),
+    Program(Program),
 }
 
 impl From<DescriptorSet> for Retired {
@@ -36,6 +37,12 @@ impl From<Buffer> for Retired {
 impl From<Image> for Retired {
     fn from(i: Image) -> Retired {
         Retired::Image(i)
+    }
+}
+
+impl From<Program> for Retired {
+    fn from(p: Program) -> Retired {
+        Retired::Program(p)
     }
 }
 
@@ -73,6 +80,7 @@ impl DeletionQueue {
             match object {
                 Retired::Buffer(buffer) => drop(buffer),
                 Retired::Image(image) => drop(image),
+                Retired::Program(program) => drop(program),
                 Retired::Set(set) => drop(set),
             }
         }

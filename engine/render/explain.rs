@@ -25,6 +25,14 @@ impl FramePlan {
         for r in &self.variant.reasons {
             let _ = writeln!(s, "  - {r}");
         }
+        let constants = self.variant.module.spec_ids.len();
+        if constants > 0 {
+            let _ = writeln!(
+                s,
+                "  - the ambient's {constants} parameters compiled in as specialization \
+                 constants (a pipeline per ambient)"
+            );
+        }
         let _ = writeln!(s, "colour target: {}", self.target_reason());
         s.push_str(if self.depth {
             "depth: D32_SFLOAT, cleared, tested and never stored\n"
@@ -122,6 +130,7 @@ mod tests {
             "{text}"
         );
         assert_eq!(lines.last(), Some(&"skipped: nothing"));
+        assert!(!text.contains("specialization constants"), "{text}");
         assert!(text.ends_with('\n'));
         let target = lines
             .iter()
@@ -130,6 +139,17 @@ mod tests {
         assert!(
             target.contains("rgba16f (R16G16B16A16_SFLOAT): PNG only"),
             "{target}"
+        );
+    }
+
+    #[test]
+    fn a_specialized_plan_says_its_ambient_is_compiled_in() {
+        let text = plan(ShaderSelection::Specialized, TargetFormat::Rgba16F, false).explain();
+        assert!(
+            text.lines().any(|l| l
+                == "  - the ambient's 27 parameters compiled in as specialization constants \
+                    (a pipeline per ambient)"),
+            "{text}"
         );
     }
 

@@ -14,10 +14,16 @@
 //! constant offsets, which llvmpipe turns into one scalar load per member. A storage buffer
 //! indexed by the object (what it replaced) was loaded lane by lane in every fragment.
 //!
-//! Pipelines are kept for the pass's lifetime: there is one per compiled fragment variant,
-//! colour format and depth format, a set fixed at build time. Descriptor sets are retired
-//! with the cube they bind ([`ForwardPass::forget_cubes`]) and all of them with the material
-//! buffer when it grows, through the renderer's [`DeletionQueue`].
+//! Pipelines are one per compiled fragment variant, colour format and depth format, and, for
+//! the specialized variants, per ambient: those take the frame's ambient slots as
+//! specialization constants (`shaders/include/ambient_spec.glsl`; llvmpipe pays a branch per
+//! component of a uniform load in a fragment shader), so a scene's ambient is compiled into
+//! its pipeline. Pipelines without constants (a set fixed at build time) are kept for the
+//! pass's lifetime; of those with constants the [`SPECIALIZED_PIPELINES`] most recently used
+//! are kept and older ones retired with their descriptor sets ([`ForwardPass::evict`]).
+//! Descriptor sets are retired with the cube they bind ([`ForwardPass::forget_cubes`]) and
+//! all of them with the material buffer when it grows, through the renderer's
+//! [`DeletionQueue`].
 #![forbid(unsafe_code)]
 
 use std::collections::HashMap;
@@ -26,7 +32,9 @@ use ash::vk;
 use glam::Mat4;
 
 use super::deletion::DeletionQueue;
-use super::gpu_layout::{DrawPush, FrameUniforms, GpuMaterial};
+use super::gpu_layout::{
+    ambient_spec_constants, DrawPush, FrameUniforms, GpuMaterial, AMBIENT_SPEC_CONSTANTS,
+};
 use super::resident::{CubeId, GpuMesh};
 use super::shaders;
 use super::volume::{GpuVolume, VolumeId};
@@ -51,12 +59,29 @@ fn vertex_layout() -> VertexLayout {
     }
 }
 
-/// A forward pipeline: fragment module, colour format, depth format.
+/// Pipelines with specialization constants (one per ambient) kept at most: the most recently
+/// used. Enough for a benchmark's or study's cases drawn in turn; each costs llvmpipe a shader
+/// compilation (~20 ms to create, more at its first draw).
+pub const SPECIALIZED_PIPELINES: usize = 8;
+
+/// A forward pipeline: fragment module, colour format, depth format, and the values of the
+/// module's specialization constants (the ambient slots' bits; all 0 for a module without).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
     fragment: *const ShaderModuleInfo,
     color: vk::Format,
     depth: Option<vk::Format>,
+    constants: [u32; AMBIENT_SPEC_CONSTANTS],
+}
+
+/// A pipeline with its last use and the [`ForwardPass`] clock at that use.
+struct Pipeline {
+    program: Program,
+    used: UsePoint,
+    last_frame: u64,
+    /// Whether it has specialization constants (and so counts towards
+    /// [`SPECIALIZED_PIPELINES`]).
+    specialized: bool,
 }
 
 /// A descriptor set: the pipeline it is laid out for, the irradiance cube it binds (`None`:
@@ -109,7 +134,9 @@ pub(crate) struct Draw<'a> {
 
 /// The forward pass (see the module docs).
 pub(crate) struct ForwardPass {
-    pipelines: HashMap<PipelineKey, Program>,
+    pipelines: HashMap<PipelineKey, Pipeline>,
+    /// Frames marked used so far (the recency of [`Pipeline::last_frame`]).
+    clock: u64,
     /// Descriptor sets with their last use (they point at `uniforms`, `materials`, a cube).
     sets: HashMap<SetKey, (DescriptorSet, UsePoint)>,
     /// The per-frame uniform block, rewritten by every recorded frame (device-local).
@@ -176,6 +203,7 @@ impl ForwardPass {
         let stride = material_stride(gpu.info().min_uniform_buffer_offset_alignment);
         Ok(ForwardPass {
             pipelines: HashMap::new(),
+            clock: 0,
             sets: HashMap::new(),
             uniforms: Buffer::new(
                 gpu,
@@ -212,12 +240,22 @@ impl ForwardPass {
         inputs: &FrameInputs<'_>,
         deletions: &mut DeletionQueue,
     ) -> Result<ForwardFrame, VkError> {
+        let fragment = inputs.fragment;
+        // The key holds the values of the module's own constants only (0 elsewhere).
+        let mut constants = [0; AMBIENT_SPEC_CONSTANTS];
+        if !fragment.spec_ids.is_empty() {
+            let all = ambient_spec_constants(&inputs.uniforms.ambient);
+            for &id in fragment.spec_ids {
+                constants[id as usize] = all[id as usize];
+            }
+        }
         let key = PipelineKey {
-            fragment: inputs.fragment,
+            fragment,
             color: inputs.color,
             depth: inputs.depth,
+            constants,
         };
-        self.pipeline(gpu, key, inputs.fragment)?;
+        self.pipeline(gpu, key, fragment)?;
         let scene = inputs.scene;
         self.reserve_materials(gpu, scene.objects.len().max(1), deletions)?;
         let (cube_id, cube) = inputs.cube;
@@ -244,7 +282,7 @@ impl ForwardPass {
                 writes.push((VOLUME_BINDING + 1, DescriptorWrite::SampledImage(&v.slots)));
                 writes.push((VOLUME_BINDING + 2, DescriptorWrite::Sampler(&self.sampler)));
             }
-            let set = DescriptorSet::new(gpu, &self.pipelines[&key], &writes)?;
+            let set = DescriptorSet::new(gpu, &self.pipelines[&key].program, &writes)?;
             self.sets.insert(set_key, (set, UsePoint::NONE));
         }
         let b = scene.background;
@@ -266,6 +304,10 @@ impl ForwardPass {
             return Ok(());
         }
         let start = std::time::Instant::now();
+        // Each specialization constant's value, in the module's `spec_ids` order.
+        let constants: Vec<u32> = (fragment.spec_ids.iter())
+            .map(|&id| key.constants[id as usize])
+            .collect();
         let program = Program::graphics(
             gpu,
             &GraphicsDesc {
@@ -276,17 +318,55 @@ impl ForwardPass {
                 color_format: key.color,
                 depth_format: key.depth,
                 dynamic_uniforms: DYNAMIC_UNIFORMS,
+                fragment_constants: &constants,
             },
         )?;
         log::debug!(
-            "forward pipeline {} ({:?}, depth {:?}): created in {:.2} ms",
+            "forward pipeline {} ({:?}, depth {:?}, {} specialization constants): created in \
+             {:.2} ms",
             fragment.variant,
             key.color,
             key.depth,
+            constants.len(),
             start.elapsed().as_secs_f64() * 1e3
         );
-        self.pipelines.insert(key, program);
+        let pipeline = Pipeline {
+            program,
+            used: UsePoint::NONE,
+            last_frame: self.clock,
+            specialized: !constants.is_empty(),
+        };
+        self.pipelines.insert(key, pipeline);
         Ok(())
+    }
+
+    /// Retires the specialized pipelines beyond [`SPECIALIZED_PIPELINES`], least recently
+    /// used first, with the descriptor sets laid out for them (call after a frame's
+    /// [`ForwardPass::mark_used`]: the frame's own pipeline is the most recent).
+    pub fn evict(&mut self, deletions: &mut DeletionQueue) {
+        let mut specialized: Vec<(u64, PipelineKey)> = (self.pipelines.iter())
+            .filter(|(_, p)| p.specialized)
+            .map(|(k, p)| (p.last_frame, *k))
+            .collect();
+        if specialized.len() <= SPECIALIZED_PIPELINES {
+            return;
+        }
+        specialized.sort_unstable_by_key(|&(last, _)| last);
+        let excess = specialized.len() - SPECIALIZED_PIPELINES;
+        for (_, key) in specialized.into_iter().take(excess) {
+            let gone: Vec<SetKey> = (self.sets.keys())
+                .filter(|(k, _, _)| *k == key)
+                .copied()
+                .collect();
+            for set_key in gone {
+                if let Some((set, used)) = self.sets.remove(&set_key) {
+                    deletions.retire(used, set);
+                }
+            }
+            if let Some(p) = self.pipelines.remove(&key) {
+                deletions.retire(p.used, p.program);
+            }
+        }
     }
 
     /// Grows the material buffer to hold `needed` materials (the next power of two),
@@ -363,7 +443,7 @@ impl ForwardPass {
         let (color, depth) = attach(rec);
         let (set, _) = &self.sets[&frame.set];
         rec.begin_rendering_to(color, frame.clear, depth);
-        rec.bind_program(&self.pipelines[&frame.set.0]);
+        rec.bind_program(&self.pipelines[&frame.set.0].program);
         let mut cull: Option<bool> = None;
         let mut bound: Option<&GpuMesh> = None;
         for (index, d) in draws.iter().enumerate() {
@@ -400,8 +480,13 @@ impl ForwardPass {
 
     /// Notes that the submission or recording at `point` used `frame`'s set and buffers.
     pub fn mark_used(&mut self, frame: &ForwardFrame, point: UsePoint) {
+        self.clock += 1;
         if let Some((_, used)) = self.sets.get_mut(&frame.set) {
             *used = used.merge(point);
+        }
+        if let Some(p) = self.pipelines.get_mut(&frame.set.0) {
+            p.used = p.used.merge(point);
+            p.last_frame = self.clock;
         }
         self.materials_use = self.materials_use.merge(point);
     }

@@ -245,6 +245,16 @@ pub fn pack_ambient(model: &AmbientModel) -> PackedAmbient {
     (model.kind(), a)
 }
 
+/// Specialization constants of the ambient slots (`shaders/include/ambient_spec.glsl`): the
+/// `.xyz` of each of the nine slots, `SpecId` 3·slot + channel.
+pub const AMBIENT_SPEC_CONSTANTS: usize = 27;
+
+/// The ambient slots as the specialized forward variants take them: the bits of
+/// `slots[k / 3][k % 3]` at `SpecId` k (the `.w` of each slot is never read).
+pub fn ambient_spec_constants(slots: &[[f32; 4]; 9]) -> [u32; AMBIENT_SPEC_CONSTANTS] {
+    std::array::from_fn(|k| slots[k / 3][k % 3].to_bits())
+}
+
 impl FrameUniforms {
     /// Packs the camera, lights and ambient model of a frame of size `width × height`.
     /// Lights are packed grouped by kind: directional, point, then spot.

@@ -12,7 +12,7 @@
 //! | [`RenderTarget`], [`TargetImage`] | `render_target` | the caller's images for [`Renderer::record`] and their checks |
 //! | [`CacheLimits`], [`upload_cubemap`] | `resident` | the GPU-resident scene: meshes and cubes, uploaded on first need, evicted |
 //! | [`RenderError`] | `error` | the renderer's errors |
-//! | — | `forward` | the forward pass (`new` once, `prepare` + `record` per frame) |
+//! | [`SPECIALIZED_PIPELINES`] | `forward` | the forward pass (`new` once, `prepare` + `record` per frame; pipelines per variant, and per ambient for the specialized ones) |
 //! | — | `convexity` | whether a mesh is convex (depth elision), through a tree of bounding balls |
 //! | — | `deletion` | deferred deletion: retired objects kept until the GPU is past their last use |
 //!
@@ -76,6 +76,7 @@ pub use error::RenderError;
 pub use features::{
     FeatureSet, OutputNeeds, ShaderSelection, TargetFormat, UnknownName, VariantChoice,
 };
+pub use forward::SPECIALIZED_PIPELINES;
 pub use plan::{FrameOptions, FramePlan};
 pub use render_target::{RenderTarget, TargetImage};
 pub use renderer::{PassTimes, Renderer, ResourceStats};

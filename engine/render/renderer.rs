@@ -358,6 +358,7 @@ impl Renderer {
             self.volumes.mark_used(v, point);
         }
         self.forward.mark_used(frame, point);
+        self.forward.evict(&mut self.deletions);
         let evicted = self.resident.evict(self.clock, &mut self.deletions);
         self.forward.forget_cubes(&evicted, &mut self.deletions);
         let evicted = self.volumes.evict(&mut self.deletions);

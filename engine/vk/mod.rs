@@ -34,6 +34,7 @@ mod query;
 mod resources;
 pub mod shader;
 pub mod spirv_cost;
+pub mod spirv_spec;
 pub mod sync;
 mod timeline;
 

@@ -36,6 +36,9 @@ pub struct GraphicsDesc<'s> {
     /// Uniform-block bindings declared `UNIFORM_BUFFER_DYNAMIC`: a window whose start is
     /// given per bind ([`super::Recorder::bind_set_at`]), read at constant offsets.
     pub dynamic_uniforms: &'static [u32],
+    /// The fragment module's specialization constants, the 4-byte value (bits) of each of its
+    /// `spec_ids` in order ([`super::spirv_spec`]); empty when it has none.
+    pub fragment_constants: &'s [u32],
 }
 
 /// One descriptor binding of set 0: `(binding, type, stages)`.
@@ -248,18 +251,46 @@ impl Program {
             "{}: not a fragment shader",
             desc.fragment.file
         );
+        assert!(
+            desc.vertex.spec_ids.is_empty(),
+            "{}: vertex specialization constants are not supported",
+            desc.vertex.file
+        );
+        assert_eq!(
+            desc.fragment_constants.len(),
+            desc.fragment.spec_ids.len(),
+            "{} {}: one value per specialization constant",
+            desc.fragment.file,
+            desc.fragment.variant
+        );
         let shared = &*gpu.shared;
         let (partial, bindings, push_stages) =
             Self::layouts(shared, &[desc.vertex, desc.fragment], desc.dynamic_uniforms)?;
+        let map: Vec<vk::SpecializationMapEntry> = (desc.fragment.spec_ids.iter())
+            .enumerate()
+            .map(|(k, &id)| {
+                vk::SpecializationMapEntry::default()
+                    .constant_id(id)
+                    .offset(4 * k as u32)
+                    .size(4)
+            })
+            .collect();
+        let specialization = vk::SpecializationInfo::default()
+            .map_entries(&map)
+            .data(bytemuck::cast_slice(desc.fragment_constants));
+        let mut fragment_stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(partial.modules[1])
+            .name(c"main");
+        if !map.is_empty() {
+            fragment_stage = fragment_stage.specialization_info(&specialization);
+        }
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
                 .module(partial.modules[0])
                 .name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(partial.modules[1])
-                .name(c"main"),
+            fragment_stage,
         ];
         let vb = [vk::VertexInputBindingDescription::default()
             .binding(0)
@@ -350,6 +381,11 @@ impl Program {
             module.stage,
             ShaderStage::Compute,
             "{}: not a compute shader",
+            module.file
+        );
+        assert!(
+            module.spec_ids.is_empty(),
+            "{}: compute specialization constants are not supported",
             module.file
         );
         let shared = &*gpu.shared;

@@ -97,6 +97,9 @@ pub struct ShaderModuleInfo {
     pub uniform_blocks: &'static [(u32, u32, BlockLayout)],
     /// `(set, binding, layout)` of each storage block (std430).
     pub storage_blocks: &'static [(u32, u32, BlockLayout)],
+    /// The `SpecId`s of its specialization constants, ascending (each a 4-byte scalar; see
+    /// [`super::spirv_spec`]): a pipeline of the module sets them all.
+    pub spec_ids: &'static [u32],
     /// The SPIR-V module, native-endian words as bytes.
     pub spirv: &'static SpirvBytes<[u8]>,
 }

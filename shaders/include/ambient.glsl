@@ -62,9 +62,11 @@ vec3 ambient_six(vec3 n) {
     return cx * (n.x * n.x) + cy * (n.y * n.y) + cz * (n.z * n.z);
 }
 
+// ((n·d + 1)/2)·l_U + ((1 − n·d)/2)·l_D, as mix(l_D, l_U, t) = l_D·(1 − t) + l_U·t with
+// t = (n·d + 1)/2.
 vec3 ambient_hemispheric(vec3 n) {
-    float c = dot(n, AMBIENT_PARAMS[2].xyz);
-    return ((c + 1.0) * 0.5) * AMBIENT_PARAMS[0].xyz + ((1.0 - c) * 0.5) * AMBIENT_PARAMS[1].xyz;
+    float t = 0.5 + 0.5 * dot(n, AMBIENT_PARAMS[2].xyz);
+    return mix(AMBIENT_PARAMS[1].xyz, AMBIENT_PARAMS[0].xyz, t);
 }
 
 #ifdef AMBIENT_CUBE

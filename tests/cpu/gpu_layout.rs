@@ -3,7 +3,9 @@
 
 use std::mem::{offset_of, size_of};
 
-use ambit::render::gpu_layout::{DrawPush, FrameUniforms, GpuLight, GpuMaterial};
+use ambit::render::gpu_layout::{
+    ambient_spec_constants, DrawPush, FrameUniforms, GpuLight, GpuMaterial, AMBIENT_SPEC_CONSTANTS,
+};
 use ambit::render::shaders::generated;
 use ambit::scene::MAX_LIGHTS;
 use ambit::vk::shader::{BindingKind, BlockLayout};
@@ -119,6 +121,55 @@ fn frame_uniforms_match_every_module_that_declares_them() {
         seen >= 2,
         "expected the forward shaders to declare FrameUniforms"
     );
+}
+
+/// The ambient slots as specialization constants (`shaders/include/ambient_spec.glsl`): every
+/// specialized forward variant declares exactly the `SpecId`s of the slots its model reads
+/// (3·slot + channel, the `.xyz` of `PackedAmbient`), no placeholder is left as a plain
+/// constant, and no other module (uber, probe volumes, compute) declares any.
+#[test]
+fn specialized_variants_take_exactly_their_models_slots_as_spec_constants() {
+    use ambit::vk::spirv_spec::{placeholder_id, spec_ids};
+    // Slots read per AmbientKind id: none, constant, hemispheric, SH4, SH9, cubemap, six.
+    const SLOTS: [u32; 7] = [0, 1, 3, 4, 9, 0, 6];
+    let mut specialized = 0;
+    for module in generated::ALL {
+        let who = format!("{} ({})", module.file, module.variant);
+        let global_model = module.file == "forward.frag"
+            && module.define("AMBIENT_VOLUME").is_none()
+            && module.define("AMBIENT_MODEL").is_some();
+        let expected: Vec<u32> = match module.define("AMBIENT_MODEL") {
+            Some(m) if global_model => (0..3 * SLOTS[m.parse::<usize>().unwrap()]).collect(),
+            _ => Vec::new(),
+        };
+        specialized += usize::from(!expected.is_empty());
+        assert_eq!(module.spec_ids, expected.as_slice(), "{who}");
+        assert_eq!(spec_ids(module.words()), expected, "{who}: decorations");
+        // No OpConstant (opcode 43) of a 32-bit float still holds a placeholder.
+        let words = module.words();
+        let mut i = 5;
+        while i < words.len() {
+            let count = (words[i] >> 16) as usize;
+            if words[i] & 0xffff == 43 && count == 4 {
+                assert_eq!(placeholder_id(words[i + 3]), None, "{who}: word {i}");
+            }
+            i += count;
+        }
+    }
+    // 5 models with slots × 11 light sets × specular × emission × projection.
+    assert_eq!(specialized, 5 * 11 * 8);
+    let mut slots = [[0.0f32; 4]; 9];
+    for (s, slot) in slots.iter_mut().enumerate() {
+        *slot = [s as f32, s as f32 + 0.25, s as f32 + 0.5, -1.0];
+    }
+    let c = ambient_spec_constants(&slots);
+    assert_eq!(c.len(), AMBIENT_SPEC_CONSTANTS);
+    for (k, bits) in c.iter().enumerate() {
+        assert_eq!(
+            f32::from_bits(*bits),
+            (k / 3) as f32 + (k % 3) as f32 * 0.25
+        );
+    }
 }
 
 #[test]

@@ -484,3 +484,89 @@ fn steady_state_frames_create_no_vulkan_objects() {
         assert_eq!(renderer.resource_stats().pipelines, 2);
     });
 }
+
+/// The specialized variants compile the scene's ambient into their pipeline (specialization
+/// constants; the uber variant reads the uniform block). One renderer draws the default scene
+/// under 12 ambients of every model with slots in turn, then the first again: each frame
+/// equals the uber variant's to f32 rounding (so every slot reached its constant), the
+/// ambients give different frames, at most `SPECIALIZED_PIPELINES` specialized pipelines stay,
+/// and the first ambient's pipeline, evicted and made again, draws the same frame bit for bit.
+#[test]
+fn each_ambient_is_compiled_into_its_pipeline_and_old_pipelines_are_evicted() {
+    use ambit::lighting::AmbientModel;
+    use ambit::render::SPECIALIZED_PIPELINES;
+    use ambit::scene::Ambient;
+    let v = |k: usize, i: usize| {
+        let t = (k * 9 + i) as f32;
+        Vec3::new(
+            0.3 + 0.1 * (t * 0.7).sin(),
+            0.25 + 0.1 * (t * 1.3).cos(),
+            0.2 + 0.02 * t,
+        )
+    };
+    let ambient = |k: usize| match k % 6 {
+        0 | 5 => AmbientModel::Sh9(std::array::from_fn(|i| v(k, i) * (1.0 / (1 + i) as f32))),
+        1 => AmbientModel::Constant { color: v(k, 0) },
+        2 => AmbientModel::Hemispheric {
+            sky: v(k, 0),
+            ground: v(k, 1) * 0.5,
+            direction: v(k, 2).normalize(),
+        },
+        3 => AmbientModel::Sh4(std::array::from_fn(|i| v(k, i) * (1.0 / (1 + i) as f32))),
+        _ => AmbientModel::SixDirection(std::array::from_fn(|i| v(k, i))),
+    };
+    common::with_gpu(|gpu| {
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let mut scene = ambit::scene::default_scene();
+        (scene.width, scene.height) = (48, 32);
+        let mut first = None;
+        let mut previous: Option<Frame> = None;
+        for k in 0..12 {
+            scene.ambient = Ambient::Model(ambient(k));
+            let uber = render(
+                &mut renderer,
+                &scene,
+                ShaderSelection::Uber,
+                TargetFormat::Rgba32F,
+            );
+            let spec = render(
+                &mut renderer,
+                &scene,
+                ShaderSelection::Specialized,
+                TargetFormat::Rgba32F,
+            );
+            let e = max_rel(&spec, &uber);
+            assert!(
+                e <= 2e-6,
+                "ambient {k}: specialized vs uber differ by {e:e}"
+            );
+            if let Some(p) = &previous {
+                assert!(
+                    max_rel(&spec, p) > 1e-3,
+                    "ambient {k} drew the previous frame"
+                );
+            }
+            // The uber variant's pipeline plus the specialized ones kept.
+            let pipelines = renderer.resource_stats().pipelines;
+            assert!(
+                pipelines <= SPECIALIZED_PIPELINES + 1,
+                "ambient {k}: {pipelines} pipelines"
+            );
+            first.get_or_insert_with(|| spec.clone());
+            previous = Some(spec);
+        }
+        assert_eq!(
+            renderer.resource_stats().pipelines,
+            SPECIALIZED_PIPELINES + 1,
+            "the specialized pipelines were not kept up to the limit"
+        );
+        scene.ambient = Ambient::Model(ambient(0));
+        let again = render(
+            &mut renderer,
+            &scene,
+            ShaderSelection::Specialized,
+            TargetFormat::Rgba32F,
+        );
+        assert_eq!(again.pixels, first.unwrap().pixels);
+    });
+}
