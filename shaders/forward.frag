@@ -6,7 +6,9 @@
 // `default` is the uber variant (everything decided at run time). The specialized variants
 // fix the ambient model, the light set, the specular and emission terms and the projection
 // (see include/features.glsl); engine/render/features.rs picks one from the scene and falls
-// back to the uber variant for a light set not listed here. `floor` writes a constant: the
+// back to the uber variant for a light set not listed here. They take the ambient's
+// parameters, and (switched per pipeline) the material and the lights, as specialization
+// constants (include/ambient_spec.glsl, include/draw_spec.glsl). `floor` writes a constant: the
 // cost of rasterization alone, for benchmarks.
 // @variants AMBIENT_MODEL=0|1|2|3|4|5|6 LIGHT_SET=-|0|100|200|10|20|1|2|110|101|11 SPECULAR=0|1 EMISSION=0|1 ORTHOGRAPHIC=0|1
 // Probe volumes (AMBIENT_VOLUME, include/volume.glsl): l_A(x, n) blended from the eight
@@ -26,6 +28,19 @@
 #endif
 #include "ambient_bindings.glsl"
 #include "direct.glsl"
+#ifdef LIGHT_SET
+// Lights in the set (its digits' sum; the preprocessor has no division).
+#if LIGHT_SET == 0
+#define LIGHT_COUNT 0
+#elif LIGHT_SET == 100 || LIGHT_SET == 10 || LIGHT_SET == 1
+#define LIGHT_COUNT 1
+#else
+#define LIGHT_COUNT 2
+#endif
+#endif
+#ifdef AMBIENT_MODEL
+#include "draw_spec.glsl"
+#endif
 
 layout(location = 0) in vec3 v_world_position;
 layout(location = 1) in vec3 v_world_normal;
@@ -62,20 +77,24 @@ void main() {
         : normalize(frame.camera_position - x);
 #endif
 #endif
+#ifdef AMBIENT_MODEL
+    Material material = draw_material();
+#else
     Material material = object.material;
+#endif
     vec3 m_d = material.diffuse_shininess.xyz;
     vec3 m_s = material.specular.xyz;
     float gamma = material.diffuse_shininess.w;
     vec3 c = vec3(0.0);
 #ifdef LIGHT_SET
     for (uint i = 0u; i < DIR_LIGHTS; i++) {
-        c += directional_light(frame.lights[i], n, w_r, m_d, m_s, gamma);
+        c += directional_light(draw_light(i), n, w_r, m_d, m_s, gamma);
     }
     for (uint i = 0u; i < POINT_LIGHTS; i++) {
-        c += point_light(frame.lights[DIR_LIGHTS + i], x, n, w_r, m_d, m_s, gamma);
+        c += point_light(draw_light(DIR_LIGHTS + i), x, n, w_r, m_d, m_s, gamma);
     }
     for (uint i = 0u; i < SPOT_LIGHTS; i++) {
-        c += spot_light(frame.lights[DIR_LIGHTS + POINT_LIGHTS + i], x, n, w_r, m_d, m_s, gamma);
+        c += spot_light(draw_light(DIR_LIGHTS + POINT_LIGHTS + i), x, n, w_r, m_d, m_s, gamma);
     }
 #else
     for (uint i = 0u; i < frame.light_count; i++) {

@@ -29,8 +29,9 @@ impl FramePlan {
         if constants > 0 {
             let _ = writeln!(
                 s,
-                "  - the ambient's {constants} parameters compiled in as specialization \
-                 constants (a pipeline per ambient)"
+                "  - {constants} specialization constants: the ambient's parameters, and the \
+                 materials and lights of a scene with few materials (a pipeline per ambient \
+                 and material)"
             );
         }
         let _ = writeln!(s, "colour target: {}", self.target_reason());
@@ -147,8 +148,9 @@ mod tests {
         let text = plan(ShaderSelection::Specialized, TargetFormat::Rgba16F, false).explain();
         assert!(
             text.lines().any(|l| l
-                == "  - the ambient's 27 parameters compiled in as specialization constants \
-                    (a pipeline per ambient)"),
+                == "  - 44 specialization constants: the ambient's parameters, and the \
+                    materials and lights of a scene with few materials (a pipeline per \
+                    ambient and material)"),
             "{text}"
         );
     }

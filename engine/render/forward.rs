@@ -15,12 +15,14 @@
 //! indexed by the object (what it replaced) was loaded lane by lane in every fragment.
 //!
 //! Pipelines are one per compiled fragment variant, colour format and depth format, and, for
-//! the specialized variants, per ambient: those take the frame's ambient slots as
-//! specialization constants (`shaders/include/ambient_spec.glsl`; llvmpipe pays a branch per
-//! component of a uniform load in a fragment shader), so a scene's ambient is compiled into
-//! its pipeline. Pipelines without constants (a set fixed at build time) are kept for the
-//! pass's lifetime; of those with constants the [`SPECIALIZED_PIPELINES`] most recently used
-//! are kept and older ones retired with their descriptor sets ([`ForwardPass::evict`]).
+//! the specialized variants, per ambient and per compiled-in material: those take the frame's
+//! ambient slots, and for a scene with at most [`BAKED_MATERIALS`] materials the drawn
+//! object's material and the frame's lights, as specialization constants
+//! (`shaders/include/ambient_spec.glsl`, `draw_spec.glsl`; llvmpipe pays a branch per
+//! component of a uniform load in a fragment shader). Draws switch pipelines as their
+//! material changes. Pipelines without constants (a set fixed at build time) are kept for
+//! the pass's lifetime; of those with constants the [`SPECIALIZED_PIPELINES`] most recently
+//! used are kept and older ones retired with their descriptor sets ([`ForwardPass::evict`]).
 //! Descriptor sets are retired with the cube they bind ([`ForwardPass::forget_cubes`]) and
 //! all of them with the material buffer when it grows, through the renderer's
 //! [`DeletionQueue`].
@@ -33,7 +35,8 @@ use glam::Mat4;
 
 use super::deletion::DeletionQueue;
 use super::gpu_layout::{
-    ambient_spec_constants, DrawPush, FrameUniforms, GpuMaterial, AMBIENT_SPEC_CONSTANTS,
+    forward_spec_constants, DrawPush, FrameUniforms, GpuMaterial, DRAW_SPEC_SWITCH,
+    FORWARD_SPEC_CONSTANTS,
 };
 use super::resident::{CubeId, GpuMesh};
 use super::shaders;
@@ -59,10 +62,11 @@ fn vertex_layout() -> VertexLayout {
     }
 }
 
-/// Pipelines with specialization constants (one per ambient) kept at most: the most recently
-/// used. Enough for a benchmark's or study's cases drawn in turn; each costs llvmpipe a shader
-/// compilation (~20 ms to create, more at its first draw).
-pub const SPECIALIZED_PIPELINES: usize = 8;
+/// Pipelines with specialization constants (one per ambient, and per material compiled in)
+/// kept at most: the most recently used. Room for four scenes of four materials drawn in
+/// turn; each costs llvmpipe a shader compilation (10-40 ms to create, more at its first
+/// draw).
+pub const SPECIALIZED_PIPELINES: usize = 16;
 
 /// A forward pipeline: fragment module, colour format, depth format, and the values of the
 /// module's specialization constants (the ambient slots' bits; all 0 for a module without).
@@ -71,7 +75,7 @@ struct PipelineKey {
     fragment: *const ShaderModuleInfo,
     color: vk::Format,
     depth: Option<vk::Format>,
-    constants: [u32; AMBIENT_SPEC_CONSTANTS],
+    constants: [u32; FORWARD_SPEC_CONSTANTS],
 }
 
 /// A pipeline with its last use and the [`ForwardPass`] clock at that use.
@@ -117,7 +121,11 @@ pub(crate) struct FrameInputs<'s> {
 
 /// One frame of the pass, prepared: what [`ForwardPass::record`] records.
 pub(crate) struct ForwardFrame {
-    set: SetKey,
+    /// The descriptor sets (and so the pipelines) the frame draws with: one, or one per
+    /// material compiled in.
+    sets: Vec<SetKey>,
+    /// Per object, the index in `sets` of its draw's set (empty: every draw uses `sets[0]`).
+    draw_sets: Vec<usize>,
     uniforms: FrameUniforms,
     /// The objects' [`GpuMaterial`]s, [`ForwardPass::material_stride`] bytes apart.
     materials: Vec<u8>,
@@ -137,6 +145,9 @@ pub(crate) struct ForwardPass {
     pipelines: HashMap<PipelineKey, Pipeline>,
     /// Frames marked used so far (the recency of [`Pipeline::last_frame`]).
     clock: u64,
+    /// Whether the materials and lights of a scene with few materials are compiled in
+    /// ([`ForwardPass::set_compile_in_scene`]).
+    compile_in_scene: bool,
     /// Descriptor sets with their last use (they point at `uniforms`, `materials`, a cube).
     sets: HashMap<SetKey, (DescriptorSet, UsePoint)>,
     /// The per-frame uniform block, rewritten by every recorded frame (device-local).
@@ -197,6 +208,36 @@ fn pack_materials(scene: &Scene, stride: usize) -> Vec<u8> {
     bytes
 }
 
+/// Distinct materials a scene may have for them to be compiled into the pipelines of a
+/// variant that takes them (one pipeline each); beyond this the material window is read.
+/// Each costs llvmpipe a shader compilation (README, "The frame").
+pub const BAKED_MATERIALS: usize = 4;
+
+/// The materials of `scene` that `fragment` takes as specialization constants, distinct (by
+/// their bits), and per object the index of its own among them: none when the module does
+/// not take them or the scene has more than [`BAKED_MATERIALS`] (pure).
+fn baked_materials(fragment: &ShaderModuleInfo, scene: &Scene) -> (Vec<GpuMaterial>, Vec<usize>) {
+    if !fragment.spec_ids.contains(&DRAW_SPEC_SWITCH) {
+        return (Vec::new(), Vec::new());
+    }
+    let mut distinct: Vec<GpuMaterial> = Vec::new();
+    let mut index = Vec::with_capacity(scene.objects.len());
+    for o in &scene.objects {
+        let m = GpuMaterial::new(&o.material);
+        let bits = bytemuck::bytes_of(&m);
+        let at = match distinct.iter().position(|d| bytemuck::bytes_of(d) == bits) {
+            Some(at) => at,
+            None if distinct.len() == BAKED_MATERIALS => return (Vec::new(), Vec::new()),
+            None => {
+                distinct.push(m);
+                distinct.len() - 1
+            }
+        };
+        index.push(at);
+    }
+    (distinct, index)
+}
+
 impl ForwardPass {
     /// The buffers and sampler every frame uses; pipelines and sets come on first need.
     pub fn new(gpu: &Gpu) -> Result<ForwardPass, VkError> {
@@ -204,6 +245,7 @@ impl ForwardPass {
         Ok(ForwardPass {
             pipelines: HashMap::new(),
             clock: 0,
+            compile_in_scene: true,
             sets: HashMap::new(),
             uniforms: Buffer::new(
                 gpu,
@@ -220,6 +262,14 @@ impl ForwardPass {
             materials_use: UsePoint::NONE,
             sampler: Sampler::linear_clamp(gpu, "irradiance sampler")?,
         })
+    }
+
+    /// Whether the specialized variants compile in the materials and lights of a scene with
+    /// at most [`BAKED_MATERIALS`] materials (the default), or read them from the material
+    /// window and the uniform block. A frame's image depends on the scene and this setting
+    /// only, never on the frames before it.
+    pub fn set_compile_in_scene(&mut self, on: bool) {
+        self.compile_in_scene = on;
     }
 
     /// Pipelines made so far.
@@ -241,53 +291,69 @@ impl ForwardPass {
         deletions: &mut DeletionQueue,
     ) -> Result<ForwardFrame, VkError> {
         let fragment = inputs.fragment;
-        // The key holds the values of the module's own constants only (0 elsewhere).
-        let mut constants = [0; AMBIENT_SPEC_CONSTANTS];
-        if !fragment.spec_ids.is_empty() {
-            let all = ambient_spec_constants(&inputs.uniforms.ambient);
-            for &id in fragment.spec_ids {
-                constants[id as usize] = all[id as usize];
-            }
-        }
-        let key = PipelineKey {
-            fragment,
-            color: inputs.color,
-            depth: inputs.depth,
-            constants,
-        };
-        self.pipeline(gpu, key, fragment)?;
         let scene = inputs.scene;
         self.reserve_materials(gpu, scene.objects.len().max(1), deletions)?;
         let (cube_id, cube) = inputs.cube;
-        let volume = inputs.volume.filter(|_| reads_volume(inputs.fragment));
-        if reads_volume(inputs.fragment) && volume.is_none() {
-            missing_volume(inputs.fragment);
+        let volume = inputs.volume.filter(|_| reads_volume(fragment));
+        if reads_volume(fragment) && volume.is_none() {
+            missing_volume(fragment);
         }
-        let set_key = (key, cube_id, volume.map(|(id, _)| id));
-        if !self.sets.contains_key(&set_key) {
-            let mut writes = vec![
-                (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
-                (1, DescriptorWrite::SampledImage(cube)),
-                (2, DescriptorWrite::Sampler(&self.sampler)),
-                (
-                    MATERIAL_BINDING,
-                    DescriptorWrite::DynamicUniformBuffer(
-                        &self.materials,
-                        std::mem::size_of::<GpuMaterial>() as u64,
-                    ),
-                ),
-            ];
-            if let Some((_, v)) = volume {
-                writes.push((VOLUME_BINDING, DescriptorWrite::UniformBuffer(&v.header)));
-                writes.push((VOLUME_BINDING + 1, DescriptorWrite::SampledImage(&v.slots)));
-                writes.push((VOLUME_BINDING + 2, DescriptorWrite::Sampler(&self.sampler)));
+        let uniforms = &inputs.uniforms;
+        let lights = &uniforms.lights[..uniforms.light_count as usize];
+        let key = |baked: Option<&GpuMaterial>| {
+            // The key holds the values of the module's own constants only (0 elsewhere).
+            let all = forward_spec_constants(&uniforms.ambient, baked.map(|m| (m, lights)));
+            let mut constants = [0; FORWARD_SPEC_CONSTANTS];
+            for &id in fragment.spec_ids {
+                constants[id as usize] = all[id as usize];
             }
-            let set = DescriptorSet::new(gpu, &self.pipelines[&key].program, &writes)?;
-            self.sets.insert(set_key, (set, UsePoint::NONE));
+            PipelineKey {
+                fragment,
+                color: inputs.color,
+                depth: inputs.depth,
+                constants,
+            }
+        };
+        let (baked, draw_sets) = if self.compile_in_scene {
+            baked_materials(fragment, scene)
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        let mut keys: Vec<PipelineKey> = baked.iter().map(|m| key(Some(m))).collect();
+        if keys.is_empty() {
+            keys.push(key(None));
+        }
+        let mut sets = Vec::with_capacity(keys.len());
+        for key in keys {
+            self.pipeline(gpu, key, fragment)?;
+            let set_key = (key, cube_id, volume.map(|(id, _)| id));
+            if !self.sets.contains_key(&set_key) {
+                let mut writes = vec![
+                    (0, DescriptorWrite::UniformBuffer(&self.uniforms)),
+                    (1, DescriptorWrite::SampledImage(cube)),
+                    (2, DescriptorWrite::Sampler(&self.sampler)),
+                    (
+                        MATERIAL_BINDING,
+                        DescriptorWrite::DynamicUniformBuffer(
+                            &self.materials,
+                            std::mem::size_of::<GpuMaterial>() as u64,
+                        ),
+                    ),
+                ];
+                if let Some((_, v)) = volume {
+                    writes.push((VOLUME_BINDING, DescriptorWrite::UniformBuffer(&v.header)));
+                    writes.push((VOLUME_BINDING + 1, DescriptorWrite::SampledImage(&v.slots)));
+                    writes.push((VOLUME_BINDING + 2, DescriptorWrite::Sampler(&self.sampler)));
+                }
+                let set = DescriptorSet::new(gpu, &self.pipelines[&key].program, &writes)?;
+                self.sets.insert(set_key, (set, UsePoint::NONE));
+            }
+            sets.push(set_key);
         }
         let b = scene.background;
         Ok(ForwardFrame {
-            set: set_key,
+            sets,
+            draw_sets,
             uniforms: inputs.uniforms,
             materials: pack_materials(scene, self.material_stride),
             clear: [b.x, b.y, b.z, 0.0],
@@ -441,12 +507,18 @@ impl ForwardPass {
     ) {
         self.record_updates(rec, frame);
         let (color, depth) = attach(rec);
-        let (set, _) = &self.sets[&frame.set];
         rec.begin_rendering_to(color, frame.clear, depth);
-        rec.bind_program(&self.pipelines[&frame.set.0].program);
         let mut cull: Option<bool> = None;
         let mut bound: Option<&GpuMesh> = None;
+        let mut program: Option<usize> = None;
         for (index, d) in draws.iter().enumerate() {
+            let s = frame.draw_sets.get(index).copied().unwrap_or(0);
+            let key = &frame.sets[s];
+            if program != Some(s) {
+                rec.bind_program(&self.pipelines[&key.0].program);
+                program = Some(s);
+            }
+            let (set, _) = &self.sets[key];
             if cull != Some(!d.two_sided) {
                 rec.set_cull_back(!d.two_sided);
                 cull = Some(!d.two_sided);
@@ -481,12 +553,14 @@ impl ForwardPass {
     /// Notes that the submission or recording at `point` used `frame`'s set and buffers.
     pub fn mark_used(&mut self, frame: &ForwardFrame, point: UsePoint) {
         self.clock += 1;
-        if let Some((_, used)) = self.sets.get_mut(&frame.set) {
-            *used = used.merge(point);
-        }
-        if let Some(p) = self.pipelines.get_mut(&frame.set.0) {
-            p.used = p.used.merge(point);
-            p.last_frame = self.clock;
+        for key in &frame.sets {
+            if let Some((_, used)) = self.sets.get_mut(key) {
+                *used = used.merge(point);
+            }
+            if let Some(p) = self.pipelines.get_mut(&key.0) {
+                p.used = p.used.merge(point);
+                p.last_frame = self.clock;
+            }
         }
         self.materials_use = self.materials_use.merge(point);
     }

@@ -110,6 +110,14 @@ pub struct FrameUniforms {
 const _: () = {
     use std::mem::{offset_of, size_of};
     assert!(size_of::<DrawPush>() == 128);
+    assert!(DRAW_SPEC_SWITCH as usize == AMBIENT_SPEC_CONSTANTS);
+    assert!(
+        MATERIAL_SPEC_FIRST as usize + size_of::<GpuMaterial>() / 4 == LIGHT_SPEC_FIRST as usize
+    );
+    assert!(
+        LIGHT_SPEC_FIRST as usize + SPEC_LIGHTS * size_of::<GpuLight>() / 4
+            == FORWARD_SPEC_CONSTANTS
+    );
     assert!(offset_of!(DrawPush, normal_matrix) == 64);
     assert!(offset_of!(DrawPush, object) == 112);
     assert!(size_of::<GpuMaterial>() == 64);
@@ -248,11 +256,46 @@ pub fn pack_ambient(model: &AmbientModel) -> PackedAmbient {
 /// Specialization constants of the ambient slots (`shaders/include/ambient_spec.glsl`): the
 /// `.xyz` of each of the nine slots, `SpecId` 3·slot + channel.
 pub const AMBIENT_SPEC_CONSTANTS: usize = 27;
+/// `SpecId` of the switch of the material and lights (`shaders/include/draw_spec.glsl`):
+/// 1.0, they are the constants from [`MATERIAL_SPEC_FIRST`] and [`LIGHT_SPEC_FIRST`]; 0.0,
+/// the material window and the uniform block.
+pub const DRAW_SPEC_SWITCH: u32 = 27;
+/// `SpecId` of the first of a [`GpuMaterial`]'s 16 floats, in memory order.
+pub const MATERIAL_SPEC_FIRST: u32 = 28;
+/// `SpecId` of word 0 of the first light's [`GpuLight`]; light `l`'s word `i` is at
+/// `LIGHT_SPEC_FIRST + 16·l + i` (its kind and padding are not constants of the shader).
+pub const LIGHT_SPEC_FIRST: u32 = 44;
+/// Lights compiled in at most: those of the specialized light sets (`LIGHT_SET`).
+pub const SPEC_LIGHTS: usize = 2;
+/// Specialization constants of the forward variants: the ambient slots, the switch, the
+/// material and the lights.
+pub const FORWARD_SPEC_CONSTANTS: usize = 76;
 
 /// The ambient slots as the specialized forward variants take them: the bits of
 /// `slots[k / 3][k % 3]` at `SpecId` k (the `.w` of each slot is never read).
 pub fn ambient_spec_constants(slots: &[[f32; 4]; 9]) -> [u32; AMBIENT_SPEC_CONSTANTS] {
     std::array::from_fn(|k| slots[k / 3][k % 3].to_bits())
+}
+
+/// Every forward specialization constant, by `SpecId`: the ambient slots, then the switch,
+/// the material and the first [`SPEC_LIGHTS`] of `lights` (`Some`: compiled in) or 0.0 and
+/// zeros (`None`: read from the material window and the uniform block).
+pub fn forward_spec_constants(
+    slots: &[[f32; 4]; 9],
+    baked: Option<(&GpuMaterial, &[GpuLight])>,
+) -> [u32; FORWARD_SPEC_CONSTANTS] {
+    let mut c = [0; FORWARD_SPEC_CONSTANTS];
+    c[..AMBIENT_SPEC_CONSTANTS].copy_from_slice(&ambient_spec_constants(slots));
+    if let Some((material, lights)) = baked {
+        c[DRAW_SPEC_SWITCH as usize] = 1.0f32.to_bits();
+        let m = MATERIAL_SPEC_FIRST as usize;
+        c[m..m + 16].copy_from_slice(bytemuck::cast_slice(std::slice::from_ref(material)));
+        for (l, light) in lights.iter().take(SPEC_LIGHTS).enumerate() {
+            let at = LIGHT_SPEC_FIRST as usize + 16 * l;
+            c[at..at + 16].copy_from_slice(bytemuck::cast_slice(std::slice::from_ref(light)));
+        }
+    }
+    c
 }
 
 impl FrameUniforms {

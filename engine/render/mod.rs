@@ -76,7 +76,7 @@ pub use error::RenderError;
 pub use features::{
     FeatureSet, OutputNeeds, ShaderSelection, TargetFormat, UnknownName, VariantChoice,
 };
-pub use forward::SPECIALIZED_PIPELINES;
+pub use forward::{BAKED_MATERIALS, SPECIALIZED_PIPELINES};
 pub use plan::{FrameOptions, FramePlan};
 pub use render_target::{RenderTarget, TargetImage};
 pub use renderer::{PassTimes, Renderer, ResourceStats};

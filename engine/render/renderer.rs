@@ -176,6 +176,17 @@ impl Renderer {
         }
     }
 
+    /// Whether the specialized variants compile the scene's materials and lights into their
+    /// pipelines, one pipeline per material, when it has at most
+    /// [`BAKED_MATERIALS`](super::BAKED_MATERIALS) of them (the default, fastest for frames of
+    /// a scene that holds still), or read them from uniforms. Turn it off when the lights or
+    /// materials change every frame: each change otherwise compiles new pipelines (tens of
+    /// milliseconds on llvmpipe). The scene's ambient is compiled in either way. Frames differ
+    /// between the two settings by f32 rounding; takes effect from the next frame.
+    pub fn set_compile_in_scene(&mut self, on: bool) {
+        self.forward.set_compile_in_scene(on);
+    }
+
     /// Whether frames are read back in place where the device allows it (the default: a CPU
     /// device's colour target is then a host-readable linear image, and no copy into a
     /// buffer is made, [`crate::vk::InPlaceTarget`]), or always through that copy. The same

@@ -12,7 +12,7 @@
 /// The placeholder of `SpecId` 0 (`16777000.0`): `SpecId` k is written `16777000.0 + k`.
 pub const PLACEHOLDER_BASE: u32 = 16_777_000;
 /// Placeholders recognised: `SpecId`s `0..MAX_SPEC_IDS`.
-pub const MAX_SPEC_IDS: u32 = 64;
+pub const MAX_SPEC_IDS: u32 = 128;
 
 const MAGIC: u32 = 0x0723_0203;
 const OP_TYPE_FLOAT: u32 = 22;
@@ -190,8 +190,8 @@ mod tests {
     fn placeholder_ids_are_exact_integers_in_range() {
         let base = PLACEHOLDER_BASE as f32;
         assert_eq!(placeholder_id(base.to_bits()), Some(0));
-        assert_eq!(placeholder_id((base + 63.0).to_bits()), Some(63));
-        assert_eq!(placeholder_id((base + 64.0).to_bits()), None);
+        assert_eq!(placeholder_id((base + 127.0).to_bits()), Some(127));
+        assert_eq!(placeholder_id((base + 128.0).to_bits()), None);
         assert_eq!(placeholder_id((base - 1.0).to_bits()), None);
         assert_eq!(placeholder_id(1.0f32.to_bits()), None);
         // Every placeholder is exact in f32 (below 2^24).

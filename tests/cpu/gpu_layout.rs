@@ -4,11 +4,13 @@
 use std::mem::{offset_of, size_of};
 
 use ambit::render::gpu_layout::{
-    ambient_spec_constants, DrawPush, FrameUniforms, GpuLight, GpuMaterial, AMBIENT_SPEC_CONSTANTS,
+    ambient_spec_constants, forward_spec_constants, DrawPush, FrameUniforms, GpuLight, GpuMaterial,
+    AMBIENT_SPEC_CONSTANTS, DRAW_SPEC_SWITCH, LIGHT_SPEC_FIRST, MATERIAL_SPEC_FIRST,
 };
 use ambit::render::shaders::generated;
 use ambit::scene::MAX_LIGHTS;
 use ambit::vk::shader::{BindingKind, BlockLayout};
+use bytemuck::Zeroable;
 
 fn frame_members() -> Vec<(&'static str, usize)> {
     vec![
@@ -123,10 +125,12 @@ fn frame_uniforms_match_every_module_that_declares_them() {
     );
 }
 
-/// The ambient slots as specialization constants (`shaders/include/ambient_spec.glsl`): every
-/// specialized forward variant declares exactly the `SpecId`s of the slots its model reads
-/// (3·slot + channel, the `.xyz` of `PackedAmbient`), no placeholder is left as a plain
-/// constant, and no other module (uber, probe volumes, compute) declares any.
+/// The forward specialization constants (`shaders/include/ambient_spec.glsl`,
+/// `draw_spec.glsl`): every specialized forward variant declares exactly the `SpecId`s of
+/// the ambient slots its model reads (3·slot + channel, the `.xyz` of `PackedAmbient`; none
+/// for a probe volume's variant), of the switch, of the material's 16 floats and of each
+/// light of its light set (a `GpuLight`'s words but its kind and padding); no placeholder is
+/// left as a plain constant, and no other module (uber, floor, compute) declares any.
 #[test]
 fn specialized_variants_take_exactly_their_models_slots_as_spec_constants() {
     use ambit::vk::spirv_spec::{placeholder_id, spec_ids};
@@ -138,8 +142,21 @@ fn specialized_variants_take_exactly_their_models_slots_as_spec_constants() {
         let global_model = module.file == "forward.frag"
             && module.define("AMBIENT_VOLUME").is_none()
             && module.define("AMBIENT_MODEL").is_some();
+        let lights = match module.define("LIGHT_SET") {
+            // The digits' sum: directional, point and spot lights.
+            Some(set) => set.bytes().map(|d| u32::from(d - b'0')).sum(),
+            None => 0,
+        };
+        let draw = (DRAW_SPEC_SWITCH..LIGHT_SPEC_FIRST).chain(
+            (0..16 * lights)
+                .filter(|i| ![3, 14, 15].contains(&(i % 16)))
+                .map(|i| LIGHT_SPEC_FIRST + i),
+        );
         let expected: Vec<u32> = match module.define("AMBIENT_MODEL") {
-            Some(m) if global_model => (0..3 * SLOTS[m.parse::<usize>().unwrap()]).collect(),
+            Some(m) if global_model => (0..3 * SLOTS[m.parse::<usize>().unwrap()])
+                .chain(draw)
+                .collect(),
+            Some(_) if module.file == "forward.frag" => draw.collect(),
             _ => Vec::new(),
         };
         specialized += usize::from(!expected.is_empty());
@@ -156,8 +173,9 @@ fn specialized_variants_take_exactly_their_models_slots_as_spec_constants() {
             i += count;
         }
     }
-    // 5 models with slots × 11 light sets × specular × emission × projection.
-    assert_eq!(specialized, 5 * 11 * 8);
+    // 7 models × 11 light sets × specular × emission × projection, and the 80 volume
+    // variants.
+    assert_eq!(specialized, 7 * 11 * 8 + 80);
     let mut slots = [[0.0f32; 4]; 9];
     for (s, slot) in slots.iter_mut().enumerate() {
         *slot = [s as f32, s as f32 + 0.25, s as f32 + 0.5, -1.0];
@@ -170,6 +188,37 @@ fn specialized_variants_take_exactly_their_models_slots_as_spec_constants() {
             (k / 3) as f32 + (k % 3) as f32 * 0.25
         );
     }
+    let m = GpuMaterial {
+        diffuse_shininess: [0.1, 0.2, 0.3, 32.0],
+        specular: [0.4, 0.5, 0.6, 0.0],
+        emission: [0.7, 0.8, 0.9, 0.0],
+        ambient: [1.0, 1.5, 2.0, 0.0],
+    };
+    let mut light = GpuLight::zeroed();
+    light.color = [2.0, 3.0, 4.0];
+    light.cos_outer = 0.5;
+    let baked = forward_spec_constants(&slots, Some((&m, &[light, light, light])));
+    let window = forward_spec_constants(&slots, None);
+    assert_eq!(baked[..AMBIENT_SPEC_CONSTANTS], c[..]);
+    assert_eq!(window[..AMBIENT_SPEC_CONSTANTS], c[..]);
+    let s = DRAW_SPEC_SWITCH as usize;
+    assert_eq!(
+        (f32::from_bits(baked[s]), f32::from_bits(window[s])),
+        (1.0, 0.0)
+    );
+    let floats: Vec<f32> = baked[MATERIAL_SPEC_FIRST as usize..]
+        .iter()
+        .map(|b| f32::from_bits(*b))
+        .collect();
+    assert_eq!(floats[..4], m.diffuse_shininess);
+    assert_eq!(floats[12..16], m.ambient);
+    // Two lights of the three: colour at words 4-6, cos_outer at 13; nothing after them.
+    for l in 0..2 {
+        assert_eq!(floats[16 + 16 * l + 4..16 + 16 * l + 7], [2.0, 3.0, 4.0]);
+        assert_eq!(floats[16 + 16 * l + 13], 0.5);
+    }
+    assert_eq!(baked.len(), LIGHT_SPEC_FIRST as usize + 32);
+    assert!(window[s..].iter().all(|&b| b == 0));
 }
 
 #[test]

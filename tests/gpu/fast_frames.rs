@@ -458,6 +458,7 @@ fn steady_state_frames_create_no_vulkan_objects() {
         let options = FrameOptions::for_outputs(OutputNeeds::DISPLAY);
         renderer.render_with(&scene, &options).unwrap();
         let first = gpu.object_counts();
+        let pipelines = renderer.resource_stats().pipelines;
         assert!(first.pipelines >= 1 && first.buffers >= 3 && first.command_buffers >= 1);
         for _ in 0..3 {
             renderer.draw(&scene, &options).unwrap();
@@ -465,7 +466,7 @@ fn steady_state_frames_create_no_vulkan_objects() {
             renderer.read_back().unwrap();
         }
         assert_eq!(gpu.object_counts(), first, "steady-state frames allocated");
-        // A moved camera and new light colours are uniforms only.
+        // A moved camera is uniforms only (the scene's materials and lights are compiled in).
         scene.camera.position.x += 0.5;
         renderer.render_with(&scene, &options).unwrap();
         assert_eq!(gpu.object_counts(), first);
@@ -481,7 +482,7 @@ fn steady_state_frames_create_no_vulkan_objects() {
         renderer.render_with(&scene, &uber).unwrap();
         renderer.render_with(&scene, &options).unwrap();
         assert_eq!(gpu.object_counts(), with_uber);
-        assert_eq!(renderer.resource_stats().pipelines, 2);
+        assert_eq!(renderer.resource_stats().pipelines, pipelines + 1);
     });
 }
 
@@ -568,5 +569,93 @@ fn each_ambient_is_compiled_into_its_pipeline_and_old_pipelines_are_evicted() {
             TargetFormat::Rgba32F,
         );
         assert_eq!(again.pixels, first.unwrap().pixels);
+    });
+}
+
+/// Materials and lights compiled in (specialization constants, one pipeline per distinct
+/// material): the default scene (4 materials, a directional and a point light) draws as the
+/// uber variant does while its point light moves, compiled in (new pipelines per position,
+/// the same frame again for a position seen before) or, with `set_compile_in_scene(false)`,
+/// read from the uniform block by one pipeline that every position shares; a scene with more
+/// than `BAKED_MATERIALS` materials reads them all from one pipeline.
+#[test]
+fn materials_and_lights_are_compiled_in_unless_turned_off() {
+    use ambit::render::gpu_layout::GpuMaterial;
+    use ambit::render::{BAKED_MATERIALS, SPECIALIZED_PIPELINES};
+    use ambit::scene::Light;
+    common::with_gpu(|gpu| {
+        let mut reference = Renderer::new(gpu).unwrap();
+        let mut scene = ambit::scene::default_scene();
+        (scene.width, scene.height) = (48, 32);
+        let distinct = |scene: &Scene| {
+            let mut seen: Vec<GpuMaterial> = Vec::new();
+            for o in &scene.objects {
+                let m = GpuMaterial::new(&o.material);
+                if !seen.contains(&m) {
+                    seen.push(m);
+                }
+            }
+            seen.len()
+        };
+        let d = distinct(&scene);
+        assert!((2..=BAKED_MATERIALS).contains(&d), "{d} materials");
+        let mut frame = |renderer: &mut Renderer, scene: &Scene, what: &str| {
+            let uber = render(
+                &mut reference,
+                scene,
+                ShaderSelection::Uber,
+                TargetFormat::Rgba32F,
+            );
+            let spec = render(
+                renderer,
+                scene,
+                ShaderSelection::Specialized,
+                TargetFormat::Rgba32F,
+            );
+            let e = max_rel(&spec, &uber);
+            assert!(e <= 2e-6, "{what}: specialized vs uber differ by {e:e}");
+            (spec, renderer.resource_stats().pipelines)
+        };
+        let move_point = |scene: &mut Scene, k: usize| {
+            for l in &mut scene.lights {
+                if let Light::Point { position, .. } = l {
+                    *position = Vec3::new(2.5 - 0.5 * k as f32, 3.0, 2.0);
+                }
+            }
+        };
+        // Compiled in: a pipeline per material and light position, the least recently used
+        // beyond the limit evicted; a position seen before draws the same frame bit for bit.
+        let mut renderer = Renderer::new(gpu).unwrap();
+        let (first, pipelines) = frame(&mut renderer, &scene, "compiled in, frame 0");
+        assert_eq!(pipelines, d);
+        for k in 1..4 {
+            move_point(&mut scene, k);
+            let (_, pipelines) = frame(&mut renderer, &scene, &format!("compiled in, frame {k}"));
+            assert_eq!(pipelines, ((k + 1) * d).min(SPECIALIZED_PIPELINES));
+        }
+        move_point(&mut scene, 0);
+        let (again, _) = frame(&mut renderer, &scene, "compiled in, frame 0 again");
+        assert_eq!(again.pixels, first.pixels);
+
+        // Read from uniforms: one pipeline for every position.
+        let mut reading = Renderer::new(gpu).unwrap();
+        reading.set_compile_in_scene(false);
+        for k in 0..4 {
+            move_point(&mut scene, k);
+            let (_, pipelines) = frame(&mut reading, &scene, &format!("read, frame {k}"));
+            assert_eq!(pipelines, 1);
+        }
+
+        // More distinct materials than compiled in: one pipeline reads them all.
+        let mut many = Renderer::new(gpu).unwrap();
+        let mut crowd = scene.clone();
+        let ball = crowd.objects[1].clone();
+        for k in 0..BAKED_MATERIALS + 2 {
+            let mut o = ball.clone();
+            o.material.diffuse = Vec3::new(0.1 * k as f32, 0.5, 0.3);
+            crowd.objects.push(o);
+        }
+        assert!(distinct(&crowd) > BAKED_MATERIALS);
+        assert_eq!(frame(&mut many, &crowd, "crowd").1, 1);
     });
 }

@@ -175,7 +175,13 @@ fn a_thousand_different_scenes_hold_bounded_memory() {
             // Only ambit's own (waited-for) submissions ran: nothing waits for deletion.
             assert_eq!(s.stats.retired, 0, "scene {k}");
             assert_eq!(s.stats.frames, k as u64);
-            assert!(s.stats.pipelines <= 4, "scene {k}: {:?}", s.stats);
+            // A pipeline per distinct material of the default scene, for each of its two
+            // ambient models (hemispheric, cubemap), within the specialized pipelines kept.
+            assert!(
+                s.stats.pipelines <= ambit::render::SPECIALIZED_PIPELINES,
+                "scene {k}: {:?}",
+                s.stats
+            );
             assert!(s.live.buffers <= buffers, "scene {k}: {:?}", s.live);
             assert!(s.live.images <= images, "scene {k}: {:?}", s.live);
             assert!(
