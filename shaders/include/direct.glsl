@@ -7,14 +7,10 @@ float saturate1(float v) {
 }
 
 // Phong lobe clamp(w_r·r)^γ with 0^γ = 0 (pow(0, γ) is undefined in GLSL), so γ = 0 gives the
-// indicator of w_r·r > 0. A variant may define PHONG_POWER(s, γ) first (draw_spec.glsl).
+// indicator of w_r·r > 0.
 float phong(vec3 w_r, vec3 r, float gamma) {
     float s = saturate1(dot(w_r, r));
-#ifdef PHONG_POWER
-    return s > 0.0 ? PHONG_POWER(s, gamma) : 0.0;
-#else
     return s > 0.0 ? pow(s, gamma) : 0.0;
-#endif
 }
 
 // The largest f32: radiance saturates here instead of overflowing to Inf.

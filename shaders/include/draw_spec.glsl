@@ -40,27 +40,6 @@ bool draw_baked(float baked) {
     return baked != 0.0;
 }
 
-// s^γ for the Phong lobe (direct.glsl): with the material compiled in and γ a whole number
-// from 1 to 255, by squaring over γ's bits (unrolled and folded by the driver: 5 products for
-// γ = 32), else pow(). llvmpipe's pow is a log2 and an exp2 of polynomials; squaring
-// measured 12 % off the sphere grid's frame.
-float phong_power(float s, float gamma) {
-    if (draw_baked(DRAW_BAKED) && gamma == floor(gamma) && gamma >= 1.0 && gamma <= 255.0) {
-        uint n = uint(gamma);
-        float result = 1.0;
-        float p = s;
-        for (uint bit = 1u; bit <= 128u; bit = bit << 1u) {
-            if ((n & bit) != 0u) {
-                result *= p;
-            }
-            p *= p;
-        }
-        return result;
-    }
-    return pow(s, gamma);
-}
-#define PHONG_POWER phong_power
-
 Material draw_material() {
     if (draw_baked(DRAW_BAKED)) {
         return MATERIAL_SPEC;
