@@ -100,9 +100,11 @@ fn main() {
                             defines: &defines,
                         },
                         stage,
-                        &module,
-                        &spv,
-                        &spec_ids,
+                        &Compiled {
+                            module: &module,
+                            spv: &spv,
+                            spec_ids: &spec_ids,
+                        },
                     );
                     entries.push(ident);
                 }
@@ -231,6 +233,14 @@ fn write_if_changed(path: &Path, bytes: &[u8]) {
     std::fs::write(path, bytes).unwrap();
 }
 
+/// A compiled module: naga's IR, the path of its SPIR-V file and its `SpecId`s.
+#[derive(Clone, Copy)]
+struct Compiled<'a> {
+    module: &'a naga::Module,
+    spv: &'a Path,
+    spec_ids: &'a [u32],
+}
+
 /// Which permutation of which shader a module is.
 struct Variant<'a> {
     file: &'a str,
@@ -288,10 +298,13 @@ fn emit(
     ident: &str,
     variant: &Variant<'_>,
     stage: naga::ShaderStage,
-    module: &naga::Module,
-    spv: &Path,
-    spec_ids: &[u32],
+    compiled: &Compiled<'_>,
 ) {
+    let Compiled {
+        module,
+        spv,
+        spec_ids,
+    } = *compiled;
     let stage = match stage {
         naga::ShaderStage::Vertex => "Vertex",
         naga::ShaderStage::Fragment => "Fragment",

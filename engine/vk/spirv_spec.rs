@@ -13,6 +13,8 @@
 pub const PLACEHOLDER_BASE: u32 = 16_777_000;
 /// Placeholders recognised: `SpecId`s `0..MAX_SPEC_IDS`.
 pub const MAX_SPEC_IDS: u32 = 128;
+// Every placeholder is an integer below 2^24: exact in f32.
+const _: () = assert!(PLACEHOLDER_BASE + MAX_SPEC_IDS < 1 << 24);
 
 const MAGIC: u32 = 0x0723_0203;
 const OP_TYPE_FLOAT: u32 = 22;
@@ -29,7 +31,7 @@ const TYPE_DECLARATIONS: std::ops::RangeInclusive<u32> = 19..=39;
 pub fn placeholder_id(bits: u32) -> Option<u32> {
     let v = f32::from_bits(bits);
     let base = PLACEHOLDER_BASE as f32;
-    (v >= base && v < base + MAX_SPEC_IDS as f32 && v.fract() == 0.0).then(|| (v - base) as u32)
+    (v >= base && v < base + MAX_SPEC_IDS as f32 && v.fract() == 0.0).then_some((v - base) as u32)
 }
 
 /// `words` (a SPIR-V module) with every placeholder `OpConstant` made an `OpSpecConstant`
@@ -194,7 +196,5 @@ mod tests {
         assert_eq!(placeholder_id((base + 128.0).to_bits()), None);
         assert_eq!(placeholder_id((base - 1.0).to_bits()), None);
         assert_eq!(placeholder_id(1.0f32.to_bits()), None);
-        // Every placeholder is exact in f32 (below 2^24).
-        assert!(PLACEHOLDER_BASE + MAX_SPEC_IDS < 1 << 24);
     }
 }
