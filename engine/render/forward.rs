@@ -69,7 +69,8 @@ fn vertex_layout() -> VertexLayout {
 pub const SPECIALIZED_PIPELINES: usize = 16;
 
 /// A forward pipeline: fragment module, colour format, depth format, and the values of the
-/// module's specialization constants (the ambient slots' bits; all 0 for a module without).
+/// module's specialization constants by `SpecId` (`forward_spec_constants`: the ambient
+/// slots, the switch, a material and the lights; 0 where the module has none).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
     fragment: *const ShaderModuleInfo,
@@ -197,13 +198,12 @@ fn materials_buffer(gpu: &Gpu, capacity: usize, stride: usize) -> Result<Buffer,
     )
 }
 
-/// The materials of `scene`'s objects as the material buffer holds them: one
-/// [`GpuMaterial`] every `stride` bytes (pure).
-fn pack_materials(scene: &Scene, stride: usize) -> Vec<u8> {
-    let mut bytes = vec![0u8; scene.objects.len() * stride];
-    for (window, o) in bytes.chunks_exact_mut(stride).zip(&scene.objects) {
-        let m = GpuMaterial::new(&o.material);
-        window[..std::mem::size_of::<GpuMaterial>()].copy_from_slice(bytemuck::bytes_of(&m));
+/// The objects' materials as the material buffer holds them: one [`GpuMaterial`] every
+/// `stride` bytes (pure).
+fn pack_materials(materials: &[GpuMaterial], stride: usize) -> Vec<u8> {
+    let mut bytes = vec![0u8; materials.len() * stride];
+    for (window, m) in bytes.chunks_exact_mut(stride).zip(materials) {
+        window[..std::mem::size_of::<GpuMaterial>()].copy_from_slice(bytemuck::bytes_of(m));
     }
     bytes
 }
@@ -213,17 +213,19 @@ fn pack_materials(scene: &Scene, stride: usize) -> Vec<u8> {
 /// Each costs llvmpipe a shader compilation (README, "The frame").
 pub const BAKED_MATERIALS: usize = 4;
 
-/// The materials of `scene` that `fragment` takes as specialization constants, distinct (by
+/// The objects' `materials` that `fragment` takes as specialization constants, distinct (by
 /// their bits), and per object the index of its own among them: none when the module does
-/// not take them or the scene has more than [`BAKED_MATERIALS`] (pure).
-fn baked_materials(fragment: &ShaderModuleInfo, scene: &Scene) -> (Vec<GpuMaterial>, Vec<usize>) {
+/// not take them or there are more than [`BAKED_MATERIALS`] (pure).
+fn baked_materials(
+    fragment: &ShaderModuleInfo,
+    materials: &[GpuMaterial],
+) -> (Vec<GpuMaterial>, Vec<usize>) {
     if !fragment.spec_ids.contains(&DRAW_SPEC_SWITCH) {
         return (Vec::new(), Vec::new());
     }
     let mut distinct: Vec<GpuMaterial> = Vec::new();
-    let mut index = Vec::with_capacity(scene.objects.len());
-    for o in &scene.objects {
-        let m = GpuMaterial::new(&o.material);
+    let mut index = Vec::with_capacity(materials.len());
+    for &m in materials {
         let bits = bytemuck::bytes_of(&m);
         let at = match distinct.iter().position(|d| bytemuck::bytes_of(d) == bits) {
             Some(at) => at,
@@ -314,8 +316,11 @@ impl ForwardPass {
                 constants,
             }
         };
+        let materials: Vec<GpuMaterial> = (scene.objects.iter())
+            .map(|o| GpuMaterial::new(&o.material))
+            .collect();
         let (baked, draw_sets) = if self.compile_in_scene {
-            baked_materials(fragment, scene)
+            baked_materials(fragment, &materials)
         } else {
             (Vec::new(), Vec::new())
         };
@@ -355,7 +360,7 @@ impl ForwardPass {
             sets,
             draw_sets,
             uniforms: inputs.uniforms,
-            materials: pack_materials(scene, self.material_stride),
+            materials: pack_materials(&materials, self.material_stride),
             clear: [b.x, b.y, b.z, 0.0],
         })
     }

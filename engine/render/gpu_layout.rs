@@ -288,12 +288,12 @@ pub fn forward_spec_constants(
     c[..AMBIENT_SPEC_CONSTANTS].copy_from_slice(&ambient_spec_constants(slots));
     if let Some((material, lights)) = baked {
         c[DRAW_SPEC_SWITCH as usize] = 1.0f32.to_bits();
+        let words: &[u32] = bytemuck::cast_slice(std::slice::from_ref(material));
         let m = MATERIAL_SPEC_FIRST as usize;
-        c[m..m + 16].copy_from_slice(bytemuck::cast_slice(std::slice::from_ref(material)));
-        for (l, light) in lights.iter().take(SPEC_LIGHTS).enumerate() {
-            let at = LIGHT_SPEC_FIRST as usize + 16 * l;
-            c[at..at + 16].copy_from_slice(bytemuck::cast_slice(std::slice::from_ref(light)));
-        }
+        c[m..m + words.len()].copy_from_slice(words);
+        let words: &[u32] = bytemuck::cast_slice(&lights[..lights.len().min(SPEC_LIGHTS)]);
+        let l = LIGHT_SPEC_FIRST as usize;
+        c[l..l + words.len()].copy_from_slice(words);
     }
     c
 }
