@@ -27,7 +27,6 @@
 #include "volume.glsl"
 #endif
 #include "ambient_bindings.glsl"
-#include "direct.glsl"
 #ifdef LIGHT_SET
 // Lights in the set (its digits' sum; the preprocessor has no division).
 #if LIGHT_SET == 0
@@ -41,6 +40,7 @@
 #ifdef AMBIENT_MODEL
 #include "draw_spec.glsl"
 #endif
+#include "direct.glsl"
 
 layout(location = 0) in vec3 v_world_position;
 layout(location = 1) in vec3 v_world_normal;

@@ -6,10 +6,34 @@ float saturate1(float v) {
     return clamp(v, 0.0, 1.0);
 }
 
+// s^e for a whole e < 256 by repeated squaring: eight steps, each multiplying in one bit of e.
+// With e a specialization constant the driver unrolls the loop and keeps only the products e
+// needs (five squarings for e = 32), where llvmpipe's pow is exp2(e·log2 s), two polynomial
+// approximations with their range reduction. The products round a few ulp at most.
+float pow_whole(float s, uint e) {
+    float r = 1.0;
+    float b = s;
+    for (uint k = 0u; k < 8u; k++) {
+        if ((e & 1u) != 0u) {
+            r *= b;
+        }
+        b *= b;
+        e >>= 1u;
+    }
+    return r;
+}
+
 // Phong lobe clamp(w_r·r)^γ with 0^γ = 0 (pow(0, γ) is undefined in GLSL), so γ = 0 gives the
-// indicator of w_r·r > 0.
+// indicator of w_r·r > 0. PHONG_WHOLE_GAMMA(γ), when the includer defines it, says that γ is
+// a whole number in [1, 255] fixed at build time (draw_spec.glsl): then it is raised to by
+// pow_whole (0^γ = 0 by the products themselves).
 float phong(vec3 w_r, vec3 r, float gamma) {
     float s = saturate1(dot(w_r, r));
+#ifdef PHONG_WHOLE_GAMMA
+    if (PHONG_WHOLE_GAMMA(gamma)) {
+        return pow_whole(s, uint(gamma));
+    }
+#endif
     return s > 0.0 ? pow(s, gamma) : 0.0;
 }
 
@@ -23,7 +47,7 @@ vec3 lambert_phong(vec3 l, vec3 d, vec3 n, vec3 w_r, vec3 m_d, vec3 m_s, float g
     float dn = dot(d, n);
     vec3 c = m_d * saturate1(dn);
 #if SPECULAR
-    vec3 r = 2.0 * n * dn - d;
+    vec3 r = n * (2.0 * dn) - d; // one scalar product, not (2n)·dn per component
     c += m_s * phong(w_r, r, gamma);
 #endif
     // l saturated first: finite, so a zero term stays 0; an overflowing product becomes Inf,

@@ -4,7 +4,8 @@
 // (llvmpipe loads a uniform in a fragment shader with a bounds-check branch per component for
 // every 8 pixels; with the material and the lights constant, products such as m_D·l fold too).
 // README, "The frame". Needs draw.glsl (Material) and layout.glsl (Light, the frame block);
-// LIGHT_COUNT, the lights of a LIGHT_SET variant (at most 2), when it is one.
+// LIGHT_COUNT, the lights of a LIGHT_SET variant (at most 2), when it is one. Included before
+// direct.glsl, which reads PHONG_WHOLE_GAMMA.
 //
 // Placeholders as in ambient_spec.glsl (16777000 + SpecId, made OpSpecConstant by build.rs),
 // mirrored in engine/render/gpu_layout.rs (`forward_spec_constants`): SpecId 27 is the switch
@@ -39,6 +40,14 @@ const Light LIGHT_SPEC_1 = Light(
 bool draw_baked(float baked) {
     return baked != 0.0;
 }
+
+// Whether Phong's γ is compiled in and a whole number in [1, 255]: then direct.glsl raises to
+// it by repeated squaring (folded by the driver, like the switch; on the uniform path the
+// switch alone decides and pow stays).
+bool draw_whole_gamma(float gamma) {
+    return draw_baked(DRAW_BAKED) && gamma >= 1.0 && gamma <= 255.0 && gamma == floor(gamma);
+}
+#define PHONG_WHOLE_GAMMA draw_whole_gamma
 
 Material draw_material() {
     if (draw_baked(DRAW_BAKED)) {

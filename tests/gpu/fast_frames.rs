@@ -1,7 +1,7 @@
 //! The fast-frame paths against the uber variant and the CPU reference (validation on):
 //! every specialized variant and target format on every sample scene, back-face culling and
 //! two-sided shading seen from both sides, the floor variant's constant, and the sphere-grid
-//! frame against the wgpu peer's PNG.
+//! frame against the wgpu peer's PNG, and Phong's power on its two paths.
 
 use crate::common;
 
@@ -657,5 +657,109 @@ fn materials_and_lights_are_compiled_in_unless_turned_off() {
         }
         assert!(distinct(&crowd) > BAKED_MATERIALS);
         assert_eq!(frame(&mut many, &crowd, "crowd").1, 1);
+    });
+}
+
+/// A sphere with only a Phong lobe (m_D = 0, m_S = 1, a white directional light, no ambient):
+/// each covered pixel is clamp(w_r·r)^γ itself.
+fn lobe_scene(gamma: f32) -> Scene {
+    let text = format!(
+        r#"
+[output]
+width = 64
+height = 64
+background = [0.0, 0.0, 0.0]
+[camera]
+projection = "perspective"
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_degrees = 50.0
+[[lights]]
+type = "directional"
+color = [1.0, 1.0, 1.0]
+direction = [0.3, 0.4, 0.8]
+[[objects]]
+mesh = "sphere"
+[objects.material]
+diffuse = [0.0, 0.0, 0.0]
+specular = [1.0, 1.0, 1.0]
+shininess = {gamma:?}
+"#
+    );
+    parse_scene(&text, Path::new("lobe.toml"), Path::new("."))
+        .and_then(|d| d.resolve())
+        .unwrap()
+}
+
+/// Phong's power: a whole shininess compiled into the pipeline is raised to by repeated
+/// squaring, so each pixel of the lobe at γ is the lobe at γ = 1 (the clamped cosine s itself,
+/// no power taken) raised to γ, to within the products' rounding: at most γ − 1 roundings
+/// compound, relative (γ − 1)·2^-24 (plus the smallest normal, for products flushed to 0).
+/// A fractional γ, and every γ read from the uniform block, go through the driver's pow
+/// (exp2(γ·log2 s)), held to a looser bound; γ = 0 is the indicator of s > 0 on both paths.
+#[test]
+fn whole_shininess_is_raised_by_squaring_to_within_its_rounding() {
+    common::with_gpu(|gpu| {
+        for compiled_in in [true, false] {
+            let mut renderer = Renderer::new(gpu).unwrap();
+            renderer.set_compile_in_scene(compiled_in);
+            let mut lobe = |gamma: f32| {
+                let f = render(
+                    &mut renderer,
+                    &lobe_scene(gamma),
+                    ShaderSelection::Specialized,
+                    TargetFormat::Rgba32F,
+                );
+                f.pixels
+            };
+            let s = lobe(1.0);
+            let covered: Vec<usize> = (0..s.len()).filter(|&i| s[i].w == 1.0).collect();
+            let lit = covered.iter().filter(|&&i| s[i].x > 0.0).count();
+            assert!(
+                lit > 300 && covered.len() > lit + 300,
+                "{lit} of {}",
+                covered.len()
+            );
+            for (i, p) in s.iter().enumerate() {
+                assert!(
+                    p.x >= 0.0 && p.x <= 1.0 && p.x == p.y && p.x == p.z,
+                    "pixel {i}: {p}"
+                );
+            }
+            for gamma in [0.0f32, 2.0, 3.0, 32.0, 255.0, 7.5] {
+                let f = lobe(gamma);
+                let whole = compiled_in && gamma >= 1.0 && gamma.fract() == 0.0;
+                // The driver's pow: exp2 of an approximate log2 scaled by γ.
+                let rel = if whole {
+                    (gamma as f64 - 1.0) * 2f64.powi(-24)
+                } else {
+                    gamma as f64 * 2f64.powi(-19)
+                };
+                let mut strong = 0;
+                for &i in &covered {
+                    let base = s[i].x as f64;
+                    let got = f[i].x as f64;
+                    if gamma == 0.0 {
+                        let want = if base > 0.0 { 1.0 } else { 0.0 };
+                        assert_eq!(got, want, "γ = 0, pixel {i}: s = {base}");
+                        continue;
+                    }
+                    let want = base.powf(gamma as f64);
+                    let bound = rel * want + f32::MIN_POSITIVE as f64;
+                    assert!(
+                        (got - want).abs() <= bound,
+                        "γ = {gamma} (compiled in: {compiled_in}), pixel {i}: s = {base}, \
+                         got {got:e}, want {want:e}, off by {:e} of it",
+                        (got - want).abs() / want
+                    );
+                    strong += (want > 1e-3) as usize;
+                }
+                assert!(
+                    gamma == 0.0 || strong > 20,
+                    "γ = {gamma}: {strong} pixels above 1e-3"
+                );
+            }
+        }
     });
 }
