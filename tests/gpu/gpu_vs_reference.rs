@@ -186,7 +186,7 @@ fn every_term_matches_the_reference() {
 }
 
 #[test]
-fn generic_and_specialized_shaders_agree_bit_for_bit() {
+fn generic_and_specialized_shaders_agree_to_rounding_and_the_power() {
     common::with_gpu(|gpu| {
         let mut specialized = Renderer::with_selection(gpu, ShaderSelection::Specialized).unwrap();
         let mut generic = Renderer::with_selection(gpu, ShaderSelection::Uber).unwrap();
@@ -197,7 +197,13 @@ fn generic_and_specialized_shaders_agree_bit_for_bit() {
         let a = specialized.render(&scene).unwrap();
         let b = generic.render(&scene).unwrap();
         let r = compare(&a, &b, &Tolerance::default(), None).unwrap();
-        assert!(r.linear_max_abs_error.iter().all(|e| *e < 1e-6), "{r}");
+        // The same formula in both but for Phong's power: the specialized variant compiles the
+        // whole γ = 32 in and raises to it by squaring (relative error ≤ 31·2^-24), the uber
+        // variant takes the driver's pow, held to γ·2^-19 relative (fast_frames.rs,
+        // `whole_shininess_is_raised_by_squaring_to_within_its_rounding`), on a lobe of at
+        // most m_S·l = 0.5; the rest is f32 rounding (1e-6).
+        let bound = 1e-6 + 0.5 * 32.0 * 2f64.powi(-19);
+        assert!(r.linear_max_abs_error.iter().all(|e| *e < bound), "{r}");
     });
 }
 
