@@ -9,7 +9,8 @@ float saturate1(float v) {
 // s^e for a whole e < 256 by repeated squaring: eight steps, each multiplying in one bit of e.
 // With e a specialization constant the driver unrolls the loop and keeps only the products e
 // needs (five squarings for e = 32), where llvmpipe's pow is exp2(e·log2 s), two polynomial
-// approximations with their range reduction. The products round a few ulp at most.
+// approximations with their range reduction. At most e − 1 roundings compound: relative error
+// ≤ (e − 1)·2^-24 (tests/gpu/fast_frames.rs, whole_shininess_is_raised_by_squaring_...).
 float pow_whole(float s, uint e) {
     float r = 1.0;
     float b = s;
