@@ -71,7 +71,8 @@ def row(name, a, p, unit):
     print(f"{'':<28} pairs (ambit / peer {unit}): " +
           ", ".join(f"{x:.1f}/{y:.1f}={x / y:.2f}" for x, y in zip(a, p)))
 print(f"sphere-grid 1920x1080, {n} interleaved pairs; ambit's bench: specialized / floor "
-      f"{med(a_spec_floor):.2f} (median of {n} runs)")
+      f"{med(a_spec_floor):.2f} (median of {n} runs: "
+      + ", ".join(f"{x:.2f}" for x in a_spec_floor) + ")")
 row("steady frame (median)", a_frame, p_frame, "ms")
 row("time to PNG, whole process", a_png, p_png, "ms")
 row("peak resident memory", a_rss, p_rss, "MiB")
