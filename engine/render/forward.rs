@@ -513,17 +513,21 @@ impl ForwardPass {
         self.record_updates(rec, frame);
         let (color, depth) = attach(rec);
         rec.begin_rendering_to(color, frame.clear, depth);
+        // Each of the frame's pipelines with its set, looked up once (their keys hold every
+        // specialization constant).
+        let bindings: Vec<(&Program, &DescriptorSet)> = (frame.sets.iter())
+            .map(|key| (&self.pipelines[&key.0].program, &self.sets[key].0))
+            .collect();
         let mut cull: Option<bool> = None;
         let mut bound: Option<&GpuMesh> = None;
         let mut program: Option<usize> = None;
         for (index, d) in draws.iter().enumerate() {
             let s = frame.draw_sets.get(index).copied().unwrap_or(0);
-            let key = &frame.sets[s];
+            let (pipeline, set) = bindings[s];
             if program != Some(s) {
-                rec.bind_program(&self.pipelines[&key.0].program);
+                rec.bind_program(pipeline);
                 program = Some(s);
             }
-            let (set, _) = &self.sets[key];
             if cull != Some(!d.two_sided) {
                 rec.set_cull_back(!d.two_sided);
                 cull = Some(!d.two_sided);

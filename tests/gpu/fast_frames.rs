@@ -660,36 +660,22 @@ fn materials_and_lights_are_compiled_in_unless_turned_off() {
     });
 }
 
-/// A sphere with only a Phong lobe (m_D = 0, m_S = 1, a white directional light, no ambient):
-/// each covered pixel is clamp(w_r·r)^γ itself.
+/// The unit sphere of [`facing_scene`] with only a Phong lobe (m_D = 0, m_S = 1, its white
+/// directional light, no ambient, a black background): each covered pixel is clamp(w_r·r)^γ
+/// itself.
 fn lobe_scene(gamma: f32) -> Scene {
-    let text = format!(
-        r#"
-[output]
-width = 64
-height = 64
-background = [0.0, 0.0, 0.0]
-[camera]
-projection = "perspective"
-position = [0.0, 0.0, 3.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_degrees = 50.0
-[[lights]]
-type = "directional"
-color = [1.0, 1.0, 1.0]
-direction = [0.3, 0.4, 0.8]
-[[objects]]
-mesh = "sphere"
-[objects.material]
-diffuse = [0.0, 0.0, 0.0]
-specular = [1.0, 1.0, 1.0]
-shininess = {gamma:?}
-"#
+    let mut scene = facing_scene(
+        Vec3::new(0.0, 3.0, 0.0),
+        Vec3::new(0.3, 0.8, 0.4),
+        "sphere",
+        None,
     );
-    parse_scene(&text, Path::new("lobe.toml"), Path::new("."))
-        .and_then(|d| d.resolve())
-        .unwrap()
+    let m = &mut scene.objects[0].material;
+    (m.diffuse, m.specular, m.shininess) = (Vec3::ZERO, Vec3::ONE, gamma);
+    scene.background = Vec3::ZERO;
+    // Enough pixels in the highlight at γ = 255.
+    (scene.width, scene.height) = (96, 96);
+    scene
 }
 
 /// Phong's power: a whole shininess compiled into the pipeline is raised to by repeated
