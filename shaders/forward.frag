@@ -44,6 +44,7 @@
 
 layout(location = 0) in vec3 v_world_position;
 layout(location = 1) in vec3 v_world_normal;
+layout(location = 2) in vec3 v_to_camera; // camera − x (forward.vert)
 
 layout(location = 0) out vec4 out_color;
 
@@ -59,7 +60,7 @@ void main() {
 }
 #else
 void main() {
-    vec3 n = normalize(v_world_normal);
+    vec3 n = unit_vector(v_world_normal);
     n = gl_FrontFacing ? n : -n;
     vec3 x = v_world_position;
 #if !SPECULAR
@@ -69,12 +70,12 @@ void main() {
 #if ORTHOGRAPHIC
     vec3 w_r = -frame.camera_forward;
 #else
-    vec3 w_r = normalize(frame.camera_position - x);
+    vec3 w_r = unit_vector(v_to_camera);
 #endif
 #else
     vec3 w_r = frame.projection_kind == PROJECTION_ORTHOGRAPHIC
         ? -frame.camera_forward
-        : normalize(frame.camera_position - x);
+        : unit_vector(v_to_camera);
 #endif
 #endif
 #ifdef AMBIENT_MODEL

@@ -6,6 +6,15 @@ float saturate1(float v) {
     return clamp(v, 0.0, 1.0);
 }
 
+// v / |v| as v · inversesqrt(v·v): llvmpipe compiles normalize() to a square root and a
+// division per component, and inversesqrt to one square root and one division. One more
+// rounding per component (≤ 1 ulp). With forward.vert's vector to the camera it halves the
+// shading cost over the floor of one large square with every lane covered (README, "Fast
+// frames", tenth stop).
+vec3 unit_vector(vec3 v) {
+    return v * inversesqrt(dot(v, v));
+}
+
 // s^e for a whole e < 256 by repeated squaring: eight steps, each multiplying in one bit of e.
 // With e a specialization constant the driver unrolls the loop and keeps only the products e
 // needs (five squarings for e = 32), where llvmpipe's pow is exp2(e·log2 s), two polynomial

@@ -55,6 +55,34 @@ fn render(
     renderer.frame().unwrap()
 }
 
+/// The largest measure of how far the specialized frame `spec` is from the uber frame `uber`
+/// of the same scene, in units of its bound (≤ 1 passes). The two run the same formula except
+/// for Phong's power. A whole γ compiled in is raised to by squaring (relative error
+/// ≤ (γ − 1)·2^-24); the uber variant takes the driver's `pow`, held to γ·2^-19 relative
+/// (`whole_shininess_is_raised_by_squaring_to_within_its_rounding`). Every term of a pixel
+/// is ≥ 0, so its lobe is at most the pixel itself. Per channel the bound is therefore
+/// 2e-6·max(1, |b|) for f32 rounding, plus (γ·2^-19 + (γ − 1)·2^-24)·|b| for the power, with
+/// γ the largest shininess of the scene's specular materials.
+fn specialized_vs_uber(spec: &Frame, uber: &Frame, scene: &Scene) -> f32 {
+    let gamma = scene
+        .objects
+        .iter()
+        .filter(|o| o.material.specular.max_element() > 0.0)
+        .map(|o| o.material.shininess)
+        .fold(0.0, f32::max);
+    let power = gamma * 2f32.powi(-19) + (gamma - 1.0).max(0.0) * 2f32.powi(-24);
+    spec.pixels
+        .iter()
+        .zip(&uber.pixels)
+        .flat_map(|(p, q)| {
+            (0..4).map(move |c| {
+                let bound = 2e-6 * q[c].abs().max(1.0) + power * q[c].abs();
+                (p[c] - q[c]).abs() / bound
+            })
+        })
+        .fold(0.0, f32::max)
+}
+
 /// Largest `|a − b| / max(1, |b|)` over every channel (alpha included).
 fn max_rel(a: &Frame, b: &Frame) -> f32 {
     a.pixels
@@ -87,11 +115,11 @@ fn every_variant_and_format_agrees_with_the_uber_variant_and_the_reference() {
                 ShaderSelection::Specialized,
                 TargetFormat::Rgba16F,
             );
-            // Same math in another arrangement: f32 rounding only.
-            let e = max_rel(&spec32, &uber);
+            // Same math in another arrangement: f32 rounding and Phong's power.
+            let e = specialized_vs_uber(&spec32, &uber, &scene);
             assert!(
-                e <= 2e-6,
-                "{name}: specialized vs uber (rgba32f) differ by {e:e}"
+                e <= 1.0,
+                "{name}: specialized vs uber (rgba32f) differ by {e} of the bound"
             );
             // Half floats keep 11 significant bits; Vulkan lets the conversion round to nearest
             // or toward zero (llvmpipe truncates), so the error is under one unit in the last
@@ -536,10 +564,10 @@ fn each_ambient_is_compiled_into_its_pipeline_and_old_pipelines_are_evicted() {
                 ShaderSelection::Specialized,
                 TargetFormat::Rgba32F,
             );
-            let e = max_rel(&spec, &uber);
+            let e = specialized_vs_uber(&spec, &uber, &scene);
             assert!(
-                e <= 2e-6,
-                "ambient {k}: specialized vs uber differ by {e:e}"
+                e <= 1.0,
+                "ambient {k}: specialized vs uber differ by {e} of the bound"
             );
             if let Some(p) = &previous {
                 assert!(
@@ -612,8 +640,11 @@ fn materials_and_lights_are_compiled_in_unless_turned_off() {
                 ShaderSelection::Specialized,
                 TargetFormat::Rgba32F,
             );
-            let e = max_rel(&spec, &uber);
-            assert!(e <= 2e-6, "{what}: specialized vs uber differ by {e:e}");
+            let e = specialized_vs_uber(&spec, &uber, scene);
+            assert!(
+                e <= 1.0,
+                "{what}: specialized vs uber differ by {e} of the bound"
+            );
             (spec, renderer.resource_stats().pipelines)
         };
         let move_point = |scene: &mut Scene, k: usize| {
