@@ -136,6 +136,9 @@ fn parse() -> Result<Cli, ExitCode> {
 }
 
 fn main() -> ExitCode {
+    // Before any frame: llvmpipe's per-frame memory stays mapped instead of being faulted
+    // back in every frame (vk/host_allocator.rs).
+    ambit::vk::retain_freed_host_memory();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = match parse() {
         Ok(cli) => cli,

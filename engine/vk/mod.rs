@@ -28,6 +28,7 @@ mod descriptor;
 mod device;
 mod error;
 mod external;
+mod host_allocator;
 mod instance;
 mod pipeline;
 mod query;
@@ -48,6 +49,7 @@ pub use device::{
 };
 pub use error::VkError;
 pub use external::{ExternalCommandBuffer, ExternalImage, ExternalState};
+pub use host_allocator::retain_freed_host_memory;
 pub use instance::{ValidationLog, ValidationMode};
 pub use pipeline::{GraphicsDesc, Program, VertexLayout};
 pub use query::{Anchor, TimestampPlacement, TimestampPool};
