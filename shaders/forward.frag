@@ -42,9 +42,8 @@
 #endif
 #include "direct.glsl"
 
-layout(location = 0) in vec3 v_world_position;
+layout(location = 0) in vec3 v_to_camera; // camera − x (forward.vert)
 layout(location = 1) in vec3 v_world_normal;
-layout(location = 2) in vec3 v_to_camera; // camera − x (forward.vert)
 
 layout(location = 0) out vec4 out_color;
 
@@ -62,7 +61,7 @@ void main() {
 void main() {
     vec3 n = unit_vector(v_world_normal);
     n = gl_FrontFacing ? n : -n;
-    vec3 x = v_world_position;
+    vec3 x = frame.camera_position - v_to_camera; // folded away where unused
 #if !SPECULAR
     vec3 w_r = vec3(0.0); // unused: no specular term
 #else

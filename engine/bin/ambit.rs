@@ -135,15 +135,29 @@ fn parse() -> Result<Cli, ExitCode> {
     })
 }
 
+/// Commands that render frame after frame on one device: the ones the allocator's retention
+/// pays for.
+fn renders_many_frames(command: &Command) -> bool {
+    match command {
+        Command::Bench(_) | Command::Regress(_) | Command::Bake(_) => true,
+        #[cfg(feature = "study")]
+        Command::Study(_) => true,
+        Command::Render(_) | Command::Compare(_) | Command::Ambient(_) | Command::Info => false,
+    }
+}
+
 fn main() -> ExitCode {
-    // Before any frame: llvmpipe's per-frame memory stays mapped instead of being faulted
-    // back in every frame (vk/host_allocator.rs).
-    ambit::vk::retain_freed_host_memory();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = match parse() {
         Ok(cli) => cli,
         Err(code) => return code,
     };
+    if renders_many_frames(&cli.command) {
+        // Before the first frame: llvmpipe's per-frame memory stays mapped for the next
+        // frame instead of being faulted back in (vk/host_allocator.rs). A single frame would
+        // gain nothing and keep a higher peak (2.5 MiB on the sphere grid).
+        ambit::vk::retain_freed_host_memory();
+    }
     if !matches!(cli.command, Command::Regress(_)) {
         // SIGINT: stop at once with 130, leaving no temporary file behind (every output is
         // written to a temporary and renamed, so no destination is ever half written).
