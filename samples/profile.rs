@@ -95,6 +95,9 @@ pub fn run(scene: &Scene, frames: usize) -> anyhow::Result<Profile> {
 #[allow(dead_code)]
 fn main() -> anyhow::Result<()> {
     env_logger::init();
+    // A frame loop: on lavapipe, keep llvmpipe's per-frame memory mapped between frames
+    // instead of faulting it back in each frame (a process-wide setting; false off glibc).
+    ambit::vk::retain_freed_host_memory();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let scene = match args.first() {
         Some(path) => ambit::scene::load_scene(Path::new(path))?,
