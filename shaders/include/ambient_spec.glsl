@@ -1,7 +1,7 @@
 // The frame's nine ambient slots as specialization constants: the specialized forward variants
 // (a fixed ambient model, no probe volume) read l_A's parameters from here, not from the
-// uniform block. A scene's ambient does not change from frame to frame, and llvmpipe loads a
-// uniform in a fragment shader with a bounds-check branch per component for every 8 pixels:
+// uniform block. A scene's ambient does not change from frame to frame, and llvmpipe gathers a
+// uniform in a fragment shader lane by lane, 8 scalar loads per component for every 8 pixels:
 // SH9's 27 floats cost about as much as its arithmetic (README, "The frame").
 //
 // naga cannot write OpSpecConstant, so each float below is a placeholder, 16777000 + SpecId

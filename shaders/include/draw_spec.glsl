@@ -1,8 +1,9 @@
 // The drawn object's material and the frame's lights as specialization constants, for the
 // specialized forward variants (AMBIENT_MODEL fixed): when a scene has few distinct materials,
 // each is compiled into its own pipeline with the lights, and its fragments read no uniform
-// (llvmpipe loads a uniform in a fragment shader with a bounds-check branch per component for
-// every 8 pixels; with the material and the lights constant, products such as m_D·l fold too).
+// (llvmpipe gathers a uniform in a fragment shader lane by lane, 8 scalar loads per component
+// for every 8 pixels; with the material and the lights constant, products such as m_D·l fold
+// too).
 // README, "The frame". Needs draw.glsl (Material) and layout.glsl (Light, the frame block);
 // LIGHT_COUNT, the lights of a LIGHT_SET variant (at most 2), when it is one. Included before
 // direct.glsl, which reads PHONG_WHOLE_GAMMA.
