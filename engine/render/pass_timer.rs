@@ -68,7 +68,14 @@ pub fn emit_passes(
     let device = &gpu.info().name;
     for (i, name) in passes.iter().enumerate() {
         let span = (place.instant(t[i]), place.instant(t[i + 1]));
-        crate::trace::gpu_pass(device, name, submission, span, clock);
+        crate::trace::gpu_pass(
+            device,
+            name,
+            submission,
+            span,
+            clock,
+            place.uncertainty_ns.ceil() as u64,
+        );
     }
     Ok(())
 }

@@ -69,13 +69,14 @@ pub fn gpu_listening() -> bool {
 }
 
 /// Emits the GPU time of pass `pass` of submission `submission` on `device`, from `start`
-/// to `end` on the host clock.
+/// to `end` on the host clock, placed by `clock` to within `uncertainty_ns` either way.
 pub fn gpu_pass(
     device: &str,
     pass: &'static str,
     submission: u64,
     (start, end): (Instant, Instant),
     clock: GpuClock,
+    uncertainty_ns: u64,
 ) {
     tracing::info!(
         target: "ambit::gpu",
@@ -85,5 +86,6 @@ pub fn gpu_pass(
         start_ns = since_epoch_ns(start),
         end_ns = since_epoch_ns(end),
         clock = clock.name(),
+        uncertainty_ns,
     );
 }

@@ -409,6 +409,7 @@ mod tests {
                 7,
                 (t0, Instant::now()),
                 super::super::GpuClock::Fence,
+                250,
             );
         }
         let events = trace.events();
@@ -421,6 +422,7 @@ mod tests {
         assert_eq!(gpu.track, Track::Gpu("dev".into()));
         assert_eq!(gpu.args["submission"], 7);
         assert_eq!(gpu.args["clock"], "fence");
+        assert_eq!(gpu.args["uncertainty_ns"], 250);
         let json = trace.to_json();
         let all = json["traceEvents"].as_array().unwrap();
         let gpu_name = all

@@ -7,7 +7,8 @@
 //! `CLOCK_MONOTONIC` on Linux, but opaque: the offset between the two is found from the
 //! reads of [`Instant`] that bracket each calibration (the monotonic value lies between
 //! them), the intersection of every bracket so far, so one thread preempted inside a bracket
-//! widens nothing (a single bracket's midpoint was off by 1.5 ms on a loaded machine). A
+//! widens nothing (a single bracket's midpoint was off by 1.5 ms on a loaded machine), and
+//! each calibration reads again until the bounds are narrow ([`Calibrator::read`]). A
 //! device timestamp is then `CLOCK_MONOTONIC` of the same calibration plus its distance to
 //! the calibrated device value, and that minus the offset. Without it (or on a caller's
 //! device, whose extensions ambit does not know), a submission's last timestamp is placed at
@@ -20,6 +21,12 @@ use ash::vk;
 
 use super::error::{Check, VkError};
 use super::instance::Instance;
+
+/// Half the width (ns) of the offset's bounds below which one calibration reading is enough.
+const NARROW_ENOUGH_NS: i128 = 2_000;
+
+/// The most readings one calibration takes to narrow the offset.
+const MAX_READS: u32 = 8;
 
 /// The extension's device functions (in the device core when enabled).
 pub(crate) struct Calibrator {
@@ -67,27 +74,36 @@ impl Calibrator {
 
     /// Reads the device's clock and the host's together: the device's value in nanoseconds
     /// (`period` ns per tick), the host [`Instant`] of the same moment, and the uncertainty
-    /// in nanoseconds.
+    /// in nanoseconds. A reading whose bracket leaves the offset wider than
+    /// [`NARROW_ENOUGH_NS`] is taken again, up to [`MAX_READS`] times: the first call through
+    /// the validation layer, or one preempted, brackets tens to hundreds of microseconds
+    /// (a 160 µs bracket once put a pass 78 µs before its submission began).
     pub(crate) fn read(&self, period: f64) -> Result<(f64, Instant, f64), VkError> {
         let infos = [
             vk::CalibratedTimestampInfoKHR::default().time_domain(vk::TimeDomainKHR::DEVICE),
             vk::CalibratedTimestampInfoKHR::default()
                 .time_domain(vk::TimeDomainKHR::CLOCK_MONOTONIC),
         ];
-        let before = Instant::now();
-        // SAFETY: the extension is enabled on this device (a calibrator exists only then)
-        // and both domains were reported calibrateable by its physical device.
-        let (ticks, deviation) = unsafe { self.loader.get_calibrated_timestamps(&infos) }
-            .check("vkGetCalibratedTimestampsEXT")?;
-        let after = Instant::now();
-        let (offset, half_width) = self.narrow(ticks[1], before, after);
-        // The instant of `ticks[1]` (and so of `ticks[0]`): origin + (mono − offset).
-        let since_origin = (ticks[1] as i128 - offset).max(0) as u64;
-        Ok((
-            ticks[0] as f64 * period,
-            self.origin + Duration::from_nanos(since_origin),
-            deviation as f64 + half_width as f64,
-        ))
+        let mut reads = 0;
+        loop {
+            let before = Instant::now();
+            // SAFETY: the extension is enabled on this device (a calibrator exists only
+            // then) and both domains were reported calibrateable by its physical device.
+            let (ticks, deviation) = unsafe { self.loader.get_calibrated_timestamps(&infos) }
+                .check("vkGetCalibratedTimestampsEXT")?;
+            let after = Instant::now();
+            let (offset, half_width) = self.narrow(ticks[1], before, after);
+            reads += 1;
+            if half_width <= NARROW_ENOUGH_NS || reads == MAX_READS {
+                // The instant of `ticks[1]` (and so of `ticks[0]`): origin + (mono − offset).
+                let since_origin = (ticks[1] as i128 - offset).max(0) as u64;
+                return Ok((
+                    ticks[0] as f64 * period,
+                    self.origin + Duration::from_nanos(since_origin),
+                    deviation as f64 + half_width as f64,
+                ));
+            }
+        }
     }
 
     /// Narrows the offset by a monotonic reading `mono` taken between `before` and `after`;

@@ -160,9 +160,18 @@ pub fn check_trace(path: &Path, process: &str) -> Trace {
             .iter()
             .find(|c| c.args["submission"].as_u64() == Some(n))
             .unwrap_or_else(|| panic!("no CPU span of submission {n}"));
+        // Placed to within its stated uncertainty (the calibration's; 0 at the fence).
+        let slack = g.args["uncertainty_ns"]
+            .as_i64()
+            .expect("a GPU pass states its uncertainty");
         assert!(
-            sub.start <= g.start && g.end <= sub.end,
-            "GPU {} ({}..{}) outside its submission {} ({}..{})",
+            slack <= 20_000,
+            "GPU {} placed to within {slack} ns only",
+            g.name
+        );
+        assert!(
+            sub.start <= g.start + slack && g.end <= sub.end + slack,
+            "GPU {} ({}..{} ± {slack} ns) outside its submission {} ({}..{})",
             g.name,
             g.start,
             g.end,
