@@ -36,6 +36,14 @@ pub struct Span {
     pub args: Value,
 }
 
+impl Span {
+    /// How far either way a GPU pass may lie from where it is placed (`args.uncertainty_ns`;
+    /// 0 for CPU spans), plus the nanosecond the trace's microsecond times may round off.
+    pub fn slack(&self) -> i64 {
+        self.args["uncertainty_ns"].as_i64().unwrap_or(0) + 1
+    }
+}
+
 /// What [`check_trace`] found.
 #[derive(Debug)]
 pub struct Trace {
@@ -313,9 +321,12 @@ fn regress_and_bake_write_traces() {
         .gpu
         .iter()
         .filter(|g| g.name == "forward")
-        .map(|g| g.end)
-        .max();
-    assert!(reductions.iter().any(|r| Some(r.start) >= last_capture));
+        .max_by_key(|g| g.end);
+    // Placed by different calibrations: in order to within both placements' uncertainty.
+    let last_capture = last_capture.unwrap();
+    assert!(reductions
+        .iter()
+        .any(|r| r.start + r.slack() + last_capture.slack() >= last_capture.end));
 }
 
 #[test]
@@ -343,10 +354,12 @@ fn the_irradiance_filter_runs_on_the_gpu_track_before_the_frame() {
     assert!(!filters.is_empty() && forward.len() == 1, "{:?}", t.gpu);
     // The cube is filtered (each dispatch round a submission of its own, in order) before
     // the frame samples it; every pass lies in its submission (check_trace).
+    // Placed by different calibrations: in order to within both placements' uncertainty.
+    let before = |a: &Span, b: &Span| a.end <= b.start + a.slack() + b.slack();
     for pair in filters.windows(2) {
-        assert!(pair[0].end <= pair[1].start + 1);
+        assert!(before(pair[0], pair[1]), "{pair:?}");
     }
-    assert!(filters.iter().all(|f| f.end <= forward[0].start + 1));
+    assert!(filters.iter().all(|f| before(f, forward[0])));
     // The filter's GPU time is a real part of its CPU span: each pass lasts longer than 0.
     assert!(filters.iter().all(|f| f.end > f.start));
 }
