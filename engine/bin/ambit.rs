@@ -155,7 +155,7 @@ fn main() -> ExitCode {
     if renders_many_frames(&cli.command) {
         // Before the first frame: llvmpipe's per-frame memory stays mapped for the next
         // frame instead of being faulted back in (vk/host_allocator.rs). A single frame would
-        // gain nothing and keep a higher peak (2.5 MiB on the sphere grid).
+        // gain nothing and keep a higher peak (0.6-1.3 MiB on the sphere grid).
         ambit::vk::retain_freed_host_memory();
     }
     if !matches!(cli.command, Command::Regress(_)) {

@@ -16,9 +16,10 @@ const MMAP_THRESHOLD: i32 = 32 << 20;
 
 /// Keeps memory that `free` releases inside the process for the next frame, instead of
 /// giving it back to the kernel at once. The setting applies to the whole process: the
-/// `ambit` command line calls this first thing. An embedder that renders on lavapipe may
+/// `ambit` command line calls this before the first frame of the commands that render frame
+/// after frame (`bench`, `regress`, `bake`, `study`). An embedder that renders on lavapipe may
 /// call it too; the cost is that the process's resident memory stays at its high-water mark
-/// (the sphere grid's `render` peaks 0.5 MiB higher with it).
+/// (a single sphere-grid `render` peaks 0.6-1.3 MiB higher with it, three runs).
 ///
 /// Returns whether the allocator took the settings: `false` off glibc, where this does
 /// nothing.
